@@ -27,8 +27,12 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(CLI11 REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_package(Threads REQUIRED)
+find_package(Ceres 2.0 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_subdirectory(rheology)
+add_subdirectory(fits)
 
 if(RHEOBED_BUILD_TESTS)
   enable_testing()

@@ -13,3 +13,4 @@ function(rheobed_add_test name)
 endfunction()
 
 add_subdirectory(rheology)
+add_subdirectory(fits)

@@ -1,0 +1,67 @@
+// Bootstrap confidence intervals for the sqrt(J) regression that respect the correlations of profile data
+// (DESIGN.md §4): mu = tau/p_p and J = eta_f gamma_dot/p_p share p_p's error, and neighbouring bins are
+// correlated (coarse-graining windows of ~3 d_p, overlapping PIV windows), so ceres::Covariance's
+// independent-error intervals are too narrow.
+//
+// Schemes:
+//   kMovingBlock  circular moving blocks (Kuensch 1989; Politis & Romano 1992) within each run, over its rows
+//   below J_max in y order: blocks of L
+//                 consecutive rows, L = ceil(block length / bin spacing) with the block length 3 d_p by
+//                 default (d_p from the Profile scalar d_p_m; without it L = ceil(n^(1/3)) rows, noted);
+//   kIid          ordinary resampling of rows (runs without y: the rows are independent samples);
+//   kReplicates   whole runs resampled (time-block replicates of one DNS run: one Profile per time block);
+//   kAuto         kMovingBlock when every run has y, kIid otherwise.
+// Each replicate refits with the same options (robust loss included) through the same Ceres code, with
+// the resampling expressed as row multiplicities. Replicate b uses its own generator seeded from
+// (seed, b), so results are reproducible and independent of the thread count.
+// Intervals: expanded percentile (Hesterberg 2015) with the number of independent blocks as the sample
+// size, which corrects the narrowness of plain percentile intervals when there are few blocks; defined
+// only when the data allow >= 2 blocks and >= 3 rows (else flagged).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "rheobed/fits/sqrt_j.hpp"
+
+namespace rheobed::fits {
+
+enum class BootstrapScheme { kAuto, kMovingBlock, kIid, kReplicates };
+BootstrapScheme parse_scheme(const std::string& name);  // auto, block, iid, replicates
+std::string to_string(BootstrapScheme s);
+
+struct BootstrapOptions {
+  int replicates = 1000;
+  std::uint64_t seed = 20261214;
+  BootstrapScheme scheme = BootstrapScheme::kAuto;
+  double block_length_m = 0.0;  // 0: 3 d_p (or n^(1/3) rows without d_p)
+  double confidence = 0.95;
+  int threads = 0;  // 0: std::thread::hardware_concurrency()
+};
+
+struct Interval {
+  double lo = std::numeric_limits<double>::quiet_NaN();
+  double hi = std::numeric_limits<double>::quiet_NaN();
+  bool defined = false;
+};
+
+struct BootstrapResult {
+  Interval mu_c, phi_c, mu_slope, phi_slope;
+  double mu_c_std = std::numeric_limits<double>::quiet_NaN();  // spread of the replicates
+  double phi_c_std = std::numeric_limits<double>::quiet_NaN();
+  int replicates = 0;                               // replicates that gave a fit
+  BootstrapScheme scheme = BootstrapScheme::kAuto;  // the scheme used (never kAuto)
+  std::vector<int> block_rows;                      // block length in rows, per run (1 for iid)
+  int effective_blocks = 0;  // k: independent blocks resampled (rows for iid, runs for replicates)
+  std::string note;          // why the intervals are undefined, or how L was chosen
+  std::vector<double> mu_c_samples, phi_c_samples;  // the replicate estimates
+};
+
+BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const SqrtJOptions& fit_options,
+                                 const BootstrapOptions& options);
+
+// Type-7 (linear interpolation) quantile of unsorted values; NaN for an empty set.
+double quantile(std::vector<double> values, double p);
+
+}  // namespace rheobed::fits

@@ -1,0 +1,298 @@
+#include "rheobed/fits/correlation_fit.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+namespace rheobed::fits {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The laws, templated for automatic differentiation. p[k] points to parameter k.
+struct BoyerLaw {
+  static constexpr int kCount = 4;
+  static constexpr std::array<const char*, 4> kNames = {"mu1", "mu2", "i0", "phi_c"};
+  static constexpr std::array<double, 4> kLower = {0.0, 0.0, 1e-8, 0.3};
+  static constexpr std::array<double, 4> kUpper = {2.0, 10.0, 10.0, 0.74};
+  double c = 1.0;  // unused
+  template <typename T>
+  static T mu(const T* const* p, double J, double) {
+    using std::sqrt;
+    return p[0][0] + (p[1][0] - p[0][0]) / (T(1.0) + p[2][0] / J) + T(J) + 2.5 * p[3][0] * sqrt(J);
+  }
+  template <typename T>
+  static T phi(const T* const* p, double J, double) {
+    return p[3][0] / (1.0 + std::sqrt(J));
+  }
+};
+
+struct MorrisLaw {
+  static constexpr int kCount = 3;
+  static constexpr std::array<const char*, 3> kNames = {"k_s", "k_n", "phi_m"};
+  static constexpr std::array<double, 3> kLower = {1e-6, 1e-6, 0.3};
+  static constexpr std::array<double, 3> kUpper = {10.0, 100.0, 0.9};
+  // c = lambda_2 or 1 (the normalisation factor), passed as the last argument.
+  template <typename T>
+  static T mu(const T* const* p, double J, double c) {
+    using std::sqrt;
+    const T ckn = c * p[1][0];
+    return p[0][0] / ckn + T(J) + 2.5 * p[2][0] * sqrt(T(J) / ckn);
+  }
+  template <typename T>
+  static T phi(const T* const* p, double J, double c) {
+    using std::sqrt;
+    return p[2][0] / (T(1.0) + sqrt(c * p[1][0] * T(J)));
+  }
+};
+
+template <class Law>
+struct PointResidual {
+  double J, log_mu, log_phi, inv_s_mu, inv_s_phi, c;
+  template <typename T>
+  bool operator()(const T* const* p, T* r) const {
+    using std::log;
+    r[0] = (T(log_mu) - log(Law::mu(p, J, c))) * inv_s_mu;
+    r[1] = (T(log_phi) - log(Law::phi(p, J, c))) * inv_s_phi;
+    return true;
+  }
+};
+
+ceres::LossFunction* make_loss(const RobustLoss& loss) {
+  switch (loss.kind) {
+    case LossKind::kHuber:
+      return new ceres::HuberLoss(loss.scale);
+    case LossKind::kCauchy:
+      return new ceres::CauchyLoss(loss.scale);
+    case LossKind::kSoftL1:
+      return new ceres::SoftLOneLoss(loss.scale);
+    case LossKind::kNone:
+      break;
+  }
+  return nullptr;
+}
+
+template <class Law>
+CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options,
+                       const std::array<double, Law::kCount>& start, double c, const char* law_name) {
+  for (const auto& [name, value] : options.fixed)
+    if (std::find_if(Law::kNames.begin(), Law::kNames.end(), [&](const char* n) { return name == n; }) ==
+        Law::kNames.end())
+      throw std::invalid_argument(std::string(law_name) + ": unknown parameter '" + name + "' to fix");
+  for (const auto& name : options.per_run)
+    if (std::find_if(Law::kNames.begin(), Law::kNames.end(), [&](const char* n) { return name == n; }) ==
+        Law::kNames.end())
+      throw std::invalid_argument(std::string(law_name) + ": unknown per-run parameter '" + name + "'");
+  if (options.loss.kind != LossKind::kNone && !(options.loss.scale > 0))
+    throw std::invalid_argument(std::string(law_name) + ": a robust loss needs a scale > 0");
+
+  std::vector<std::size_t> rows;
+  for (std::size_t i = 0; i < data.size(); ++i)
+    if (data.J[i] > 0 && data.mu[i] > 0 && data.phi[i] > 0 && data.J[i] >= options.j_min &&
+        data.J[i] <= options.j_max)
+      rows.push_back(i);
+  CorrelationFit out;
+  out.law = law_name;
+  out.n = rows.size();
+  const int runs = static_cast<int>(data.runs.size());
+
+  // Parameter storage: shared values, and per-run copies for the per-run parameters.
+  std::vector<std::array<double, 1>> storage;
+  std::vector<FittedParameter> meta;
+  std::vector<int> law_index;  // meta[j] is an instance of the law's parameter law_index[j]
+  std::vector<std::vector<int>> index(Law::kCount, std::vector<int>(runs, -1));  // [param][run] -> storage
+  for (int k = 0; k < Law::kCount; ++k) {
+    const std::string name = Law::kNames[k];
+    const auto fixed = options.fixed.find(name);
+    const double v0 = fixed != options.fixed.end() ? fixed->second : start[k];
+    if (options.per_run.count(name)) {
+      for (int r = 0; r < runs; ++r) {
+        index[k][r] = static_cast<int>(storage.size());
+        storage.push_back({v0});
+        law_index.push_back(k);
+        meta.push_back(
+            {name + "[" + data.runs[r].name + "]", r, v0, kNaN, fixed != options.fixed.end(), false});
+      }
+    } else {
+      for (int r = 0; r < runs; ++r) index[k][r] = static_cast<int>(storage.size());
+      storage.push_back({v0});
+      law_index.push_back(k);
+      meta.push_back({name, -1, v0, kNaN, fixed != options.fixed.end(), false});
+    }
+  }
+  std::size_t free_count = 0;
+  for (const auto& m : meta) free_count += m.fixed ? 0 : 1;
+  if (rows.size() * 2 < free_count + 1) {
+    out.parameters = meta;
+    out.note = "undefined: " + std::to_string(rows.size()) + " usable points for " +
+               std::to_string(free_count) + " free parameters";
+    return out;
+  }
+
+  auto solve = [&](double s_mu, double s_phi, bool keep_problem,
+                   std::unique_ptr<ceres::Problem>& problem_out) {
+    auto problem = std::make_unique<ceres::Problem>();
+    for (std::size_t i : rows) {
+      const int r = data.run[i];
+      auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual<Law>, 4>(new PointResidual<Law>{
+          data.J[i], std::log(data.mu[i]), std::log(data.phi[i]), 1.0 / s_mu, 1.0 / s_phi, c});
+      std::vector<double*> blocks;
+      for (int k = 0; k < Law::kCount; ++k) {
+        cost->AddParameterBlock(1);
+        blocks.push_back(storage[index[k][r]].data());
+      }
+      cost->SetNumResiduals(2);
+      problem->AddResidualBlock(cost, make_loss(options.loss), blocks);
+    }
+    for (std::size_t j = 0; j < storage.size(); ++j) {
+      double* p = storage[j].data();
+      if (!problem->HasParameterBlock(p)) continue;  // a per-run copy of a run without usable points
+      const int k = law_index[j];
+      if (meta[j].fixed) {
+        problem->SetParameterBlockConstant(p);
+      } else {
+        problem->SetParameterLowerBound(p, 0, Law::kLower[k]);
+        problem->SetParameterUpperBound(p, 0, Law::kUpper[k]);
+      }
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.logging_type = ceres::SILENT;
+    so.max_num_iterations = 500;
+    so.function_tolerance = 1e-14;
+    so.gradient_tolerance = 1e-14;
+    so.parameter_tolerance = 1e-12;
+    so.num_threads = 1;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, problem.get(), &summary);
+    if (keep_problem) problem_out = std::move(problem);
+    return summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+  };
+
+  auto log_residual_rms = [&](double& rmu, double& rphi) {
+    double smu = 0, sphi = 0;
+    for (std::size_t i : rows) {
+      const int r = data.run[i];
+      std::array<const double*, Law::kCount> p{};
+      for (int k = 0; k < Law::kCount; ++k) p[k] = storage[index[k][r]].data();
+      const double dm = std::log(data.mu[i]) - std::log(Law::mu(p.data(), data.J[i], c));
+      const double dp = std::log(data.phi[i]) - std::log(Law::phi(p.data(), data.J[i], c));
+      smu += dm * dm;
+      sphi += dp * dp;
+    }
+    rmu = std::sqrt(smu / static_cast<double>(rows.size()));
+    rphi = std::sqrt(sphi / static_cast<double>(rows.size()));
+  };
+
+  std::unique_ptr<ceres::Problem> problem;
+  solve(1.0, 1.0, false, problem);  // step 1: unit scales
+  double rmu = 0, rphi = 0;
+  log_residual_rms(rmu, rphi);
+  // Floors keep noise-free data (residuals at round-off) well conditioned.
+  out.s_mu = std::max(rmu, 1e-12);
+  out.s_phi = std::max(rphi, 1e-12);
+  out.converged = solve(out.s_mu, out.s_phi, true, problem);  // step 2: balanced scales
+  log_residual_rms(out.rms_log_mu, out.rms_log_phi);
+
+  for (std::size_t j = 0; j < storage.size(); ++j) {
+    meta[j].value = storage[j][0];
+    if (!meta[j].fixed) {
+      const int k = law_index[j];
+      const double span = Law::kUpper[k] - Law::kLower[k];
+      meta[j].at_bound = std::min(std::abs(meta[j].value - Law::kLower[k]),
+                                  std::abs(meta[j].value - Law::kUpper[k])) < 1e-9 * span;
+    }
+  }
+  // Covariance of the free parameters.
+  std::vector<const double*> free_blocks;
+  std::vector<std::size_t> free_index;
+  for (std::size_t j = 0; j < storage.size(); ++j)
+    if (!meta[j].fixed && problem->HasParameterBlock(storage[j].data())) {
+      free_blocks.push_back(storage[j].data());
+      free_index.push_back(j);
+      out.free_names.push_back(meta[j].name);
+    }
+  const double dof = 2.0 * static_cast<double>(rows.size()) - static_cast<double>(free_blocks.size());
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (std::size_t a = 0; a < free_blocks.size(); ++a)
+    for (std::size_t b = a; b < free_blocks.size(); ++b) pairs.emplace_back(free_blocks[a], free_blocks[b]);
+  if (dof > 0.5 && !free_blocks.empty() && covariance.Compute(pairs, problem.get())) {
+    double cost = 0;
+    problem->Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    const double s2 = 2.0 * cost / dof;
+    const std::size_t m = free_blocks.size();
+    std::vector<std::vector<double>> cov(m, std::vector<double>(m));
+    for (std::size_t a = 0; a < m; ++a)
+      for (std::size_t b = 0; b < m; ++b)
+        covariance.GetCovarianceBlock(free_blocks[a], free_blocks[b], &cov[a][b]);
+    out.correlation.assign(m, std::vector<double>(m));
+    for (std::size_t a = 0; a < m; ++a) {
+      meta[free_index[a]].stderr_ = std::sqrt(s2 * cov[a][a]);
+      for (std::size_t b = 0; b < m; ++b)
+        out.correlation[a][b] = cov[a][b] / std::sqrt(cov[a][a] * cov[b][b]);
+    }
+    out.stderr_defined = true;
+  } else {
+    out.note = dof > 0.5 ? "standard errors undefined: the Jacobian is rank deficient"
+                         : "standard errors undefined: no degrees of freedom";
+  }
+  if (!out.converged && out.note.empty()) out.note = "the solver did not report convergence";
+  for (const auto& m : meta)
+    if (m.at_bound)
+      out.note += (out.note.empty() ? "" : "; ") + m.name + " is at a bound (its error is not meaningful)";
+  out.parameters = meta;
+  return out;
+}
+
+}  // namespace
+
+const FittedParameter& CorrelationFit::parameter(const std::string& name) const {
+  for (const auto& p : parameters)
+    if (p.name == name) return p;
+  throw std::out_of_range("no fitted parameter '" + name + "'");
+}
+
+CorrelationFit fit_boyer(const FitData& data, const CorrelationFitOptions& options,
+                         const rheology::Boyer2011& start) {
+  return fit_law<BoyerLaw>(data, options, {start.mu1, start.mu2, start.i0, start.phi_c}, 1.0, "boyer2011");
+}
+
+CorrelationFit fit_morris(const FitData& data, const CorrelationFitOptions& options,
+                          const rheology::MorrisBoulay1999& start) {
+  return fit_law<MorrisLaw>(data, options, {start.k_s, start.k_n, start.phi_m}, start.normal_factor(),
+                            "morris_boulay1999");
+}
+
+namespace {
+double value_of(const CorrelationFit& fit, const std::string& name, int run) {
+  for (const auto& p : fit.parameters)
+    if (p.name.rfind(name, 0) == 0 && (p.name.size() == name.size() || p.name[name.size()] == '[') &&
+        (p.run == -1 || p.run == std::max(run, 0)))
+      return p.value;
+  throw std::out_of_range("no fitted parameter '" + name + "'");
+}
+}  // namespace
+
+rheology::Boyer2011 boyer_from(const CorrelationFit& fit, int run) {
+  return {value_of(fit, "mu1", run), value_of(fit, "mu2", run), value_of(fit, "i0", run),
+          value_of(fit, "phi_c", run)};
+}
+
+rheology::MorrisBoulay1999 morris_from(const CorrelationFit& fit, rheology::MorrisNormalisation normalisation,
+                                       int run) {
+  rheology::MorrisBoulay1999 m;
+  m.k_s = value_of(fit, "k_s", run);
+  m.k_n = value_of(fit, "k_n", run);
+  m.phi_m = value_of(fit, "phi_m", run);
+  m.normalisation = normalisation;
+  return m;
+}
+
+}  // namespace rheobed::fits

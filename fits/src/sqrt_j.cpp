@@ -1,0 +1,241 @@
+#include "rheobed/fits/sqrt_j.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+namespace rheobed::fits {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// All residuals of a line fit in one block: r_i = sqrt(w_i) (f_i - c0 - c1 x_i). One block keeps the Ceres
+// set-up cost independent of N, which matters for thousands of bootstrap replicates.
+struct LineResiduals {
+  const double* x;
+  const double* f;
+  const double* sqrt_w;
+  int n;
+  template <typename T>
+  bool operator()(const T* c, T* r) const {
+    for (int i = 0; i < n; ++i) r[i] = sqrt_w[i] * (T(f[i]) - c[0] - c[1] * x[i]);
+    return true;
+  }
+};
+
+// One point, for robust losses (a Ceres loss acts on a whole residual block).
+struct PointResidual {
+  double x, f;
+  template <typename T>
+  bool operator()(const T* c, T* r) const {
+    r[0] = T(f) - c[0] - c[1] * x;
+    return true;
+  }
+};
+
+ceres::LossFunction* make_loss(const RobustLoss& loss) {
+  switch (loss.kind) {
+    case LossKind::kHuber:
+      return new ceres::HuberLoss(loss.scale);
+    case LossKind::kCauchy:
+      return new ceres::CauchyLoss(loss.scale);
+    case LossKind::kSoftL1:
+      return new ceres::SoftLOneLoss(loss.scale);
+    case LossKind::kNone:
+      break;
+  }
+  return nullptr;
+}
+
+ceres::Solver::Options solver_options() {
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_QR;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  o.max_num_iterations = 100;
+  o.function_tolerance = 1e-15;
+  o.gradient_tolerance = 1e-16;
+  o.parameter_tolerance = 1e-15;
+  o.num_threads = 1;
+  return o;
+}
+
+}  // namespace
+
+LossKind parse_loss(const std::string& name) {
+  if (name == "none") return LossKind::kNone;
+  if (name == "huber") return LossKind::kHuber;
+  if (name == "cauchy") return LossKind::kCauchy;
+  if (name == "soft_l1") return LossKind::kSoftL1;
+  throw std::invalid_argument("loss '" + name + "': expected none, huber, cauchy or soft_l1");
+}
+
+std::string to_string(LossKind kind) {
+  switch (kind) {
+    case LossKind::kHuber:
+      return "huber";
+    case LossKind::kCauchy:
+      return "cauchy";
+    case LossKind::kSoftL1:
+      return "soft_l1";
+    case LossKind::kNone:
+      break;
+  }
+  return "none";
+}
+
+LineFit fit_line(std::span<const double> x, std::span<const double> f, std::span<const double> weights,
+                 const RobustLoss& loss, bool with_stderr) {
+  const std::size_t n = x.size();
+  if (f.size() != n || (!weights.empty() && weights.size() != n))
+    throw std::invalid_argument("fit_line: x, f and weights differ in length");
+  if (loss.kind != LossKind::kNone && !(loss.scale > 0.0))
+    throw std::invalid_argument("fit_line: a robust loss needs a scale > 0");
+  // Weighted points only; start from the weighted mean (the problem is linear: one Gauss-Newton step).
+  std::vector<double> xs, fs, sw;
+  double sum_w = 0, mean_f = 0, x_min = INFINITY, x_max = -INFINITY;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = weights.empty() ? 1.0 : weights[i];
+    if (!(w > 0.0)) continue;
+    xs.push_back(x[i]);
+    fs.push_back(f[i]);
+    sw.push_back(std::sqrt(w));
+    sum_w += w;
+    mean_f += w * f[i];
+    x_min = std::min(x_min, x[i]);
+    x_max = std::max(x_max, x[i]);
+  }
+  if (xs.size() < 2 || !(x_max > x_min))
+    throw std::invalid_argument("fit_line: needs at least 2 distinct abscissae");
+  mean_f /= sum_w;
+
+  double c[2] = {mean_f, 0.0};
+  ceres::Problem problem;
+  if (loss.kind == LossKind::kNone) {
+    auto* cost = new ceres::AutoDiffCostFunction<LineResiduals, ceres::DYNAMIC, 2>(
+        new LineResiduals{xs.data(), fs.data(), sw.data(), static_cast<int>(xs.size())},
+        static_cast<int>(xs.size()));
+    problem.AddResidualBlock(cost, nullptr, c);
+  } else {
+    for (std::size_t i = 0; i < xs.size(); ++i) {
+      auto* cost = new ceres::AutoDiffCostFunction<PointResidual, 1, 2>(new PointResidual{xs[i], fs[i]});
+      ceres::LossFunction* base = make_loss(loss);
+      const double w = sw[i] * sw[i];
+      problem.AddResidualBlock(cost, w == 1.0 ? base : new ceres::ScaledLoss(base, w, ceres::TAKE_OWNERSHIP),
+                               c);
+    }
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options(), &problem, &summary);
+
+  LineFit out;
+  out.intercept = c[0];
+  out.slope = c[1];
+  out.converged = summary.IsSolutionUsable();
+  out.effective_n = sum_w;
+  double ss = 0;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const double r = fs[i] - c[0] - c[1] * xs[i];
+    ss += sw[i] * sw[i] * r * r;
+  }
+  out.residual_rms = std::sqrt(ss / sum_w);
+  if (!with_stderr) return out;
+  const double dof = sum_w - 2.0;
+  if (!(dof > 0.5)) {
+    out.stderr_note =
+        "undefined: " + std::to_string(xs.size()) + " points leave no degrees of freedom for 2 parameters";
+    return out;
+  }
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = 0;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {{c, c}};
+  if (!covariance.Compute(blocks, &problem)) {
+    out.stderr_note = "undefined: the Jacobian is rank deficient (J values too close together)";
+    return out;
+  }
+  double cov[4];
+  covariance.GetCovarianceBlock(c, c, cov);
+  // Ceres returns (J^T J)^-1 of the (loss-scaled) residuals; scale by the residual variance.
+  const double s2 = ss / dof;
+  out.intercept_stderr = std::sqrt(s2 * cov[0]);
+  out.slope_stderr = std::sqrt(s2 * cov[3]);
+  out.correlation = cov[1] / std::sqrt(cov[0] * cov[3]);
+  out.stderr_defined = std::isfinite(out.intercept_stderr) && std::isfinite(out.slope_stderr);
+  if (!out.stderr_defined) out.stderr_note = "undefined: non-finite covariance";
+  return out;
+}
+
+NoPointsBelowJmax::NoPointsBelowJmax(double jmax, double smallest)
+    : std::runtime_error([&] {
+        std::ostringstream s;
+        s << "no flowing point has J < J_max = " << jmax << " (smallest J > 0 is " << smallest
+          << "); raise --j-max or provide data closer to jamming";
+        return s.str();
+      }()),
+      j_max(jmax),
+      smallest_j(smallest) {}
+
+std::vector<std::size_t> rows_below(const FitData& data, double j_max) {
+  std::vector<std::size_t> rows;
+  for (std::size_t i = 0; i < data.size(); ++i)
+    if (data.J[i] > 0.0 && data.J[i] < j_max) rows.push_back(i);
+  return rows;
+}
+
+SqrtJFit fit_sqrt_j(const FitData& data, const SqrtJOptions& options) {
+  SqrtJFit fit;
+  fit.j_max = options.j_max;
+  fit.rows = rows_below(data, options.j_max);
+  if (fit.rows.empty()) {
+    double smallest = INFINITY;
+    for (double J : data.J)
+      if (J > 0.0) smallest = std::min(smallest, J);
+    throw NoPointsBelowJmax(options.j_max, smallest);
+  }
+  std::vector<double> s, mu, phi;
+  fit.j_lo = INFINITY;
+  fit.j_hi = 0;
+  for (std::size_t i : fit.rows) {
+    s.push_back(std::sqrt(data.J[i]));
+    mu.push_back(data.mu[i]);
+    phi.push_back(data.phi[i]);
+    fit.j_lo = std::min(fit.j_lo, data.J[i]);
+    fit.j_hi = std::max(fit.j_hi, data.J[i]);
+  }
+  if (fit.rows.size() < 2 || !(fit.j_hi > fit.j_lo)) {
+    // One point (or one J): the line is undetermined; report the point, never a fake uncertainty.
+    fit.mu.intercept = kNaN;
+    fit.phi.intercept = kNaN;
+    fit.mu.stderr_note = fit.phi.stderr_note = "undefined: fewer than 2 distinct J below J_max";
+    return fit;
+  }
+  fit.mu = fit_line(s, mu, {}, options.loss, true);
+  fit.phi = fit_line(s, phi, {}, options.loss, true);
+  return fit;
+}
+
+std::vector<SensitivityRow> sqrt_j_sensitivity(const FitData& data, const std::vector<double>& j_max_values,
+                                               const RobustLoss& loss) {
+  std::vector<SensitivityRow> table;
+  for (double jm : j_max_values) {
+    SensitivityRow row{jm, 0, kNaN, kNaN, kNaN, kNaN};
+    try {
+      const SqrtJFit f = fit_sqrt_j(data, {.j_max = jm, .loss = loss});
+      row.n = f.rows.size();
+      row.mu_c = f.mu.intercept;
+      row.mu_c_stderr = f.mu.intercept_stderr;
+      row.phi_c = f.phi.intercept;
+      row.phi_c_stderr = f.phi.intercept_stderr;
+    } catch (const NoPointsBelowJmax&) {
+    }
+    table.push_back(row);
+  }
+  return table;
+}
+
+}  // namespace rheobed::fits

@@ -1,0 +1,169 @@
+#include "rheobed/fits/synthetic.hpp"
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+#include "rheobed/rheology/quantities.hpp"
+
+namespace rheobed::fits {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// J with mu(J) = target for an increasing mu: 0 when target <= mu(0), bisection in ln J otherwise.
+double invert_mu(const Law& mu_of_j, double target) {
+  if (!(target > mu_of_j(0.0))) return 0.0;
+  double lo = -60.0, hi = 0.0;  // ln J
+  while (mu_of_j(std::exp(hi)) < target) {
+    hi += 5.0;
+    if (hi > 200) return std::numeric_limits<double>::infinity();
+  }
+  for (int it = 0; it < 200 && hi - lo > 1e-15 * std::max(1.0, std::abs(hi)); ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (mu_of_j(std::exp(mid)) < target ? lo : hi) = mid;
+  }
+  return std::exp(0.5 * (lo + hi));
+}
+
+void fill_rheology(rheology::Profile& p, std::vector<double> y, std::vector<double> phi,
+                   std::vector<double> gd, std::vector<double> tau, std::vector<double> pp, double eta_f) {
+  const auto rc = rheology::rheology_columns(tau, gd, pp, eta_f);
+  std::vector<double> u(y.size(), 0.0);  // u_p = int gamma_dot dy from the bottom (trapezoid)
+  for (std::size_t i = 1; i < y.size(); ++i) u[i] = u[i - 1] + 0.5 * (gd[i] + gd[i - 1]) * (y[i] - y[i - 1]);
+  p.set_column("y_m", std::move(y));
+  p.set_column("phi", std::move(phi));
+  p.set_column("u_p_m_s", u);
+  p.set_column("u_f_m_s", u);  // the bed approximation u_f = u_p (the paper's §2)
+  p.set_column("gamma_dot_1_s", std::move(gd));
+  p.set_column("tau_pa", std::move(tau));
+  p.set_column("p_p_pa", std::move(pp));
+  p.set_column("J", rc.J);
+  p.set_column("mu", rc.mu);
+  p.set_column("eta_s", rc.eta_s);
+  p.set_column("eta_n", rc.eta_n);
+}
+
+}  // namespace
+
+rheology::Profile bed_profile(const BedSetup& s, const Law& mu_of_j, const Law& phi_of_j) {
+  if (!(s.bin_spacing > 0 && s.bed_height > s.bottom && s.interface_stress > 0 && s.density_difference > 0 &&
+        s.gravity > 0 && s.fluid_viscosity > 0 && s.substeps >= 1))
+    throw std::invalid_argument("bed_profile: non-physical set-up");
+  const auto bins = static_cast<int>(std::floor((s.bed_height - s.bottom) / s.bin_spacing + 1e-9));
+  const double weight = s.density_difference * s.gravity;
+  auto tau_at = [&](double y) { return s.interface_stress - s.pressure_gradient * (s.bed_height - y); };
+  // dp/dy = -weight phi(J(tau/p)) in the depth d = h_p - y: dp/dd = weight phi(...).
+  auto rate = [&](double d, double p) {
+    if (!(p > 0)) return weight * phi_of_j(std::numeric_limits<double>::infinity());
+    return weight * phi_of_j(invert_mu(mu_of_j, tau_at(s.bed_height - d) / p));
+  };
+  const double phi_c = phi_of_j(0.0);
+  std::vector<double> y(bins + 1), pp(bins + 1);
+  // Rows at h_p - k bin_spacing, k = bins..0 (ascending y); integrate from the top.
+  double p = 0.0, d = 0.0;
+  pp[bins] = 0.0;
+  y[bins] = s.bed_height;
+  const double h = s.bin_spacing / s.substeps;
+  for (int k = 1; k <= bins; ++k) {
+    for (int j = 0; j < s.substeps; ++j) {
+      if (d == 0.0) {  // the first sub-step from the surface asymptote p ~ (weight phi_c d)^2/(4 tau_f)
+        d = h;
+        p = std::pow(weight * phi_c * d, 2) / (4.0 * s.interface_stress);
+        continue;
+      }
+      const double k1 = rate(d, p), k2 = rate(d + 0.5 * h, p + 0.5 * h * k1),
+                   k3 = rate(d + 0.5 * h, p + 0.5 * h * k2), k4 = rate(d + h, p + h * k3);
+      p += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+      d += h;
+    }
+    y[bins - k] = s.bed_height - k * s.bin_spacing;
+    pp[bins - k] = p;
+  }
+  std::vector<double> tau(bins + 1), phi(bins + 1), gd(bins + 1);
+  double h_c = y.front();
+  for (int i = 0; i <= bins; ++i) {
+    tau[i] = tau_at(y[i]);
+    const double J = pp[i] > 0 ? invert_mu(mu_of_j, tau[i] / pp[i]) : std::numeric_limits<double>::infinity();
+    phi[i] = pp[i] > 0 ? phi_of_j(J) : 0.0;
+    gd[i] = pp[i] > 0 ? J * pp[i] / s.fluid_viscosity : kNaN;
+    if (J == 0.0) h_c = y[i];
+  }
+  gd[bins] = gd[bins - 1];  // the surface row: gamma_dot continued from below (p_p = 0 there)
+  rheology::Profile prof;
+  fill_rheology(prof, y, phi, gd, tau, pp, s.fluid_viscosity);
+  prof.scalars = {{"h_p_m", s.bed_height},
+                  {"d_p_m", s.particle_diameter},
+                  {"dpdx_pa_m", s.pressure_gradient},
+                  {"tau_f_hp_pa", s.interface_stress},
+                  {"h_c_m", h_c}};
+  return prof;
+}
+
+rheology::Profile law_profile(const ManufacturedSetup& s, const Law& mu_of_j, const Law& phi_of_j) {
+  if (s.rows < 3 || !(s.height > 0 && s.j_top > 0 && s.j_decay_length > 0 && s.fluid_viscosity > 0))
+    throw std::invalid_argument("law_profile: non-physical set-up");
+  std::vector<double> y(s.rows), phi(s.rows), gd(s.rows), tau(s.rows), pp(s.rows);
+  const double y_top = s.height * (s.rows - 0.5) / s.rows;
+  for (int i = 0; i < s.rows; ++i) {
+    y[i] = s.height * (i + 0.5) / s.rows;
+    const double J = s.j_top * std::exp(-(y_top - y[i]) / s.j_decay_length);
+    pp[i] = s.pressure_scale * (s.height - y[i]) / s.height + s.pressure_floor;
+    tau[i] = mu_of_j(J) * pp[i];
+    gd[i] = J * pp[i] / s.fluid_viscosity;
+    phi[i] = phi_of_j(J);
+  }
+  rheology::Profile prof;
+  fill_rheology(prof, y, phi, gd, tau, pp, s.fluid_viscosity);
+  prof.scalars = {{"d_p_m", s.particle_diameter}};
+  return prof;
+}
+
+rheology::Profile add_noise(const rheology::Profile& in, const NoiseModel& noise, double fluid_viscosity) {
+  const auto y = in.column("y_m");
+  const std::size_t n = y.size();
+  std::mt19937_64 rng(noise.seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  // Correlated unit-variance noise: white noise smoothed by a Gaussian kernel of width l, renormalised.
+  auto field = [&]() {
+    std::vector<double> w(n), out(n, 0.0);
+    for (double& v : w) v = normal(rng);
+    if (!(noise.correlation_length > 0)) return w;
+    for (std::size_t i = 0; i < n; ++i) {
+      double s = 0, s2 = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        const double k = std::exp(-0.5 * std::pow((y[i] - y[j]) / noise.correlation_length, 2));
+        if (k < 1e-12) continue;
+        s += k * w[j];
+        s2 += k * k;
+      }
+      out[i] = s / std::sqrt(s2);
+    }
+    return out;
+  };
+  const auto xt = field(), xg = field(), xp = field(), xf = field();
+  std::vector<double> tau(in.column("tau_pa").begin(), in.column("tau_pa").end());
+  std::vector<double> gd(in.column("gamma_dot_1_s").begin(), in.column("gamma_dot_1_s").end());
+  std::vector<double> pp(in.column("p_p_pa").begin(), in.column("p_p_pa").end());
+  std::vector<double> phi(in.column("phi").begin(), in.column("phi").end());
+  for (std::size_t i = 0; i < n; ++i) {
+    tau[i] *= 1.0 + noise.tau * xt[i];
+    gd[i] *= 1.0 + noise.gamma_dot * xg[i];
+    pp[i] *= 1.0 + noise.p_p * xp[i];
+    phi[i] += noise.phi * xf[i];
+  }
+  rheology::Profile out = in;
+  const auto rc = rheology::rheology_columns(tau, gd, pp, fluid_viscosity);
+  out.set_column("tau_pa", tau);
+  out.set_column("gamma_dot_1_s", gd);
+  out.set_column("p_p_pa", pp);
+  out.set_column("phi", phi);
+  out.set_column("J", rc.J);
+  out.set_column("mu", rc.mu);
+  out.set_column("eta_s", rc.eta_s);
+  out.set_column("eta_n", rc.eta_n);
+  return out;
+}
+
+}  // namespace rheobed::fits

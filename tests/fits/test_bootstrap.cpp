@@ -1,0 +1,121 @@
+// Block bootstrap on profiles with propagated, correlated noise; reproducibility.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "fit_test_util.hpp"
+#include "rheobed/fits/bootstrap.hpp"
+#include "rheobed/fits/synthetic.hpp"
+
+using namespace rheobed;
+using namespace rheobed::fits;
+
+namespace {
+constexpr double kMuC = 0.30, kA = 2.0, kPhiC = 0.585, kB = -0.5;
+double mu_law(double J) {
+  return kMuC + kA * std::sqrt(J);
+}
+double phi_law(double J) {
+  return kPhiC + kB * std::sqrt(J);
+}
+
+ManufacturedSetup manufactured() {
+  ManufacturedSetup s;
+  s.rows = 240;
+  s.height = 0.024;  // bins of 0.1 mm
+  s.j_top = 3e-2;
+  s.j_decay_length = 0.006;
+  s.particle_diameter = 0.5e-3;  // blocks of 3 d_p = 15 bins
+  return s;
+}
+}  // namespace
+
+// Noise injected in tau, gamma_dot and p_p (so J is noisy and mu, J share p_p's error), correlated over
+// ~0.3 mm (3 bins), 200 replicates: the moving-block bootstrap intervals must cover >= 85 %.
+TEST(BlockBootstrap, CoverageWithPropagatedCorrelatedNoise) {
+  const rheology::Profile truth = law_profile(manufactured(), mu_law, phi_law);
+  const int R = 200;
+  int cover_mu = 0, cover_phi = 0, cover_mu_cov = 0, cover_mu_iid = 0;
+  for (int rep = 0; rep < R; ++rep) {
+    const NoiseModel noise{.tau = 0.03,
+                           .gamma_dot = 0.05,
+                           .p_p = 0.03,
+                           .phi = 0.004,
+                           .correlation_length = 0.3e-3,
+                           .seed = 5000u + rep};
+    const FitData d = collect({add_noise(truth, noise, 0.39)});
+    const SqrtJOptions o{.j_max = 1e-2};
+    const SqrtJFit f = fit_sqrt_j(d, o);
+    const BootstrapResult bs = bootstrap_sqrt_j(d, f, o, {.replicates = 300, .seed = 9u + rep, .threads = 2});
+    ASSERT_EQ(bs.scheme, BootstrapScheme::kMovingBlock);
+    ASSERT_EQ(bs.block_rows[0], 15);
+    const BootstrapResult iid = bootstrap_sqrt_j(
+        d, f, o, {.replicates = 300, .seed = 9u + rep, .scheme = BootstrapScheme::kIid, .threads = 2});
+    cover_mu += bs.mu_c.lo <= kMuC && kMuC <= bs.mu_c.hi;
+    cover_phi += bs.phi_c.lo <= kPhiC && kPhiC <= bs.phi_c.hi;
+    cover_mu_iid += iid.mu_c.lo <= kMuC && kMuC <= iid.mu_c.hi;
+    cover_mu_cov += std::abs(f.mu.intercept - kMuC) <= 1.96 * f.mu.intercept_stderr;
+  }
+  std::printf(
+      "propagated correlated noise, %d replicates: 95%% coverage of mu_c: block bootstrap %.3f, "
+      "iid bootstrap %.3f, ceres covariance %.3f; phi_c block bootstrap %.3f\n",
+      R, cover_mu / double(R), cover_mu_iid / double(R), cover_mu_cov / double(R), cover_phi / double(R));
+  EXPECT_GE(cover_mu, 0.85 * R);
+  EXPECT_GE(cover_phi, 0.85 * R);
+  EXPECT_LE(cover_mu, 0.995 * R);
+}
+
+TEST(BlockBootstrap, ReproducibleAndIndependentOfThreads) {
+  const rheology::Profile truth = law_profile(manufactured(), mu_law, phi_law);
+  const FitData d = collect({add_noise(truth, {.tau = 0.03, .p_p = 0.03, .seed = 3}, 0.39)});
+  const SqrtJFit f = fit_sqrt_j(d, {});
+  const BootstrapResult a = bootstrap_sqrt_j(d, f, {}, {.replicates = 200, .seed = 42, .threads = 1});
+  const BootstrapResult b = bootstrap_sqrt_j(d, f, {}, {.replicates = 200, .seed = 42, .threads = 2});
+  const BootstrapResult c = bootstrap_sqrt_j(d, f, {}, {.replicates = 200, .seed = 43, .threads = 2});
+  EXPECT_EQ(a.mu_c_samples, b.mu_c_samples);
+  EXPECT_EQ(a.mu_c.lo, b.mu_c.lo);
+  EXPECT_NE(a.mu_c_samples, c.mu_c_samples);
+}
+
+TEST(BlockBootstrap, BlockLengthFromOptionOrFallback) {
+  ManufacturedSetup s = manufactured();
+  rheology::Profile p = law_profile(s, mu_law, phi_law);
+  const FitData d = collect({p});
+  const SqrtJFit f = fit_sqrt_j(d, {});
+  const BootstrapResult custom = bootstrap_sqrt_j(d, f, {}, {.replicates = 20, .block_length_m = 1e-3});
+  EXPECT_EQ(custom.block_rows[0], 10);
+  p.scalars.erase("d_p_m");
+  const FitData nd = collect({p});
+  const BootstrapResult fallback = bootstrap_sqrt_j(nd, fit_sqrt_j(nd, {}), {}, {.replicates = 20});
+  EXPECT_EQ(fallback.block_rows[0],
+            static_cast<int>(std::ceil(std::cbrt(static_cast<double>(f.rows.size())))));
+  EXPECT_NE(fallback.note.find("n^(1/3)"), std::string::npos);
+}
+
+// Time-block replicates: whole runs are resampled.
+TEST(BlockBootstrap, ReplicateScheme) {
+  const rheology::Profile truth = law_profile(manufactured(), mu_law, phi_law);
+  std::vector<rheology::Profile> runs;
+  for (int k = 0; k < 8; ++k)
+    runs.push_back(add_noise(truth, {.tau = 0.02, .p_p = 0.02, .seed = 100u + k}, 0.39));
+  const FitData d = collect(runs);
+  const SqrtJFit f = fit_sqrt_j(d, {});
+  const BootstrapResult bs =
+      bootstrap_sqrt_j(d, f, {}, {.replicates = 300, .seed = 1, .scheme = BootstrapScheme::kReplicates});
+  EXPECT_EQ(bs.scheme, BootstrapScheme::kReplicates);
+  EXPECT_TRUE(bs.mu_c.defined);
+  EXPECT_LT(bs.mu_c.lo, f.mu.intercept);
+  EXPECT_GT(bs.mu_c.hi, f.mu.intercept);
+  // A single run cannot be resampled as replicates.
+  const FitData one = collect({runs[0]});
+  EXPECT_FALSE(bootstrap_sqrt_j(one, fit_sqrt_j(one, {}), {},
+                                {.replicates = 10, .scheme = BootstrapScheme::kReplicates})
+                   .mu_c.defined);
+}
+
+TEST(Quantile, Type7) {
+  EXPECT_DOUBLE_EQ(quantile({3, 1, 2, 4}, 0.5), 2.5);
+  EXPECT_DOUBLE_EQ(quantile({3, 1, 2, 4}, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(quantile({3, 1, 2, 4}, 1.0), 4.0);
+  EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
+}
