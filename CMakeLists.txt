@@ -33,6 +33,9 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_subdirectory(rheology)
 add_subdirectory(fits)
+if(RHEOBED_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 
 if(RHEOBED_BUILD_TESTS)
   enable_testing()

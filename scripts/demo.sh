@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's main job: installs, builds, and runs the end-to-end demo on the bundled datasets, writing
 # tables and the paper's figures to out/ (or the directory given as $1).
-# At this stage: the Boyer 2011, Morris & Boulay 1999 and Einstein correlations, tabulated and plotted.
+# Stages: (1) the Boyer 2011, Morris & Boulay 1999 and Einstein correlations, tabulated and plotted;
+# (2) fit-rheology on the synthetic profiles of datasets/rheology (certified parameters in truth.json).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}
@@ -13,4 +14,10 @@ mkdir -p "$out/correlations"
 "$bin/rheology/rheology-correlations" --out "$out/correlations"
 # Debian's matplotlib is installed for the system interpreter (not a pyenv one that may come first on PATH).
 /usr/bin/python3 scripts/plot_correlations.py "$out/correlations"
-echo "demo: results in $out/"
+
+data=datasets/rheology
+"$bin/fits/fit-rheology" "$data/boyer_bed_a.h5" "$data/boyer_bed_b.h5" --out "$out/fits/boyer_beds.json" \
+  --plots "$out/fits/boyer_beds"
+"$bin/fits/fit-rheology" "$data/sqrtj_manufactured.h5" --out "$out/fits/sqrtj_manufactured.json" \
+  --plots "$out/fits/sqrtj_manufactured"
+echo "demo: results in $out/ (correlations/, fits/); certified values in $data/truth.json"

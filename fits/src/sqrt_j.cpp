@@ -50,16 +50,27 @@ ceres::LossFunction* make_loss(const RobustLoss& loss) {
   return nullptr;
 }
 
-ceres::Solver::Options solver_options() {
+ceres::Solver::Options solver_options(bool single_step) {
   ceres::Solver::Options o;
-  o.linear_solver_type = ceres::DENSE_QR;
+  // Two parameters: the 2x2 normal equations are well conditioned for [1, sqrt(J)] columns and cheaper
+  // than a QR factorisation of the N x 2 Jacobian.
+  o.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
-  o.max_num_iterations = 100;
-  o.function_tolerance = 1e-15;
-  o.gradient_tolerance = 1e-16;
-  o.parameter_tolerance = 1e-15;
+  // The model is linear in its parameters: with an effectively unbounded trust region the first
+  // Levenberg-Marquardt step is the exact Gauss-Newton solution, and the second iteration only confirms it.
+  // Tolerances tighter than round-off make Ceres reject the confirming steps as invalid, so they stay at
+  // 1e-12: the answer is already exact to round-off after the first step.
+  o.initial_trust_region_radius = 1e16;
+  o.max_trust_region_radius = 1e32;
+  o.max_num_iterations = 20;
+  o.function_tolerance = 1e-12;
+  o.gradient_tolerance = 1e-14;
+  o.parameter_tolerance = 1e-12;
   o.num_threads = 1;
+  // Bootstrap replicates without a robust loss stop after the exact first step (a linear problem needs
+  // no confirming iteration); the main fit always iterates to a reported convergence.
+  if (single_step) o.max_num_iterations = 1;
   return o;
 }
 
@@ -129,7 +140,7 @@ LineFit fit_line(std::span<const double> x, std::span<const double> f, std::span
     }
   }
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options(), &problem, &summary);
+  ceres::Solve(solver_options(!with_stderr && loss.kind == LossKind::kNone), &problem, &summary);
 
   LineFit out;
   out.intercept = c[0];

@@ -1,5 +1,6 @@
 #include "rheobed/fits/synthetic.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -121,6 +122,8 @@ rheology::Profile law_profile(const ManufacturedSetup& s, const Law& mu_of_j, co
 }
 
 rheology::Profile add_noise(const rheology::Profile& in, const NoiseModel& noise, double fluid_viscosity) {
+  rheology::validate(in, "<memory>",
+                     {.required = {"y_m", "phi", "tau_pa", "gamma_dot_1_s", "p_p_pa"}});  // y ascending
   const auto y = in.column("y_m");
   const std::size_t n = y.size();
   std::mt19937_64 rng(noise.seed);
@@ -130,11 +133,13 @@ rheology::Profile add_noise(const rheology::Profile& in, const NoiseModel& noise
     std::vector<double> w(n), out(n, 0.0);
     for (double& v : w) v = normal(rng);
     if (!(noise.correlation_length > 0)) return w;
+    const double reach = 7.5 * noise.correlation_length;  // the kernel is below 1e-12 beyond
     for (std::size_t i = 0; i < n; ++i) {
       double s = 0, s2 = 0;
-      for (std::size_t j = 0; j < n; ++j) {
+      const auto lo =
+          static_cast<std::size_t>(std::lower_bound(y.begin(), y.end(), y[i] - reach) - y.begin());
+      for (std::size_t j = lo; j < n && y[j] <= y[i] + reach; ++j) {
         const double k = std::exp(-0.5 * std::pow((y[i] - y[j]) / noise.correlation_length, 2));
-        if (k < 1e-12) continue;
         s += k * w[j];
         s2 += k * k;
       }

@@ -1,0 +1,8 @@
+# Benchmarks and studies: programs run by hand (see bench/README.md), never tests.
+add_executable(bench-fits bench_fits.cpp)
+target_link_libraries(bench-fits PRIVATE rheobed::fits CLI11::CLI11)
+rheobed_warnings(bench-fits)
+
+add_executable(fit-study fit_study.cpp)
+target_link_libraries(fit-study PRIVATE rheobed::fits CLI11::CLI11)
+rheobed_warnings(fit-study)
