@@ -14,3 +14,4 @@ endfunction()
 
 add_subdirectory(rheology)
 add_subdirectory(fits)
+add_subdirectory(dns)

@@ -1,0 +1,17 @@
+# dns: the particle-resolved reference engine. Depends on none of rheobed's other modules.
+find_package(MPI REQUIRED COMPONENTS C)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_library(FFTW3_MPI_LIBRARY NAMES fftw3_mpi REQUIRED)
+
+add_library(rheobed_dns
+  src/domain.cpp
+  src/spectral_solver.cpp
+  src/halo.cpp
+  src/fluid.cpp)
+add_library(rheobed::dns ALIAS rheobed_dns)
+target_include_directories(rheobed_dns PUBLIC include PRIVATE src ${RHEOBED_VERSION_DIR})
+target_link_libraries(rheobed_dns PUBLIC MPI::MPI_C ${FFTW3_MPI_LIBRARY} PkgConfig::FFTW3)
+# The C API only: keep OpenMPI's deprecated C++ bindings out of every translation unit.
+target_compile_definitions(rheobed_dns PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+add_dependencies(rheobed_dns rheobed_git_version)
+rheobed_warnings(rheobed_dns)

@@ -1,0 +1,89 @@
+// The incompressible Navier-Stokes solver of the DNS engine (DESIGN.md §5): uniform staggered grid,
+// low-storage RK3 (Wray: alpha = 4/15, 1/15, 1/6; gamma = 8/15, 5/12, 3/4; zeta = 0, -17/60, -5/12),
+// explicit convection in flux form, Crank-Nicolson (or explicit) viscous terms, and a pressure projection
+// per stage with the FFT solvers of spectral_solver.hpp. One RK3 stage:
+//   N^k   = -div(u u) [+ nu lap u, explicit diffusion]
+//   u*    = u + dt (gamma_k N^k + zeta_k N^{k-1}) - 2 alpha_k dt grad p + 2 alpha_k dt F/rho
+//           [+ alpha_k nu dt lap (u* + u), Crank-Nicolson: a Helmholtz solve]
+//   lap phi = div u* / (2 alpha_k dt),  u = u* - 2 alpha_k dt grad phi,
+//   p     = p + phi [- alpha_k nu dt lap phi, Crank-Nicolson]
+// Driving: a constant body force F_x [N/m^3] (> 0 drives +x), or a constant flow rate per unit width,
+// held by a uniform correction of u after each projection whose equivalent force is reported.
+// Walls: no-slip with mirror ghosts (u_ghost = 2 U_wall - u), optionally moving (y walls, Couette).
+#pragma once
+
+#include <array>
+#include <limits>
+#include <memory>
+#include <optional>
+
+#include "rheobed/dns/domain.hpp"
+#include "rheobed/dns/field.hpp"
+#include "rheobed/dns/spectral_solver.hpp"
+
+namespace rheobed::dns {
+
+enum class Diffusion { kCrankNicolson, kExplicit };
+
+struct FluidOptions {
+  double density = 1000.0;  // rho_f [kg/m^3]
+  double viscosity = 1e-3;  // eta_f [Pa s]
+  Diffusion diffusion = Diffusion::kCrankNicolson;
+  double body_force = 0.0;          // F_x [N/m^3]
+  std::optional<double> flow_rate;  // hold q = <int u dy> [m^2/s] instead (y walls)
+};
+
+// The explicit-diffusion step limit: RK3's real-axis stability bound 2.51 over the largest eigenvalue
+// 12 nu/lambda^2 of the 3-D Laplacian, with CaNS's safety margin: dt <= 1.65 lambda^2/(12 nu).
+double viscous_step_limit(double spacing, double kinematic_viscosity);
+
+struct FluidDiagnostics {
+  double flow_rate = 0;         // <int_0^{L_y} u dy> over x, z [m^2/s]
+  double wall_shear_lower = 0;  // eta du/dy at y = 0 [Pa]
+  double wall_shear_upper = 0;  // eta du/dy at y = L_y [Pa]
+  double kinetic_energy = 0;    // 1/2 rho sum |u|^2 lambda^3 [J]
+  double max_divergence = 0;    // max |div u| [1/s]
+  double max_velocity = 0;      // max |u|+|v|+|w| [m/s]
+};
+
+class Fluid {
+ public:
+  Fluid(const Domain& domain, const Slab& slab, const FluidOptions& options);
+
+  // One RK3 step of size dt [s].
+  void step(double dt);
+  // The CFL step cfl lambda / max(|u|+|v|+|w|) (inf at rest), limited by the viscous bound when explicit.
+  double stable_dt(double cfl) const;
+  FluidDiagnostics diagnostics() const;  // collective over the slab's communicator
+
+  // Fills ghosts: periodic copies, MPI halos in z, wall mirrors.
+  void fill_ghosts(Field& f, Variable var) const;
+  void fill_all_ghosts();
+
+  std::array<Field, 3> u;                      // velocity components on their faces [m/s]
+  Field p;                                     // kinematic pressure p/rho [m^2/s^2]
+  double forcing() const { return forcing_; }  // the body force in use [N/m^3] (flow-rate driving adjusts it)
+  void set_forcing(double f) { forcing_ = f; }
+  const Domain& domain() const { return domain_; }
+  const Slab& slab() const { return slab_; }
+  const FluidOptions& options() const { return options_; }
+  // First interior unknown per axis of component c (1 for the normal component on a wall axis).
+  int first(int c, int axis) const { return (axis == c && domain_.wall(axis)) ? 1 : 0; }
+
+ private:
+  void explicit_terms(int c, Field& out) const;  // N_c
+  void divergence(const std::array<Field, 3>& v, Field& out) const;
+  double bulk_velocity() const;
+
+  Domain domain_;
+  Slab slab_;
+  FluidOptions options_;
+  double nu_;
+  double forcing_;
+  std::array<Field, 3> previous_, rhs_;
+  Field div_, phi_;
+  std::array<std::unique_ptr<SpectralSolver>, 3> helmholtz_;  // Crank-Nicolson only
+  std::unique_ptr<SpectralSolver> poisson_;
+};
+
+}  // namespace rheobed::dns

@@ -1,0 +1,62 @@
+// Direct Poisson and Helmholtz solvers for the staggered grid by real-to-real FFTs (FFTW, through its MPI
+// interface so that 1 and N ranks share one code path; DESIGN.md §5 table):
+//
+//   axis, variable                                  transform (fwd/inv)   eigenvalue of the 3-point Laplacian
+//   periodic, any                                   R2HC / HC2R           -(4/l^2) sin^2(pi m/N),      m =
+//   0..N-1 wall, p (Neumann, centres)                      REDFT10 / REDFT01     -(4/l^2) sin^2(pi m/2N), m =
+//   0..N-1 wall, velocity tangential (centres, mirror)     RODFT10 / RODFT01     -(4/l^2) sin^2(pi m/2N), m
+//   = 1..N wall, velocity normal (faces 1..N-1)            RODFT00               -(4/l^2) sin^2(pi m/2N), m
+//   = 1..N-1
+// (DESIGN.md's table gives sin^2(pi m/N) for RODFT00: that is wrong; the DST-I basis sin(pi m j/N) on the
+// N - 1 interior faces has the eigenvalue above, checked by the residual test.)
+//
+// Set up once per variable (plans with FFTW_ESTIMATE: deterministic, so runs and restarts repeat bit for
+// bit); solve() transforms, divides by the eigenvalues and transforms back. The mean mode of a singular
+// (all periodic/Neumann) Poisson problem is set to zero. Boundary values are the caller's: a moving wall
+// enters the right-hand side (lifting), the solvers themselves are homogeneous.
+#pragma once
+
+#include <fftw3-mpi.h>
+
+#include <array>
+#include <vector>
+
+#include "rheobed/dns/domain.hpp"
+#include "rheobed/dns/field.hpp"
+
+namespace rheobed::dns {
+
+// -1: pressure (and any cell-centred scalar with Neumann walls); 0, 1, 2: velocity component.
+using Variable = int;
+inline constexpr Variable kPressure = -1;
+
+class SpectralSolver {
+ public:
+  SpectralSolver(const Domain& domain, const Slab& slab, Variable variable);
+  ~SpectralSolver();
+  SpectralSolver(const SpectralSolver&) = delete;
+  SpectralSolver& operator=(const SpectralSolver&) = delete;
+
+  // x = lap^{-1} f (interior values; ghosts untouched). Singular mean mode -> 0.
+  void solve_poisson(const Field& f, Field& x);
+  // (1 - c lap) x = f, c > 0.
+  void solve_helmholtz(const Field& f, Field& x, double c);
+
+  // First interior index per axis of the unknowns (1 for the normal velocity on a wall axis, else 0) and
+  // the number of unknowns per axis on this rank.
+  const std::array<int, 3>& first() const { return first_; }
+  const std::array<int, 3>& count() const { return count_; }
+
+ private:
+  void solve(const Field& f, Field& x, double c, bool poisson);
+
+  std::array<int, 3> first_{}, count_{};    // unknowns: [first, first + count) per axis (z: local)
+  std::array<std::vector<double>, 3> eig_;  // eigenvalues per axis (global index)
+  double norm_ = 1;
+  ptrdiff_t n_[3] = {0, 0, 0};  // FFTW dims: z, y, x
+  ptrdiff_t local_n1_ = 0, local_1_start_ = 0;
+  double* buffer_ = nullptr;
+  fftw_plan forward_ = nullptr, backward_ = nullptr;
+};
+
+}  // namespace rheobed::dns

@@ -1,0 +1,248 @@
+#include "rheobed/dns/fluid.hpp"
+
+#include "rheobed/dns/halo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rheobed::dns {
+namespace {
+
+// Wray's low-storage RK3 (DESIGN.md §5): 2 alpha = gamma + zeta.
+constexpr double kAlpha[3] = {4.0 / 15.0, 1.0 / 15.0, 1.0 / 6.0};
+constexpr double kGamma[3] = {8.0 / 15.0, 5.0 / 12.0, 3.0 / 4.0};
+constexpr double kZeta[3] = {0.0, -17.0 / 60.0, -5.0 / 12.0};
+
+}  // namespace
+
+double viscous_step_limit(double spacing, double nu) {
+  return 1.65 * spacing * spacing / (12.0 * nu);
+}
+
+Fluid::Fluid(const Domain& d, const Slab& s, const FluidOptions& o)
+    : domain_(d), slab_(s), options_(o), nu_(o.viscosity / o.density), forcing_(o.body_force) {
+  if (!(o.density > 0) || !std::isfinite(o.density))
+    throw std::invalid_argument("fluid.density: expected > 0");
+  if (!(o.viscosity > 0) || !std::isfinite(o.viscosity))
+    throw std::invalid_argument("fluid.viscosity: expected > 0");
+  if (o.flow_rate && !d.wall(1)) throw std::invalid_argument("driving.flow_rate: needs walls in y");
+  const int nx = d.cells[0], ny = d.cells[1], nz = s.nz;
+  for (int c = 0; c < 3; ++c) {
+    u[c] = Field(nx, ny, nz);
+    previous_[c] = Field(nx, ny, nz);
+    rhs_[c] = Field(nx, ny, nz);
+  }
+  p = Field(nx, ny, nz);
+  div_ = Field(nx, ny, nz);
+  phi_ = Field(nx, ny, nz);
+  poisson_ = std::make_unique<SpectralSolver>(d, s, kPressure);
+  if (o.diffusion == Diffusion::kCrankNicolson)
+    for (int c = 0; c < 3; ++c) helmholtz_[c] = std::make_unique<SpectralSolver>(d, s, c);
+}
+
+void Fluid::fill_ghosts(Field& f, Variable var) const {
+  dns::fill_ghosts(f, var, domain_, slab_);
+}
+
+void Fluid::fill_all_ghosts() {
+  for (int c = 0; c < 3; ++c) fill_ghosts(u[c], c);
+  fill_ghosts(p, kPressure);
+}
+
+// N_c = -div(u u_c) [+ nu lap u_c] at the unknowns of component c; ghosts of u must be filled.
+void Fluid::explicit_terms(int c, Field& out) const {
+  const double inv_l = 1.0 / domain_.spacing, inv_l2 = inv_l * inv_l;
+  const bool explicit_diffusion = options_.diffusion == Diffusion::kExplicit;
+  const std::ptrdiff_t s[3] = {1, u[c].stride_y(), u[c].stride_z()};
+  const double* uc = u[c].data();
+  const double* ud[3] = {u[0].data(), u[1].data(), u[2].data()};
+  double* o = out.data();
+  const std::ptrdiff_t ec = s[c];
+  for (int k = first(c, 2); k < u[c].nz(); ++k)
+    for (int j = first(c, 1); j < u[c].ny(); ++j) {
+      const std::size_t row = u[c].index(0, j, k);
+      for (int i = first(c, 0); i < u[c].nx(); ++i) {
+        const std::size_t P = row + static_cast<std::size_t>(i);
+        // d = c: fluxes at the cell centres either side of the face.
+        const double up = 0.5 * (uc[P] + uc[P + ec]), lo = 0.5 * (uc[P - ec] + uc[P]);
+        double conv = (up * up - lo * lo) * inv_l;
+        double lap = -6.0 * uc[P];
+        for (int d = 0; d < 3; ++d) {
+          const std::ptrdiff_t ed = s[d];
+          lap += uc[P + ed] + uc[P - ed];
+          if (d == c) continue;
+          // d != c: fluxes at the edges P +- e_d/2.
+          const double uc_up = 0.5 * (uc[P] + uc[P + ed]), uc_lo = 0.5 * (uc[P - ed] + uc[P]);
+          const double ud_up = 0.5 * (ud[d][P + ed] + ud[d][P + ed - ec]);
+          const double ud_lo = 0.5 * (ud[d][P] + ud[d][P - ec]);
+          conv += (uc_up * ud_up - uc_lo * ud_lo) * inv_l;
+        }
+        o[P] = -conv + (explicit_diffusion ? nu_ * lap * inv_l2 : 0.0);
+      }
+    }
+}
+
+void Fluid::divergence(const std::array<Field, 3>& v, Field& out) const {
+  const double inv_l = 1.0 / domain_.spacing;
+  const std::ptrdiff_t sy = out.stride_y(), sz = out.stride_z();
+  for (int k = 0; k < out.nz(); ++k)
+    for (int j = 0; j < out.ny(); ++j) {
+      const std::size_t row = out.index(0, j, k);
+      const double *a = v[0].data() + row, *b = v[1].data() + row, *c = v[2].data() + row;
+      double* o = out.data() + row;
+      for (int i = 0; i < out.nx(); ++i)
+        o[i] = ((a[i + 1] - a[i]) + (b[i + sy] - b[i]) + (c[i + sz] - c[i])) * inv_l;
+    }
+}
+
+double Fluid::bulk_velocity() const {
+  double sum = 0;
+  for (int k = 0; k < u[0].nz(); ++k)
+    for (int j = 0; j < u[0].ny(); ++j)
+      for (int i = 0; i < u[0].nx(); ++i) sum += u[0](i, j, k);
+  MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, slab_.comm);
+  return sum / static_cast<double>(domain_.total_cells());
+}
+
+void Fluid::step(double dt) {
+  const double l = domain_.spacing, inv_l = 1.0 / l, inv_l2 = inv_l * inv_l;
+  const bool cn = options_.diffusion == Diffusion::kCrankNicolson;
+  for (int stage = 0; stage < 3; ++stage) {
+    const double a = kAlpha[stage], g = kGamma[stage], z = kZeta[stage];
+    fill_all_ghosts();
+    for (int c = 0; c < 3; ++c) {
+      explicit_terms(c, rhs_[c]);  // rhs_ holds N^k for now
+      const std::ptrdiff_t s[3] = {1, u[c].stride_y(), u[c].stride_z()};
+      const double force = c == 0 ? forcing_ / options_.density : 0.0;
+      double* r = rhs_[c].data();
+      double* prev = previous_[c].data();
+      const double* uc = u[c].data();
+      const double* pp = p.data();
+      for (int k = first(c, 2); k < u[c].nz(); ++k)
+        for (int j = first(c, 1); j < u[c].ny(); ++j) {
+          const std::size_t row = u[c].index(0, j, k);
+          for (int i = first(c, 0); i < u[c].nx(); ++i) {
+            const std::size_t P = row + static_cast<std::size_t>(i);
+            const double N = r[P];
+            double v = uc[P] + dt * (g * N + z * prev[P]) - 2.0 * a * dt * (pp[P] - pp[P - s[c]]) * inv_l +
+                       2.0 * a * dt * force;
+            if (cn) {
+              const double lap = (uc[P + 1] + uc[P - 1] + uc[P + s[1]] + uc[P - s[1]] + uc[P + s[2]] +
+                                  uc[P - s[2]] - 6.0 * uc[P]) *
+                                 inv_l2;
+              v += a * nu_ * dt * lap;
+            }
+            prev[P] = N;
+            r[P] = v;
+          }
+        }
+      if (cn) {
+        // Lift the moving-wall values of tangential components into the right-hand side: the solver's
+        // mirror ghost is -u, the wall's is 2U - u, so lap gains 2U/lambda^2 next to the wall.
+        const double coef = a * nu_ * dt;
+        if (domain_.wall(1) && c != 1) {
+          const double lo = domain_.lower_wall_velocity[c], hi = domain_.upper_wall_velocity[c];
+          if (lo != 0.0 || hi != 0.0)
+            for (int k = 0; k < u[c].nz(); ++k)
+              for (int i = first(c, 0); i < u[c].nx(); ++i) {
+                rhs_[c](i, 0, k) += coef * 2.0 * lo * inv_l2;
+                rhs_[c](i, u[c].ny() - 1, k) += coef * 2.0 * hi * inv_l2;
+              }
+        }
+        helmholtz_[c]->solve_helmholtz(rhs_[c], u[c], coef);
+      } else {
+        std::swap(u[c], rhs_[c]);  // u* = rhs (the boundary faces stay as they were: fill_ghosts resets them)
+      }
+    }
+    // Projection.
+    for (int c = 0; c < 3; ++c) fill_ghosts(u[c], c);
+    divergence(u, div_);
+    const double inv_2adt = 1.0 / (2.0 * a * dt);
+    for (double& v : div_.storage()) v *= inv_2adt;
+    poisson_->solve_poisson(div_, phi_);
+    fill_ghosts(phi_, kPressure);
+    for (int c = 0; c < 3; ++c) {
+      const std::ptrdiff_t sc = c == 0 ? 1 : (c == 1 ? u[c].stride_y() : u[c].stride_z());
+      double* uc = u[c].data();
+      const double* ph = phi_.data();
+      for (int k = first(c, 2); k < u[c].nz(); ++k)
+        for (int j = first(c, 1); j < u[c].ny(); ++j) {
+          const std::size_t row = u[c].index(0, j, k);
+          for (int i = first(c, 0); i < u[c].nx(); ++i) {
+            const std::size_t P = row + static_cast<std::size_t>(i);
+            uc[P] -= 2.0 * a * dt * (ph[P] - ph[P - sc]) * inv_l;
+          }
+        }
+    }
+    // p^k = p^{k-1} + phi - alpha nu dt lap phi, with lap phi = div u*/(2 alpha dt) from the solve.
+    {
+      double* pp = p.data();
+      const double* ph = phi_.data();
+      const double* dv = div_.data();
+      const double c_lap = cn ? a * nu_ * dt : 0.0;
+      for (int k = 0; k < p.nz(); ++k)
+        for (int j = 0; j < p.ny(); ++j) {
+          const std::size_t row = p.index(0, j, k);
+          for (int i = 0; i < p.nx(); ++i) pp[row + i] += ph[row + i] - c_lap * dv[row + i];
+        }
+    }
+    if (options_.flow_rate) {  // constant flow rate: a uniform shift of u, reported as a body force
+      const double target = *options_.flow_rate / domain_.length(1);
+      const double delta = target - bulk_velocity();
+      for (int k = 0; k < u[0].nz(); ++k)
+        for (int j = 0; j < u[0].ny(); ++j)
+          for (int i = 0; i < u[0].nx(); ++i) u[0](i, j, k) += delta;
+      forcing_ += options_.density * delta * inv_2adt;
+    }
+  }
+  fill_all_ghosts();
+}
+
+double Fluid::stable_dt(double cfl) const {
+  double vmax = diagnostics().max_velocity;
+  double dt = vmax > 0 ? cfl * domain_.spacing / vmax : std::numeric_limits<double>::infinity();
+  if (options_.diffusion == Diffusion::kExplicit) dt = std::min(dt, viscous_step_limit(domain_.spacing, nu_));
+  return dt;
+}
+
+FluidDiagnostics Fluid::diagnostics() const {
+  FluidDiagnostics out;
+  const double l = domain_.spacing;
+  const int nx = u[0].nx(), ny = u[0].ny(), nz = u[0].nz();
+  double sums[4] = {0, 0, 0, 0};  // sum u, lower shear, upper shear, kinetic
+  double maxima[2] = {0, 0};      // max div, max |u|+|v|+|w|
+  for (int c = 0; c < 3; ++c)
+    for (int k = first(c, 2); k < nz; ++k)
+      for (int j = first(c, 1); j < ny; ++j)
+        for (int i = first(c, 0); i < nx; ++i) sums[3] += u[c](i, j, k) * u[c](i, j, k);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        sums[0] += u[0](i, j, k);
+        const double div = ((u[0](i + 1, j, k) - u[0](i, j, k)) + (u[1](i, j + 1, k) - u[1](i, j, k)) +
+                            (u[2](i, j, k + 1) - u[2](i, j, k))) /
+                           l;
+        maxima[0] = std::max(maxima[0], std::abs(div));
+        maxima[1] =
+            std::max(maxima[1], std::abs(u[0](i, j, k)) + std::abs(u[1](i, j, k)) + std::abs(u[2](i, j, k)));
+      }
+  if (domain_.wall(1))
+    for (int k = 0; k < nz; ++k)
+      for (int i = 0; i < nx; ++i) {
+        sums[1] += (u[0](i, 0, k) - domain_.lower_wall_velocity[0]) / (0.5 * l);
+        sums[2] += (domain_.upper_wall_velocity[0] - u[0](i, ny - 1, k)) / (0.5 * l);
+      }
+  MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, slab_.comm);
+  MPI_Allreduce(MPI_IN_PLACE, maxima, 2, MPI_DOUBLE, MPI_MAX, slab_.comm);
+  const double columns = static_cast<double>(domain_.cells[0]) * domain_.cells[2];
+  out.flow_rate = sums[0] * l / columns;
+  out.wall_shear_lower = options_.viscosity * sums[1] / columns;
+  out.wall_shear_upper = options_.viscosity * sums[2] / columns;
+  out.kinetic_energy = 0.5 * options_.density * sums[3] * l * l * l;
+  out.max_divergence = maxima[0];
+  out.max_velocity = maxima[1];
+  return out;
+}
+
+}  // namespace rheobed::dns

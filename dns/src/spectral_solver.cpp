@@ -1,0 +1,133 @@
+#include "rheobed/dns/spectral_solver.hpp"
+
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+
+namespace rheobed::dns {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct AxisTransform {
+  fftw_r2r_kind forward, backward;
+  int first, n;  // first unknown index, number of unknowns (global)
+  double norm;   // forward+backward scaling
+  std::vector<double> eig;
+};
+
+AxisTransform axis_transform(const Domain& d, int axis, Variable var) {
+  const int N = d.cells[axis];
+  const double l2 = d.spacing * d.spacing;
+  AxisTransform t{};
+  if (!d.wall(axis)) {
+    t = {FFTW_R2HC, FFTW_HC2R, 0, N, static_cast<double>(N), {}};
+    for (int m = 0; m < N; ++m) t.eig.push_back(-4.0 / l2 * std::pow(std::sin(kPi * m / N), 2));
+  } else if (var == kPressure) {
+    t = {FFTW_REDFT10, FFTW_REDFT01, 0, N, 2.0 * N, {}};
+    for (int m = 0; m < N; ++m) t.eig.push_back(-4.0 / l2 * std::pow(std::sin(kPi * m / (2.0 * N)), 2));
+  } else if (var != axis) {
+    t = {FFTW_RODFT10, FFTW_RODFT01, 0, N, 2.0 * N, {}};
+    for (int m = 1; m <= N; ++m) t.eig.push_back(-4.0 / l2 * std::pow(std::sin(kPi * m / (2.0 * N)), 2));
+  } else {
+    t = {FFTW_RODFT00, FFTW_RODFT00, 1, N - 1, 2.0 * N, {}};
+    // DST-I on the N - 1 interior faces (x_0 = x_N = 0): the basis sin(pi m j/N) gives
+    // -(4/l^2) sin^2(pi m/2N). DESIGN.md's table prints sin^2(pi m/N) here, which is the periodic value.
+    for (int m = 1; m <= N - 1; ++m) t.eig.push_back(-4.0 / l2 * std::pow(std::sin(kPi * m / (2.0 * N)), 2));
+  }
+  return t;
+}
+
+std::once_flag fftw_mpi_once;
+
+}  // namespace
+
+SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var) {
+  std::call_once(fftw_mpi_once, [] { fftw_mpi_init(); });
+  AxisTransform t[3] = {axis_transform(d, 0, var), axis_transform(d, 1, var), axis_transform(d, 2, var)};
+  for (int a = 0; a < 3; ++a) {
+    first_[a] = t[a].first;
+    count_[a] = t[a].n;
+    eig_[a] = t[a].eig;
+    norm_ *= t[a].norm;
+  }
+  // Local z unknowns: the slab (z periodic or a single rank; decompose() enforces it).
+  count_[2] = slab.ranks > 1 ? slab.nz : t[2].n;
+  n_[0] = t[2].n;
+  n_[1] = t[1].n;
+  n_[2] = t[0].n;
+  ptrdiff_t local_n0 = 0, local_0_start = 0;
+  const ptrdiff_t block0 = slab.ranks > 1 ? slab.nz : n_[0];
+  const ptrdiff_t alloc =
+      fftw_mpi_local_size_many_transposed(3, n_, 1, block0, FFTW_MPI_DEFAULT_BLOCK, slab.comm, &local_n0,
+                                          &local_0_start, &local_n1_, &local_1_start_);
+  if (local_n0 != count_[2] || local_0_start != (slab.ranks > 1 ? slab.z_begin : 0))
+    throw std::logic_error("SpectralSolver: FFTW's slab distribution differs from the domain's");
+  buffer_ = fftw_alloc_real(static_cast<std::size_t>(std::max<ptrdiff_t>(alloc, 1)));
+  const fftw_r2r_kind fwd[3] = {t[2].forward, t[1].forward, t[0].forward};
+  const fftw_r2r_kind bwd[3] = {t[2].backward, t[1].backward, t[0].backward};
+  forward_ = fftw_mpi_plan_many_r2r(3, n_, 1, block0, FFTW_MPI_DEFAULT_BLOCK, buffer_, buffer_, slab.comm,
+                                    fwd, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_OUT);
+  // With FFTW_MPI_TRANSPOSED_IN the input's first dimension is y: block and tblock swap roles.
+  backward_ = fftw_mpi_plan_many_r2r(3, n_, 1, FFTW_MPI_DEFAULT_BLOCK, block0, buffer_, buffer_, slab.comm,
+                                     bwd, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_IN);
+  if (!forward_ || !backward_) throw std::runtime_error("SpectralSolver: FFTW could not plan the transforms");
+}
+
+SpectralSolver::~SpectralSolver() {
+  if (forward_) fftw_destroy_plan(forward_);
+  if (backward_) fftw_destroy_plan(backward_);
+  if (buffer_) fftw_free(buffer_);
+}
+
+void SpectralSolver::solve_poisson(const Field& f, Field& x) {
+  solve(f, x, 0.0, true);
+}
+
+void SpectralSolver::solve_helmholtz(const Field& f, Field& x, double c) {
+  if (!(c > 0)) throw std::invalid_argument("solve_helmholtz: the coefficient must be > 0");
+  solve(f, x, c, false);
+}
+
+void SpectralSolver::solve(const Field& f, Field& x, double c, bool poisson) {
+  const int nx = count_[0], ny = count_[1], nz = count_[2];
+  const int fx = first_[0], fy = first_[1], fz = first_[2];
+  // Gather the unknowns into FFTW's row-major [z][y][x] layout.
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j) {
+      const double* src = f.data() + f.index(fx, j + fy, k + fz);
+      double* dst = buffer_ + (static_cast<ptrdiff_t>(k) * ny + j) * nx;
+      for (int i = 0; i < nx; ++i) dst[i] = src[i];
+    }
+  fftw_execute(forward_);
+  // Transposed layout: [y (local)][z][x].
+  const double scale = 1.0 / norm_;
+  const auto& ex = eig_[0];
+  const auto& ey = eig_[1];
+  const auto& ez = eig_[2];
+  const ptrdiff_t n0 = n_[0];
+  for (ptrdiff_t j = 0; j < local_n1_; ++j) {
+    const double lj = ey[static_cast<std::size_t>(j + local_1_start_)];
+    for (ptrdiff_t k = 0; k < n0; ++k) {
+      const double ljk = lj + ez[static_cast<std::size_t>(k)];
+      double* row = buffer_ + (j * n0 + k) * nx;
+      if (poisson) {
+        for (int i = 0; i < nx; ++i) {
+          const double e = ljk + ex[static_cast<std::size_t>(i)];
+          row[i] = e == 0.0 ? 0.0 : row[i] * scale / e;
+        }
+      } else {
+        for (int i = 0; i < nx; ++i) row[i] *= scale / (1.0 - c * (ljk + ex[static_cast<std::size_t>(i)]));
+      }
+    }
+  }
+  fftw_execute(backward_);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j) {
+      const double* src = buffer_ + (static_cast<ptrdiff_t>(k) * ny + j) * nx;
+      double* dst = &x(fx, j + fy, k + fz);
+      for (int i = 0; i < nx; ++i) dst[i] = src[i];
+    }
+}
+
+}  // namespace rheobed::dns

@@ -1,0 +1,226 @@
+// The fluid solver against exact solutions: steady Poiseuille (discrete-exact), start-up Poiseuille
+// (temporal order against the semi-discrete modal solution), decaying shear wave and Taylor-Green vortex
+// (spatial order), Couette (exact), Stokes-limit stability, projection, flow-rate driving.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "rheobed/dns/fluid.hpp"
+
+using namespace rheobed::dns;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+Domain channel(int ny, int nxz = 4) {
+  Domain d;
+  d.cells = {nxz, ny, nxz};
+  d.spacing = 1.0 / ny;  // L_y = 1
+  d.boundary = {Boundary::kPeriodic, Boundary::kWall, Boundary::kPeriodic};
+  return d;
+}
+
+FluidOptions unit_fluid(Diffusion diffusion, double force = 1.0) {
+  FluidOptions o;
+  o.density = 1.0;
+  o.viscosity = 1.0;
+  o.diffusion = diffusion;
+  o.body_force = force;
+  return o;
+}
+
+double y_centre(const Domain& d, int j) {
+  return (j + 0.5) * d.spacing;
+}
+
+// Discrete steady Poiseuille with mirror-ghost walls: the parabola plus F lambda^2/(8 eta) (DESIGN.md §5).
+double discrete_poiseuille(const Domain& d, const FluidOptions& o, int j) {
+  const double y = y_centre(d, j), L = d.length(1);
+  return o.body_force / (2 * o.viscosity) * y * (L - y) +
+         o.body_force * d.spacing * d.spacing / (8 * o.viscosity);
+}
+
+double max_error_u(const Fluid& f, const std::function<double(int, int, int)>& exact) {
+  double e = 0;
+  for (int k = 0; k < f.u[0].nz(); ++k)
+    for (int j = 0; j < f.u[0].ny(); ++j)
+      for (int i = 0; i < f.u[0].nx(); ++i) e = std::max(e, std::abs(f.u[0](i, j, k) - exact(i, j, k)));
+  return e;
+}
+}  // namespace
+
+TEST(Fluid, SteadyPoiseuilleIsTheParabolaPlusConstant) {
+  std::vector<double> errors;
+  for (int ny : {8, 16, 32}) {
+    const Domain d = channel(ny);
+    const FluidOptions o = unit_fluid(Diffusion::kCrankNicolson);
+    Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+    for (int n = 0; n < 1500; ++n) f.step(0.02);
+    const double umax = 1.0 / 8;
+    EXPECT_LT(max_error_u(f, [&](int, int j, int) { return discrete_poiseuille(d, o, j); }), 1e-12 * umax)
+        << ny;
+    errors.push_back(max_error_u(f, [&](int, int j, int) {
+      const double y = y_centre(d, j);
+      return 0.5 * y * (1 - y);
+    }));
+    EXPECT_LT(f.diagnostics().max_divergence, 1e-12);
+    // Wall shear: eta du/dy at the walls -> +-F L/2 (second order).
+    EXPECT_NEAR(f.diagnostics().wall_shear_lower, 0.5, 0.6 * d.spacing * d.spacing + 1e-12) << ny;
+  }
+  for (std::size_t i = 1; i < errors.size(); ++i)
+    EXPECT_NEAR(std::log2(errors[i - 1] / errors[i]), 2.0, 1e-6);
+}
+
+namespace {
+// Semi-discrete start-up Poiseuille from rest: u_j(t) = s_j - sum_m b_m exp(mu_m nu t) sin(pi m (j+1/2)/N),
+// with s the discrete steady solution, mu_m = -(4/l^2) sin^2(pi m/2N) and b_m its DST-II coefficients.
+double modal_startup(const Domain& d, const FluidOptions& o, int j, double t) {
+  const int N = d.cells[1];
+  const double nu = o.viscosity / o.density, l2 = d.spacing * d.spacing;
+  double u = discrete_poiseuille(d, o, j);
+  for (int m = 1; m <= N; ++m) {
+    double b = 0;
+    for (int jj = 0; jj < N; ++jj) b += discrete_poiseuille(d, o, jj) * std::sin(kPi * m * (jj + 0.5) / N);
+    b *= (m == N ? 1.0 : 2.0) / N;
+    const double mu = -4.0 / l2 * std::pow(std::sin(kPi * m / (2.0 * N)), 2);
+    u -= b * std::exp(mu * nu * t) * std::sin(kPi * m * (j + 0.5) / N);
+  }
+  return u;
+}
+
+double startup_error(Diffusion diffusion, int steps, double T) {
+  const Domain d = channel(16);
+  const FluidOptions o = unit_fluid(diffusion);
+  Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+  for (int n = 0; n < steps; ++n) f.step(T / steps);
+  return max_error_u(f, [&](int, int j, int) { return modal_startup(d, o, j, T); });
+}
+}  // namespace
+
+TEST(Fluid, StartupPoiseuilleTemporalOrder) {
+  const double T = 0.05;
+  // Crank-Nicolson: second order.
+  std::vector<double> cn;
+  for (int n : {10, 20, 40, 80}) cn.push_back(startup_error(Diffusion::kCrankNicolson, n, T));
+  for (std::size_t i = 1; i < cn.size(); ++i) EXPECT_NEAR(std::log2(cn[i - 1] / cn[i]), 2.0, 0.1) << i;
+  // Explicit RK3: third order (steps within the viscous limit 1.65 l^2/(12 nu) = 5.4e-4).
+  std::vector<double> ex;
+  for (int n : {100, 200, 400}) ex.push_back(startup_error(Diffusion::kExplicit, n, T));
+  for (std::size_t i = 1; i < ex.size(); ++i) EXPECT_NEAR(std::log2(ex[i - 1] / ex[i]), 3.0, 0.2) << i;
+  std::printf("start-up Poiseuille errors: CN %.2e %.2e %.2e %.2e; explicit %.2e %.2e %.2e\n", cn[0], cn[1],
+              cn[2], cn[3], ex[0], ex[1], ex[2]);
+}
+
+TEST(Fluid, DecayingShearWaveSpatialOrder) {
+  std::vector<double> err;
+  const double T = 0.01, k = 2 * kPi;
+  for (int n : {8, 16, 32}) {
+    Domain d;
+    d.cells = {4, n, 4};
+    d.spacing = 1.0 / n;
+    d.boundary = {Boundary::kPeriodic, Boundary::kPeriodic, Boundary::kPeriodic};
+    const FluidOptions o = unit_fluid(Diffusion::kExplicit, 0.0);
+    Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+    for (int kk = 0; kk < d.cells[2]; ++kk)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < 4; ++i) f.u[0](i, j, kk) = std::sin(k * y_centre(d, j));
+    const int steps = 200;
+    for (int s = 0; s < steps; ++s) f.step(T / steps);
+    err.push_back(
+        max_error_u(f, [&](int, int j, int) { return std::sin(k * y_centre(d, j)) * std::exp(-k * k * T); }));
+  }
+  for (std::size_t i = 1; i < err.size(); ++i) EXPECT_NEAR(std::log2(err[i - 1] / err[i]), 2.0, 0.1);
+}
+
+// The Taylor-Green vortex exercises convection and the pressure: u = sin x cos y, v = -cos x sin y decays
+// as exp(-2 nu t) with the nonlinear term balanced by the pressure.
+TEST(Fluid, TaylorGreenVortexSpatialOrderAndDivergence) {
+  std::vector<double> err;
+  const double nu = 0.1, T = 0.5;
+  for (int n : {16, 32}) {
+    Domain d;
+    d.cells = {n, n, 2};
+    d.spacing = 2 * kPi / n;
+    d.boundary = {Boundary::kPeriodic, Boundary::kPeriodic, Boundary::kPeriodic};
+    FluidOptions o = unit_fluid(Diffusion::kCrankNicolson, 0.0);
+    o.viscosity = nu;
+    Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+    const double l = d.spacing;
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          f.u[0](i, j, k) = std::sin(i * l) * std::cos((j + 0.5) * l);
+          f.u[1](i, j, k) = -std::cos((i + 0.5) * l) * std::sin(j * l);
+        }
+    const int steps = 10 * n / 16 * 8;
+    for (int s = 0; s < steps; ++s) f.step(T / steps);
+    EXPECT_LT(f.diagnostics().max_divergence, 1e-12);
+    err.push_back(max_error_u(f, [&](int i, int j, int) {
+      return std::sin(i * l) * std::cos((j + 0.5) * l) * std::exp(-2 * nu * T);
+    }));
+  }
+  EXPECT_NEAR(std::log2(err[0] / err[1]), 2.0, 0.15);
+}
+
+TEST(Fluid, CouetteIsExact) {
+  Domain d = channel(16);
+  d.upper_wall_velocity = {1.0, 0, 0};
+  const FluidOptions o = unit_fluid(Diffusion::kCrankNicolson, 0.0);
+  Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+  for (int n = 0; n < 1500; ++n) f.step(0.02);
+  EXPECT_LT(max_error_u(f, [&](int, int j, int) { return y_centre(d, j); }), 1e-12);
+  EXPECT_NEAR(f.diagnostics().wall_shear_lower, 1.0, 1e-12);
+  EXPECT_NEAR(f.diagnostics().wall_shear_upper, 1.0, 1e-12);
+}
+
+// Re << 1 with Crank-Nicolson at the CFL step: diffusion numbers of ~10^3 stay stable.
+TEST(Fluid, StokesLimitStableWithCrankNicolsonAtTheCflStep) {
+  const Domain d = channel(16);
+  FluidOptions o = unit_fluid(Diffusion::kCrankNicolson, 800.0);
+  o.viscosity = 100.0;  // u_max = F L^2/(8 eta) = 1, Re = 0.01
+  Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+  // CN damps the stiffest modes only slowly (|amplification| ~ 0.985 per step here), but never amplifies.
+  double peak = 0;
+  for (int n = 0; n < 2000; ++n) {
+    f.step(std::min(f.stable_dt(0.5), 0.5 * d.spacing / 1.0));
+    peak = std::max(peak, f.diagnostics().max_velocity);
+  }
+  EXPECT_LT(peak, 1.5);  // the start-up overshoot of CN at huge diffusion numbers (1.16 here), bounded
+  const double nu_dt_l2 = 100.0 * 0.5 * d.spacing / 1.0 / (d.spacing * d.spacing);
+  EXPECT_GT(nu_dt_l2, 100.0);
+  EXPECT_LT(max_error_u(f, [&](int, int j, int) { return discrete_poiseuille(d, o, j); }), 1e-9);
+  EXPECT_LT(viscous_step_limit(d.spacing, 100.0), 0.5 * d.spacing);  // explicit would be bound by viscosity
+}
+
+TEST(Fluid, ProjectionLeavesRoundOffDivergence) {
+  Domain d;
+  d.cells = {8, 12, 6};
+  d.spacing = 0.1;
+  d.boundary = {Boundary::kWall, Boundary::kWall, Boundary::kPeriodic};
+  const FluidOptions o = unit_fluid(Diffusion::kCrankNicolson, 0.0);
+  Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int c = 0; c < 3; ++c)
+    for (double& v : f.u[c].storage()) v = U(rng);
+  f.fill_all_ghosts();
+  EXPECT_GT(f.diagnostics().max_divergence, 1.0);  // random: far from solenoidal
+  f.step(1e-3);
+  EXPECT_LT(f.diagnostics().max_divergence, 1e-11);
+}
+
+TEST(Fluid, FlowRateDrivingHoldsTheFlux) {
+  const Domain d = channel(16);
+  FluidOptions o = unit_fluid(Diffusion::kCrankNicolson, 0.0);
+  o.flow_rate = 0.05;
+  Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+  for (int n = 0; n < 1500; ++n) f.step(0.02);
+  EXPECT_NEAR(f.diagnostics().flow_rate, 0.05, 1e-14);
+  // The equivalent force is that of the discrete steady Poiseuille flow carrying q.
+  double q_per_unit_force = 0;
+  for (int j = 0; j < 16; ++j)
+    q_per_unit_force += discrete_poiseuille(d, unit_fluid(Diffusion::kCrankNicolson), j) * d.spacing;
+  EXPECT_NEAR(f.forcing(), 0.05 / q_per_unit_force, 1e-9);
+}

@@ -1,0 +1,75 @@
+// The FFT Poisson and Helmholtz solvers: ||lap x - f|| < 1e-12 ||f|| for every combination of periodic and
+// wall axes and every variable (pressure and the three velocity components).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "rheobed/dns/halo.hpp"
+#include "rheobed/dns/spectral_solver.hpp"
+
+using namespace rheobed::dns;
+
+namespace {
+
+// (lap x) at the unknowns of `var`, after filling ghosts with homogeneous walls.
+double residual(const Domain& d, const Slab& s, Variable var, Field x, const Field& f, double c, bool poisson,
+                const SpectralSolver& solver, double& norm_f) {
+  fill_ghosts(x, var, d, s);
+  const double il2 = 1.0 / (d.spacing * d.spacing);
+  double r2 = 0, f2 = 0;
+  const auto& first = solver.first();
+  const auto& count = solver.count();
+  for (int k = first[2]; k < first[2] + count[2]; ++k)
+    for (int j = first[1]; j < first[1] + count[1]; ++j)
+      for (int i = first[0]; i < first[0] + count[0]; ++i) {
+        const double lap = (x(i + 1, j, k) + x(i - 1, j, k) + x(i, j + 1, k) + x(i, j - 1, k) +
+                            x(i, j, k + 1) + x(i, j, k - 1) - 6.0 * x(i, j, k)) *
+                           il2;
+        const double lhs = poisson ? lap : x(i, j, k) - c * lap;
+        r2 += std::pow(lhs - f(i, j, k), 2);
+        f2 += f(i, j, k) * f(i, j, k);
+      }
+  norm_f = std::sqrt(f2);
+  return std::sqrt(r2);
+}
+
+}  // namespace
+
+TEST(SpectralSolver, EveryBoundaryCombinationAndVariable) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int combo = 0; combo < 8; ++combo) {
+    Domain d;
+    d.cells = {6, 5, 4};  // even and odd sizes
+    d.spacing = 0.1;
+    for (int a = 0; a < 3; ++a) d.boundary[a] = (combo >> a) & 1 ? Boundary::kWall : Boundary::kPeriodic;
+    const Slab s = decompose(d, MPI_COMM_SELF);
+    for (Variable var : {kPressure, 0, 1, 2}) {
+      SpectralSolver solver(d, s, var);
+      Field f(d.cells[0], d.cells[1], d.cells[2]), x = f;
+      const auto& first = solver.first();
+      const auto& count = solver.count();
+      double mean = 0;
+      for (int k = first[2]; k < first[2] + count[2]; ++k)
+        for (int j = first[1]; j < first[1] + count[1]; ++j)
+          for (int i = first[0]; i < first[0] + count[0]; ++i) mean += (f(i, j, k) = U(rng));
+      // Singular Poisson problems (no Dirichlet axis) need a zero-mean right-hand side.
+      const bool singular = var == kPressure || !(d.wall(0) || d.wall(1) || d.wall(2));
+      if (singular) {
+        mean /= count[0] * count[1] * count[2];
+        for (int k = first[2]; k < first[2] + count[2]; ++k)
+          for (int j = first[1]; j < first[1] + count[1]; ++j)
+            for (int i = first[0]; i < first[0] + count[0]; ++i) f(i, j, k) -= mean;
+      }
+      double nf = 0;
+      solver.solve_poisson(f, x);
+      const double rp = residual(d, s, var, x, f, 0, true, solver, nf);
+      EXPECT_LT(rp, 1e-12 * nf) << "combo " << combo << " var " << var;
+      Field h = f;
+      solver.solve_helmholtz(f, h, 0.37);
+      const double rh = residual(d, s, var, h, f, 0.37, false, solver, nf);
+      EXPECT_LT(rh, 1e-12 * nf) << "combo " << combo << " var " << var;
+    }
+  }
+}
