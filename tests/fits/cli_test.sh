@@ -61,11 +61,28 @@ run "$fit" "$tmp/dirty.csv" --out "$tmp/dirty.json"
 check "dirty rows: exit 0" rc 0
 check "dirty rows counted" /usr/bin/python3 -c "import json,sys; d=json.load(open('$tmp/dirty.json'))['dropped']; sys.exit(0 if d['total']==4 and d['non_finite']==2 and d['bad_pressure']==1 and d['negative']==1 else 1)"
 
-# The bundled datasets are reproduced by their generator (data rows bit for bit).
+# The bundled datasets are reproduced by their generator: every value to 1e-12 relative (bit for bit in a
+# Release build; a -O0 sanitizer build differs in the last bit of a few values).
+same_numbers() {
+  /usr/bin/python3 - "$1" "$2" <<'PY'
+import math, sys
+def rows(p):
+    return [l.strip().split(",") for l in open(p) if not l.startswith("#")]
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+if len(a) != len(b) or a[0] != b[0]:
+    sys.exit(1)
+for ra, rb in zip(a[1:], b[1:]):
+    for x, y in zip(map(float, ra), map(float, rb)):
+        if math.isnan(x) and math.isnan(y):
+            continue
+        if x != y and abs(x - y) > 1e-12 * max(abs(x), abs(y)):
+            sys.exit(1)
+PY
+}
 run "$gen" --out "$tmp/ds"
 check "generator exits 0" rc 0
 for f in boyer_bed_a.csv boyer_bed_b.csv sqrtj_manufactured.csv boyer_bed_a_exact.csv sqrtj_manufactured_exact.csv; do
-  check "dataset $f reproduced" cmp -s <(grep -v '^# provenance' "$src/datasets/rheology/$f") <(grep -v '^# provenance' "$tmp/ds/$f")
+  check "dataset $f reproduced" same_numbers "$src/datasets/rheology/$f" "$tmp/ds/$f"
 done
 
 echo "$passes passed, $fails failed"
