@@ -111,8 +111,9 @@ void Fluid::step(double dt) {
   for (int stage = 0; stage < 3; ++stage) {
     const double a = kAlpha[stage], g = kGamma[stage], z = kZeta[stage];
     fill_all_ghosts();
+    // All explicit terms from u^{k-1} first: the predictor of one component must not see another's u*.
+    for (int c = 0; c < 3; ++c) explicit_terms(c, rhs_[c]);  // rhs_ holds N^k for now
     for (int c = 0; c < 3; ++c) {
-      explicit_terms(c, rhs_[c]);  // rhs_ holds N^k for now
       const std::ptrdiff_t s[3] = {1, u[c].stride_y(), u[c].stride_z()};
       const double force = c == 0 ? forcing_ / options_.density : 0.0;
       double* r = rhs_[c].data();

@@ -6,4 +6,16 @@ function(rheobed_add_dns_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endfunction()
 
-rheobed_add_dns_test(test_dns_solver test_spectral_solver.cpp test_fluid.cpp)
+rheobed_add_dns_test(test_dns_solver test_spectral_solver.cpp test_fluid.cpp test_simulation.cpp)
+
+# MPI: one test binary under mpirun -np 2 (as root in CI: --allow-run-as-root).
+add_executable(test_dns_mpi test_mpi.cpp mpi_main.cpp)
+target_link_libraries(test_dns_mpi PRIVATE rheobed::dns GTest::gtest)
+rheobed_warnings(test_dns_mpi)
+find_program(MPIEXEC_BIN NAMES mpirun mpiexec REQUIRED)
+add_test(NAME dns_mpi_one_vs_two_ranks
+         COMMAND ${MPIEXEC_BIN} --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:test_dns_mpi>)
+set_tests_properties(dns_mpi_one_vs_two_ranks PROPERTIES LABELS mpi TIMEOUT 300)
+
+add_test(NAME run_dns_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_dns_cli_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${MPIEXEC_BIN})
+set_tests_properties(run_dns_cli PROPERTIES LABELS unit TIMEOUT 600)

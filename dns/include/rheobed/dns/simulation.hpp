@@ -1,0 +1,69 @@
+// A DNS run: owns the fluid model, the time loop, Δt control, stopping, and every output writer
+// (DESIGN.md §3 "DNS snapshot", §5 "Output"): in DIR,
+//   series.h5            time series: step, t, dt, flow rate, wall shear at both walls, kinetic energy,
+//                        max divergence, body force (one dataset each, with units)
+//   snapshots/snap_NNNNNNNN.h5 + snapshots.xmf   fields u, v, w, p on their staggered positions
+//                        (attribute offset_cells), arrays stored x fastest; the XDMF opens in ParaView
+//   checkpoint.h5        fields, time, step, driving force and the series so far: a restart continues
+//                        bit for bit (FFTW_ESTIMATE plans, deterministic reductions at fixed rank count)
+//                        and does not depend on the rank count
+//   scene.toml           the resolved scene
+// Every file is written atomically (temporary file, then rename) on rank 0 after a gather, and carries
+// provenance: rheobed version and git SHA, the resolved scene, the MPI layout.
+// A checkpoint is written every `checkpoint_every` steps, every `checkpoint_wall_s` of wall time, at the
+// end, and when request_stop() was called (SIGTERM/SIGINT handlers of run-dns).
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rheobed/dns/fluid.hpp"
+#include "rheobed/dns/scene.hpp"
+
+namespace rheobed::dns {
+
+// Async-signal-safe: makes the running Simulation checkpoint and return at the end of the current step.
+void request_stop();
+
+class Simulation {
+ public:
+  Simulation(const Scene& scene, MPI_Comm comm, std::filesystem::path out_dir, bool quiet = false);
+
+  // Loads a checkpoint (collective); its grid must match the scene's.
+  void restart(const std::filesystem::path& checkpoint);
+  enum class Outcome { kFinished, kStopped };
+  Outcome run();  // collective
+
+  Fluid& fluid() { return *fluid_; }
+  std::int64_t step() const { return step_; }
+  double time() const { return time_; }
+  // Gathers a component (0-2, or -1 for p) to rank 0 as [N_z][N_y][N_x] (empty on other ranks).
+  std::vector<double> gather(Variable var) const;
+  void write_checkpoint(const std::filesystem::path& path);
+  void write_snapshot();
+
+ private:
+  void record_series(double dt);
+  void write_series() const;
+  void write_xdmf() const;
+  void scatter(Variable var, const std::vector<double>& global);
+  std::string provenance() const;
+
+  Scene scene_;
+  MPI_Comm comm_;
+  Slab slab_;
+  std::filesystem::path out_;
+  bool quiet_;
+  std::unique_ptr<Fluid> fluid_;
+  std::int64_t step_ = 0;
+  double time_ = 0;
+  std::vector<std::vector<double>> series_;                 // rows (rank 0)
+  std::vector<std::pair<std::int64_t, double>> snapshots_;  // (step, time) written so far
+};
+
+}  // namespace rheobed::dns

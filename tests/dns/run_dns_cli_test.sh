@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# Command-line contract of run-dns: bad scenes exit 2 with one line, --print-scene, outputs, SIGTERM
+# checkpoints, an interrupted checkpoint write leaves the previous checkpoint intact, restart.
+# usage: run_dns_cli_test.sh BUILD_DIR SOURCE_DIR MPIRUN
+set -u
+build=$1 src=$2 mpirun=$3
+dns=$build/dns/run-dns
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+fails=0 passes=0
+check() { local name=$1; shift; if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi; }
+run() { "$@" >"$tmp/out" 2>"$tmp/err"; echo $? >"$tmp/rc"; }
+rc() { [ "$(cat "$tmp/rc")" = "$1" ]; }
+one_line_err() { [ "$(wc -l <"$tmp/err")" = 1 ]; }
+err_has() { grep -q -- "$1" "$tmp/err"; }
+scene() { sed "$1" "$src/datasets/scenes/couette.toml" >"$tmp/$2.toml"; }
+
+run "$dns" --help;                                                  check "help exits 0" rc 0
+run "$dns" "$src/datasets/scenes/poiseuille.toml" --print-scene;   check "print-scene exits 0" rc 0
+check "print-scene shows defaults" grep -q "max_dt_s" "$tmp/out"
+
+scene 's/viscosity_pa_s = 1e-3/viscosity_pa_s = -1e-3/' negvisc
+run "$dns" "$tmp/negvisc.toml" --out "$tmp/o";   check "negative viscosity: 2" rc 2; check "negative viscosity: one line" one_line_err
+check "negative viscosity: names key" err_has "fluid.viscosity_pa_s"
+scene 's/cells = \[4, 32, 4\]/cells = [4, 0, 4]/' zero
+run "$dns" "$tmp/zero.toml" --out "$tmp/o";      check "zero cells: 2" rc 2; check "zero cells: names key" err_has "domain.cells"
+scene 's/viscosity_pa_s/viscocity_pa_s/' typo
+run "$dns" "$tmp/typo.toml" --out "$tmp/o";      check "unknown key: 2" rc 2; check "unknown key: hint" err_has "did you mean 'viscosity_pa_s'"
+scene 's/cells = \[4, 32, 4\]/cells = [4, 32, 3]/' odd
+run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/odd.toml" --out "$tmp/o"
+check "cells not divisible by ranks: 2" rc 2; check "not divisible: says so" err_has "not divisible by the 2 MPI ranks"
+scene 's/diffusion = "crank-nicolson"/diffusion = "explicit"/' explicit
+run "$dns" "$tmp/explicit.toml" --out "$tmp/o"; check "explicit past viscous limit: 2" rc 2
+check "explicit: states the limit" err_has "exceeds the explicit viscous limit"
+check "no output for bad scenes" test ! -e "$tmp/o"
+
+# A run and its outputs.
+run "$dns" "$src/datasets/scenes/couette.toml" --out "$tmp/run"
+check "couette runs" rc 0
+for f in series.h5 checkpoint.h5 scene.toml snapshots.xmf; do check "output $f" test -s "$tmp/run/$f"; done
+check "snapshots written" test -s "$tmp/run/snapshots/snap_00000600.h5"
+check "xdmf lists the snapshots" grep -q "snap_00000600.h5:/fluid/u" "$tmp/run/snapshots.xmf"
+check "couette exact" /usr/bin/python3 -c "
+import h5py, numpy as np, sys
+f = h5py.File('$tmp/run/snapshots/snap_00000600.h5'); u = f['fluid/u'][...]
+y = (np.arange(32) + 0.5) / 32
+sys.exit(0 if np.max(np.abs(u[0, :, 0] - 0.01 * y)) < 1e-14 and f.attrs['step'] == 600 else 1)"
+
+# SIGTERM: checkpoint at the end of the step, exit 0; then restart to the end.
+sed 's/^end_time_s = .*/end_time_s = 1.0e9/; s/cells = \[4, 32, 4\]/cells = [16, 64, 16]/' \
+  "$src/datasets/scenes/couette.toml" >"$tmp/long.toml"
+"$dns" "$tmp/long.toml" --out "$tmp/long" >"$tmp/long.out" 2>&1 &
+pid=$!
+sleep 3
+kill -TERM $pid
+wait $pid
+echo $? >"$tmp/rc"
+check "SIGTERM: exit 0" rc 0
+check "SIGTERM: says stopped" grep -q "stopped by signal" "$tmp/long.out"
+check "SIGTERM: checkpoint" test -s "$tmp/long/checkpoint.h5"
+
+# Checkpoints every step, killed with SIGKILL at a random moment: the last complete checkpoint survives.
+sed 's/checkpoint_every = 0//; s/\[output\]/[output]\ncheckpoint_every = 1/' "$tmp/long.toml" >"$tmp/kill.toml"
+grep -q "checkpoint_every = 1" "$tmp/kill.toml" || printf '[output]\ncheckpoint_every = 1\n' >>"$tmp/kill.toml"
+"$dns" "$tmp/kill.toml" --out "$tmp/kill" >/dev/null 2>&1 &
+pid=$!
+sleep 4
+kill -KILL $pid
+wait $pid 2>/dev/null
+check "killed mid-run: checkpoint readable" h5ls -q "$tmp/kill/checkpoint.h5"
+step=$(/usr/bin/python3 -c "import h5py; print(int(h5py.File('$tmp/kill/checkpoint.h5').attrs['step'][0]))")
+sed "s/end_time_s = 1.0e9/max_steps = $((step + 2))/" "$tmp/kill.toml" >"$tmp/resume.toml"
+run "$dns" "$tmp/resume.toml" --out "$tmp/resume" --restart "$tmp/kill/checkpoint.h5"
+check "restart from the surviving checkpoint" rc 0
+check "restart continued to step+2" grep -q "at step $((step + 2))," "$tmp/out"
+
+echo "$passes passed, $fails failed"
+[ "$fails" = 0 ]
