@@ -68,7 +68,8 @@ pid=$!
 sleep 4
 kill -KILL $pid
 wait $pid 2>/dev/null
-check "killed mid-run: checkpoint readable" h5ls -q "$tmp/kill/checkpoint.h5"
+h5_readable() { h5ls "$1" >/dev/null 2>&1; }
+check "killed mid-run: checkpoint readable" h5_readable "$tmp/kill/checkpoint.h5"
 step=$(/usr/bin/python3 -c "import h5py; print(int(h5py.File('$tmp/kill/checkpoint.h5').attrs['step'][0]))")
 sed "s/end_time_s = 1.0e9/max_steps = $((step + 2))/" "$tmp/kill.toml" >"$tmp/resume.toml"
 run "$dns" "$tmp/resume.toml" --out "$tmp/resume" --restart "$tmp/kill/checkpoint.h5"
