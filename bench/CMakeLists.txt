@@ -6,3 +6,7 @@ rheobed_warnings(bench-fits)
 add_executable(fit-study fit_study.cpp)
 target_link_libraries(fit-study PRIVATE rheobed::fits CLI11::CLI11)
 rheobed_warnings(fit-study)
+
+add_executable(bench-fluid-step bench_fluid_step.cpp)
+target_link_libraries(bench-fluid-step PRIVATE rheobed::dns CLI11::CLI11)
+rheobed_warnings(bench-fluid-step)

@@ -70,6 +70,13 @@ int main(int argc, char** argv) {
     }
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);
+    // A restart into another directory takes the run's FFTW wisdom along (the same plans: bit for bit).
+    if (!restart.empty() && rank == 0) {
+      const fs::path wisdom = restart.parent_path() / "fftw_wisdom";
+      fs::create_directories(out);
+      if (fs::exists(wisdom) && !fs::exists(out / "fftw_wisdom")) fs::copy_file(wisdom, out / "fftw_wisdom");
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
     {  // the simulation (and its FFTW MPI plans) must be gone before MPI_Finalize
       Simulation sim(scene, MPI_COMM_WORLD, out);
       if (!restart.empty()) sim.restart(restart);

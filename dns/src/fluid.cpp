@@ -36,9 +36,9 @@ Fluid::Fluid(const Domain& d, const Slab& s, const FluidOptions& o)
   p = Field(nx, ny, nz);
   div_ = Field(nx, ny, nz);
   phi_ = Field(nx, ny, nz);
-  poisson_ = std::make_unique<SpectralSolver>(d, s, kPressure);
+  poisson_ = std::make_unique<SpectralSolver>(d, s, kPressure, o.fft_planning);
   if (o.diffusion == Diffusion::kCrankNicolson)
-    for (int c = 0; c < 3; ++c) helmholtz_[c] = std::make_unique<SpectralSolver>(d, s, c);
+    for (int c = 0; c < 3; ++c) helmholtz_[c] = std::make_unique<SpectralSolver>(d, s, c, o.fft_planning);
 }
 
 void Fluid::fill_ghosts(Field& f, Variable var) const {
@@ -50,38 +50,56 @@ void Fluid::fill_all_ghosts() {
   fill_ghosts(p, kPressure);
 }
 
-// N_c = -div(u u_c) [+ nu lap u_c] at the unknowns of component c; ghosts of u must be filled.
-void Fluid::explicit_terms(int c, Field& out) const {
-  const double inv_l = 1.0 / domain_.spacing, inv_l2 = inv_l * inv_l;
-  const bool explicit_diffusion = options_.diffusion == Diffusion::kExplicit;
-  const std::ptrdiff_t s[3] = {1, u[c].stride_y(), u[c].stride_z()};
-  const double* uc = u[c].data();
+namespace {
+
+// The predictor of one RK3 stage for component C at its unknowns, fused with the explicit terms
+// N_C = -div(u u_C) [+ nu lap u_C when explicit] (flux form on the staggered grid):
+//   rhs = u_C + dt (gamma N + zeta N_prev) - 2 alpha dt d_C p + 2 alpha dt F_C [+ alpha nu dt lap u_C, CN],
+// and N_prev <- N. Reads only u^{k-1} (all components), so no component sees another's u*.
+struct StageCoefficients {
+  double dt, alpha, gamma, zeta, nu, force, inv_l, inv_l2;
+};
+
+template <int C, bool kCrankNicolson>
+void predictor_kernel(const std::array<Field, 3>& u, const Field& p, Field& rhs, Field& prev, const int first[3],
+                      const StageCoefficients& k) {
+  const Field& fc = u[C];
+  const std::ptrdiff_t s[3] = {1, fc.stride_y(), fc.stride_z()};
+  const std::ptrdiff_t ec = s[C];
+  const double* uc = fc.data();
   const double* ud[3] = {u[0].data(), u[1].data(), u[2].data()};
-  double* o = out.data();
-  const std::ptrdiff_t ec = s[c];
-  for (int k = first(c, 2); k < u[c].nz(); ++k)
-    for (int j = first(c, 1); j < u[c].ny(); ++j) {
-      const std::size_t row = u[c].index(0, j, k);
-      for (int i = first(c, 0); i < u[c].nx(); ++i) {
+  const double* pp = p.data();
+  double* r = rhs.data();
+  double* pv = prev.data();
+  const double a2dt = 2.0 * k.alpha * k.dt;
+  for (int kk = first[2]; kk < fc.nz(); ++kk)
+    for (int j = first[1]; j < fc.ny(); ++j) {
+      const std::size_t row = fc.index(0, j, kk);
+      for (int i = first[0]; i < fc.nx(); ++i) {
         const std::size_t P = row + static_cast<std::size_t>(i);
-        // d = c: fluxes at the cell centres either side of the face.
         const double up = 0.5 * (uc[P] + uc[P + ec]), lo = 0.5 * (uc[P - ec] + uc[P]);
-        double conv = (up * up - lo * lo) * inv_l;
+        double conv = up * up - lo * lo;
         double lap = -6.0 * uc[P];
         for (int d = 0; d < 3; ++d) {
           const std::ptrdiff_t ed = s[d];
           lap += uc[P + ed] + uc[P - ed];
-          if (d == c) continue;
-          // d != c: fluxes at the edges P +- e_d/2.
+          if (d == C) continue;
           const double uc_up = 0.5 * (uc[P] + uc[P + ed]), uc_lo = 0.5 * (uc[P - ed] + uc[P]);
           const double ud_up = 0.5 * (ud[d][P + ed] + ud[d][P + ed - ec]);
           const double ud_lo = 0.5 * (ud[d][P] + ud[d][P - ec]);
-          conv += (uc_up * ud_up - uc_lo * ud_lo) * inv_l;
+          conv += uc_up * ud_up - uc_lo * ud_lo;
         }
-        o[P] = -conv + (explicit_diffusion ? nu_ * lap * inv_l2 : 0.0);
+        lap *= k.inv_l2;
+        const double N = -conv * k.inv_l + (kCrankNicolson ? 0.0 : k.nu * lap);
+        double v = uc[P] + k.dt * (k.gamma * N + k.zeta * pv[P]) - a2dt * (pp[P] - pp[P - ec]) * k.inv_l + a2dt * k.force;
+        if constexpr (kCrankNicolson) v += k.alpha * k.nu * k.dt * lap;
+        pv[P] = N;
+        r[P] = v;
       }
     }
 }
+
+}  // namespace
 
 void Fluid::divergence(const std::array<Field, 3>& v, Field& out) const {
   const double inv_l = 1.0 / domain_.spacing;
@@ -106,38 +124,26 @@ double Fluid::bulk_velocity() const {
 }
 
 void Fluid::step(double dt) {
+  const double t_start = MPI_Wtime();
   const double l = domain_.spacing, inv_l = 1.0 / l, inv_l2 = inv_l * inv_l;
   const bool cn = options_.diffusion == Diffusion::kCrankNicolson;
   for (int stage = 0; stage < 3; ++stage) {
     const double a = kAlpha[stage], g = kGamma[stage], z = kZeta[stage];
     fill_all_ghosts();
-    // All explicit terms from u^{k-1} first: the predictor of one component must not see another's u*.
-    for (int c = 0; c < 3; ++c) explicit_terms(c, rhs_[c]);  // rhs_ holds N^k for now
+    // All predictors from u^{k-1} first: the predictor of one component must not see another's u*.
     for (int c = 0; c < 3; ++c) {
-      const std::ptrdiff_t s[3] = {1, u[c].stride_y(), u[c].stride_z()};
-      const double force = c == 0 ? forcing_ / options_.density : 0.0;
-      double* r = rhs_[c].data();
-      double* prev = previous_[c].data();
-      const double* uc = u[c].data();
-      const double* pp = p.data();
-      for (int k = first(c, 2); k < u[c].nz(); ++k)
-        for (int j = first(c, 1); j < u[c].ny(); ++j) {
-          const std::size_t row = u[c].index(0, j, k);
-          for (int i = first(c, 0); i < u[c].nx(); ++i) {
-            const std::size_t P = row + static_cast<std::size_t>(i);
-            const double N = r[P];
-            double v = uc[P] + dt * (g * N + z * prev[P]) - 2.0 * a * dt * (pp[P] - pp[P - s[c]]) * inv_l +
-                       2.0 * a * dt * force;
-            if (cn) {
-              const double lap = (uc[P + 1] + uc[P - 1] + uc[P + s[1]] + uc[P - s[1]] + uc[P + s[2]] +
-                                  uc[P - s[2]] - 6.0 * uc[P]) *
-                                 inv_l2;
-              v += a * nu_ * dt * lap;
-            }
-            prev[P] = N;
-            r[P] = v;
-          }
-        }
+      const int f[3] = {first(c, 0), first(c, 1), first(c, 2)};
+      const StageCoefficients k{dt, a, g, z, nu_, c == 0 ? forcing_ / options_.density : 0.0, inv_l, inv_l2};
+      switch (c * 2 + (cn ? 1 : 0)) {
+        case 0: predictor_kernel<0, false>(u, p, rhs_[c], previous_[c], f, k); break;
+        case 1: predictor_kernel<0, true>(u, p, rhs_[c], previous_[c], f, k); break;
+        case 2: predictor_kernel<1, false>(u, p, rhs_[c], previous_[c], f, k); break;
+        case 3: predictor_kernel<1, true>(u, p, rhs_[c], previous_[c], f, k); break;
+        case 4: predictor_kernel<2, false>(u, p, rhs_[c], previous_[c], f, k); break;
+        default: predictor_kernel<2, true>(u, p, rhs_[c], previous_[c], f, k); break;
+      }
+    }
+    for (int c = 0; c < 3; ++c) {
       if (cn) {
         // Lift the moving-wall values of tangential components into the right-hand side: the solver's
         // mirror ghost is -u, the wall's is 2U - u, so lap gains 2U/lambda^2 next to the wall.
@@ -151,7 +157,9 @@ void Fluid::step(double dt) {
                 rhs_[c](i, u[c].ny() - 1, k) += coef * 2.0 * hi * inv_l2;
               }
         }
+        const double t0 = MPI_Wtime();
         helmholtz_[c]->solve_helmholtz(rhs_[c], u[c], coef);
+        timers_.helmholtz += MPI_Wtime() - t0;
       } else {
         std::swap(u[c], rhs_[c]);  // u* = rhs (the boundary faces stay as they were: fill_ghosts resets them)
       }
@@ -161,7 +169,9 @@ void Fluid::step(double dt) {
     divergence(u, div_);
     const double inv_2adt = 1.0 / (2.0 * a * dt);
     for (double& v : div_.storage()) v *= inv_2adt;
+    const double t0 = MPI_Wtime();
     poisson_->solve_poisson(div_, phi_);
+    timers_.poisson += MPI_Wtime() - t0;
     fill_ghosts(phi_, kPressure);
     for (int c = 0; c < 3; ++c) {
       const std::ptrdiff_t sc = c == 0 ? 1 : (c == 1 ? u[c].stride_y() : u[c].stride_z());
@@ -198,6 +208,7 @@ void Fluid::step(double dt) {
     }
   }
   fill_all_ghosts();
+  timers_.total += MPI_Wtime() - t_start;
 }
 
 double Fluid::stable_dt(double cfl) const {

@@ -61,7 +61,12 @@ Simulation::Simulation(const Scene& scene, MPI_Comm comm, std::filesystem::path 
       slab_(decompose(scene.domain, comm)),
       out_(std::move(out_dir)),
       quiet_(quiet) {
+  if (slab_.rank == 0) std::filesystem::create_directories(out_ / "snapshots");
+  // Measured FFT plans come from stored wisdom when there is some, so restarts reuse the same plans.
+  const bool measure = scene_.fluid.fft_planning == FftPlanning::kMeasure;
+  if (measure) load_fft_wisdom((out_ / "fftw_wisdom").string(), comm_);
   fluid_ = std::make_unique<Fluid>(scene_.domain, slab_, scene_.fluid);
+  if (measure) save_fft_wisdom((out_ / "fftw_wisdom").string(), comm_);
   // Initial condition (cell-face values of u; v = w = 0).
   const Domain& d = scene_.domain;
   const double L = d.length(1), eta = scene_.fluid.viscosity;
@@ -86,7 +91,6 @@ Simulation::Simulation(const Scene& scene, MPI_Comm comm, std::filesystem::path 
     }
   fluid_->fill_all_ghosts();
   if (slab_.rank == 0) {
-    std::filesystem::create_directories(out_ / "snapshots");
     atomic_write(out_ / "scene.toml",
                  [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << to_toml(scene_); });
   }

@@ -1,6 +1,7 @@
 #include "rheobed/dns/spectral_solver.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <stdexcept>
 
@@ -42,7 +43,7 @@ std::once_flag fftw_mpi_once;
 
 }  // namespace
 
-SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var) {
+SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, FftPlanning planning) {
   std::call_once(fftw_mpi_once, [] { fftw_mpi_init(); });
   AxisTransform t[3] = {axis_transform(d, 0, var), axis_transform(d, 1, var), axis_transform(d, 2, var)};
   for (int a = 0; a < 3; ++a) {
@@ -64,13 +65,15 @@ SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var) 
   if (local_n0 != count_[2] || local_0_start != (slab.ranks > 1 ? slab.z_begin : 0))
     throw std::logic_error("SpectralSolver: FFTW's slab distribution differs from the domain's");
   buffer_ = fftw_alloc_real(static_cast<std::size_t>(std::max<ptrdiff_t>(alloc, 1)));
+  const unsigned flags = planning == FftPlanning::kMeasure ? FFTW_MEASURE : FFTW_ESTIMATE;
+  // FFTW_MEASURE overwrites the buffer while planning: plan before any data is in it (always the case here).
   const fftw_r2r_kind fwd[3] = {t[2].forward, t[1].forward, t[0].forward};
   const fftw_r2r_kind bwd[3] = {t[2].backward, t[1].backward, t[0].backward};
   forward_ = fftw_mpi_plan_many_r2r(3, n_, 1, block0, FFTW_MPI_DEFAULT_BLOCK, buffer_, buffer_, slab.comm,
-                                    fwd, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_OUT);
+                                    fwd, flags | FFTW_MPI_TRANSPOSED_OUT);
   // With FFTW_MPI_TRANSPOSED_IN the input's first dimension is y: block and tblock swap roles.
   backward_ = fftw_mpi_plan_many_r2r(3, n_, 1, FFTW_MPI_DEFAULT_BLOCK, block0, buffer_, buffer_, slab.comm,
-                                     bwd, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_IN);
+                                     bwd, flags | FFTW_MPI_TRANSPOSED_IN);
   if (!forward_ || !backward_) throw std::runtime_error("SpectralSolver: FFTW could not plan the transforms");
 }
 
@@ -128,6 +131,26 @@ void SpectralSolver::solve(const Field& f, Field& x, double c, bool poisson) {
       double* dst = &x(fx, j + fy, k + fz);
       for (int i = 0; i < nx; ++i) dst[i] = src[i];
     }
+}
+
+bool load_fft_wisdom(const std::string& path, MPI_Comm comm) {
+  std::call_once(fftw_mpi_once, [] { fftw_mpi_init(); });
+  int rank = 0, ok = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) ok = fftw_import_wisdom_from_filename(path.c_str());
+  MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
+  if (ok) fftw_mpi_broadcast_wisdom(comm);
+  return ok != 0;
+}
+
+void save_fft_wisdom(const std::string& path, MPI_Comm comm) {
+  fftw_mpi_gather_wisdom(comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank != 0) return;
+  const std::string tmp = path + ".tmp";
+  if (!fftw_export_wisdom_to_filename(tmp.c_str()) || std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::runtime_error(path + ": cannot write the FFTW wisdom");
 }
 
 }  // namespace rheobed::dns

@@ -31,6 +31,7 @@ struct FluidOptions {
   Diffusion diffusion = Diffusion::kCrankNicolson;
   double body_force = 0.0;          // F_x [N/m^3]
   std::optional<double> flow_rate;  // hold q = <int u dy> [m^2/s] instead (y walls)
+  FftPlanning fft_planning = FftPlanning::kEstimate;
 };
 
 // The explicit-diffusion step limit: RK3's real-axis stability bound 2.51 over the largest eigenvalue
@@ -44,6 +45,11 @@ struct FluidDiagnostics {
   double kinetic_energy = 0;    // 1/2 rho sum |u|^2 lambda^3 [J]
   double max_divergence = 0;    // max |div u| [1/s]
   double max_velocity = 0;      // max |u|+|v|+|w| [m/s]
+};
+
+// Wall-clock time spent in one Fluid since construction [s] (MPI_Wtime), for the benchmarks.
+struct FluidTimers {
+  double poisson = 0, helmholtz = 0, total = 0;
 };
 
 class Fluid {
@@ -62,6 +68,7 @@ class Fluid {
 
   std::array<Field, 3> u;                      // velocity components on their faces [m/s]
   Field p;                                     // kinematic pressure p/rho [m^2/s^2]
+  const FluidTimers& timers() const { return timers_; }
   double forcing() const { return forcing_; }  // the body force in use [N/m^3] (flow-rate driving adjusts it)
   void set_forcing(double f) { forcing_ = f; }
   const Domain& domain() const { return domain_; }
@@ -71,7 +78,6 @@ class Fluid {
   int first(int c, int axis) const { return (axis == c && domain_.wall(axis)) ? 1 : 0; }
 
  private:
-  void explicit_terms(int c, Field& out) const;  // N_c
   void divergence(const std::array<Field, 3>& v, Field& out) const;
   double bulk_velocity() const;
 
@@ -80,6 +86,7 @@ class Fluid {
   FluidOptions options_;
   double nu_;
   double forcing_;
+  FluidTimers timers_;
   std::array<Field, 3> previous_, rhs_;
   Field div_, phi_;
   std::array<std::unique_ptr<SpectralSolver>, 3> helmholtz_;  // Crank-Nicolson only
