@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
     app.add_option("--steps", steps, "timed steps (after one warm-up step)");
     app.add_option("--diffusion", diffusion, "explicit or cn")->check(CLI::IsMember({"explicit", "cn"}));
     std::string planning = "measure";
-    app.add_option("--fft-planning", planning, "FFTW planning: estimate or measure (as the scene key solver.fft_planning)")
+    app.add_option("--fft-planning", planning,
+                   "FFTW planning: estimate or measure (as the scene key solver.fft_planning)")
         ->check(CLI::IsMember({"estimate", "measure"}));
     try {
       app.parse(argc, argv);
@@ -59,7 +60,8 @@ int main(int argc, char** argv) {
         for (int j = f.first(c, 1); j < d.cells[1]; ++j)
           for (int i = 0; i < d.cells[0]; ++i) {
             const double y = (j + 0.5) * d.spacing;
-            f.u[c](i, j, k) = (c == 0 ? 4.0 * y * (1 - y) : 0.0) + 0.01 * std::sin(0.3 * i + 0.7 * j + 1.1 * (k + s.z_begin) + c);
+            f.u[c](i, j, k) = (c == 0 ? 4.0 * y * (1 - y) : 0.0) +
+                              0.01 * std::sin(0.3 * i + 0.7 * j + 1.1 * (k + s.z_begin) + c);
           }
     f.fill_all_ghosts();
     const double dt = 0.5 * d.spacing / 1.0;  // CFL 0.5 on the unit centreline speed
@@ -87,13 +89,18 @@ int main(int argc, char** argv) {
     MPI_Allreduce(MPI_IN_PLACE, &rss_sum, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
     const double cells_total = static_cast<double>(d.total_cells());
     if (rank == 0) {
-      std::printf("per step (slowest rank, mean): Poisson %.4f s (3 solves), Helmholtz %.4f s (%d solves), rest %.4f s\n",
-                  split[0], split[1], o.diffusion == Diffusion::kCrankNicolson ? 9 : 0, split[2] - split[0] - split[1]);
-      std::printf("median %.4f s per step over %d steps; memory %.0f bytes per cell (all ranks' peak RSS)\n", per_step,
-                  steps, rss_sum * 1024 * 1024 / cells_total);
-      std::printf("fluid_step cells=%d*%d*%d ranks=%d diffusion=%s s_per_step=%.4f mcell_steps_per_s=%.2f "
-                  "peak_rss_mb=%.1f\n",
-                  cells[0], cells[1], cells[2], ranks, diffusion.c_str(), per_step, cells_total / per_step / 1e6, rss_mb);
+      std::printf(
+          "per step (slowest rank, mean): Poisson %.4f s (3 solves), Helmholtz %.4f s (%d solves), rest %.4f "
+          "s\n",
+          split[0], split[1], o.diffusion == Diffusion::kCrankNicolson ? 9 : 0,
+          split[2] - split[0] - split[1]);
+      std::printf("median %.4f s per step over %d steps; memory %.0f bytes per cell (all ranks' peak RSS)\n",
+                  per_step, steps, rss_sum * 1024 * 1024 / cells_total);
+      std::printf(
+          "fluid_step cells=%d*%d*%d ranks=%d diffusion=%s s_per_step=%.4f mcell_steps_per_s=%.2f "
+          "peak_rss_mb=%.1f\n",
+          cells[0], cells[1], cells[2], ranks, diffusion.c_str(), per_step, cells_total / per_step / 1e6,
+          rss_mb);
     }
   }
   MPI_Finalize();

@@ -20,6 +20,14 @@
 namespace fs = std::filesystem;
 using namespace rheobed::dns;
 
+#if defined(__SANITIZE_ADDRESS__)
+// OpenMPI's MPI_Init/MPI_Finalize leave allocations (in its own, partly dlopen'ed, libraries) that
+// LeakSanitizer reports at exit; rheobed's own leaks are still caught by the suites that do not use MPI.
+extern "C" const char* __asan_default_options() {
+  return "detect_leaks=0";
+}
+#endif
+
 namespace {
 extern "C" void on_signal(int) {
   request_stop();

@@ -61,8 +61,8 @@ struct StageCoefficients {
 };
 
 template <int C, bool kCrankNicolson>
-void predictor_kernel(const std::array<Field, 3>& u, const Field& p, Field& rhs, Field& prev, const int first[3],
-                      const StageCoefficients& k) {
+void predictor_kernel(const std::array<Field, 3>& u, const Field& p, Field& rhs, Field& prev,
+                      const int first[3], const StageCoefficients& k) {
   const Field& fc = u[C];
   const std::ptrdiff_t s[3] = {1, fc.stride_y(), fc.stride_z()};
   const std::ptrdiff_t ec = s[C];
@@ -91,7 +91,8 @@ void predictor_kernel(const std::array<Field, 3>& u, const Field& p, Field& rhs,
         }
         lap *= k.inv_l2;
         const double N = -conv * k.inv_l + (kCrankNicolson ? 0.0 : k.nu * lap);
-        double v = uc[P] + k.dt * (k.gamma * N + k.zeta * pv[P]) - a2dt * (pp[P] - pp[P - ec]) * k.inv_l + a2dt * k.force;
+        double v = uc[P] + k.dt * (k.gamma * N + k.zeta * pv[P]) - a2dt * (pp[P] - pp[P - ec]) * k.inv_l +
+                   a2dt * k.force;
         if constexpr (kCrankNicolson) v += k.alpha * k.nu * k.dt * lap;
         pv[P] = N;
         r[P] = v;
@@ -135,12 +136,24 @@ void Fluid::step(double dt) {
       const int f[3] = {first(c, 0), first(c, 1), first(c, 2)};
       const StageCoefficients k{dt, a, g, z, nu_, c == 0 ? forcing_ / options_.density : 0.0, inv_l, inv_l2};
       switch (c * 2 + (cn ? 1 : 0)) {
-        case 0: predictor_kernel<0, false>(u, p, rhs_[c], previous_[c], f, k); break;
-        case 1: predictor_kernel<0, true>(u, p, rhs_[c], previous_[c], f, k); break;
-        case 2: predictor_kernel<1, false>(u, p, rhs_[c], previous_[c], f, k); break;
-        case 3: predictor_kernel<1, true>(u, p, rhs_[c], previous_[c], f, k); break;
-        case 4: predictor_kernel<2, false>(u, p, rhs_[c], previous_[c], f, k); break;
-        default: predictor_kernel<2, true>(u, p, rhs_[c], previous_[c], f, k); break;
+        case 0:
+          predictor_kernel<0, false>(u, p, rhs_[c], previous_[c], f, k);
+          break;
+        case 1:
+          predictor_kernel<0, true>(u, p, rhs_[c], previous_[c], f, k);
+          break;
+        case 2:
+          predictor_kernel<1, false>(u, p, rhs_[c], previous_[c], f, k);
+          break;
+        case 3:
+          predictor_kernel<1, true>(u, p, rhs_[c], previous_[c], f, k);
+          break;
+        case 4:
+          predictor_kernel<2, false>(u, p, rhs_[c], previous_[c], f, k);
+          break;
+        default:
+          predictor_kernel<2, true>(u, p, rhs_[c], previous_[c], f, k);
+          break;
       }
     }
     for (int c = 0; c < 3; ++c) {

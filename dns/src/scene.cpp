@@ -248,9 +248,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   if (!sc.end_time && !sc.max_steps) r.fail("time.end_time_s", "required (or time.max_steps)");
 
   if (auto v = r.get<std::string>("solver", "fft_planning")) {
-    if (*v == "estimate") sc.fluid.fft_planning = FftPlanning::kEstimate;
-    else if (*v == "measure") sc.fluid.fft_planning = FftPlanning::kMeasure;
-    else r.fail("solver.fft_planning", "expected \"estimate\" or \"measure\", got \"" + *v + "\"");
+    if (*v == "estimate")
+      sc.fluid.fft_planning = FftPlanning::kEstimate;
+    else if (*v == "measure")
+      sc.fluid.fft_planning = FftPlanning::kMeasure;
+    else
+      r.fail("solver.fft_planning", "expected \"estimate\" or \"measure\", got \"" + *v + "\"");
   }
   if (auto v = r.get<std::string>("initial", "kind")) {
     if (*v == "rest")
@@ -316,8 +319,8 @@ std::string to_toml(const Scene& s) {
   o << "max_dt_s = " << fmt(s.max_dt) << "\n";
   if (s.end_time) o << "end_time_s = " << fmt(*s.end_time) << "\n";
   if (s.max_steps) o << "max_steps = " << *s.max_steps << "\n";
-  o << "\n[solver]\nfft_planning = \"" << (s.fluid.fft_planning == FftPlanning::kMeasure ? "measure" : "estimate")
-    << "\"\n";
+  o << "\n[solver]\nfft_planning = \""
+    << (s.fluid.fft_planning == FftPlanning::kMeasure ? "measure" : "estimate") << "\"\n";
   const char* kinds[] = {"rest", "poiseuille", "couette", "shear_wave"};
   o << "\n[initial]\nkind = \"" << kinds[static_cast<int>(s.initial)]
     << "\"\namplitude_m_s = " << fmt(s.amplitude) << "\nperiods = " << s.periods << "\n";

@@ -3,6 +3,14 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#if defined(__SANITIZE_ADDRESS__)
+// OpenMPI's MPI_Init/MPI_Finalize leave allocations (in its own, partly dlopen'ed, libraries) that
+// LeakSanitizer reports at exit; rheobed's own leaks are still caught by the suites that do not use MPI.
+extern "C" const char* __asan_default_options() {
+  return "detect_leaks=0";
+}
+#endif
+
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   ::testing::InitGoogleTest(&argc, argv);

@@ -66,8 +66,8 @@ class Fluid {
   void fill_ghosts(Field& f, Variable var) const;
   void fill_all_ghosts();
 
-  std::array<Field, 3> u;                      // velocity components on their faces [m/s]
-  Field p;                                     // kinematic pressure p/rho [m^2/s^2]
+  std::array<Field, 3> u;  // velocity components on their faces [m/s]
+  Field p;                 // kinematic pressure p/rho [m^2/s^2]
   const FluidTimers& timers() const { return timers_; }
   double forcing() const { return forcing_; }  // the body force in use [N/m^3] (flow-rate driving adjusts it)
   void set_forcing(double f) { forcing_ = f; }
