@@ -7,7 +7,7 @@ add_library(rheobed_fits
   src/diagnostics.cpp
   src/synthetic.cpp)
 add_library(rheobed::fits ALIAS rheobed_fits)
-target_include_directories(rheobed_fits PUBLIC include)
+target_include_directories(rheobed_fits PUBLIC include PRIVATE src)
 target_link_libraries(rheobed_fits PUBLIC rheobed::rheology PRIVATE Ceres::ceres Threads::Threads GSL::gsl)
 rheobed_warnings(rheobed_fits)
 

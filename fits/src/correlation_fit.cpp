@@ -2,6 +2,8 @@
 
 #include <ceres/ceres.h>
 
+#include "ceres_loss.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -61,20 +63,6 @@ struct PointResidual {
     return true;
   }
 };
-
-ceres::LossFunction* make_loss(const RobustLoss& loss) {
-  switch (loss.kind) {
-    case LossKind::kHuber:
-      return new ceres::HuberLoss(loss.scale);
-    case LossKind::kCauchy:
-      return new ceres::CauchyLoss(loss.scale);
-    case LossKind::kSoftL1:
-      return new ceres::SoftLOneLoss(loss.scale);
-    case LossKind::kNone:
-      break;
-  }
-  return nullptr;
-}
 
 template <class Law>
 CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options,
