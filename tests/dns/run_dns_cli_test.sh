@@ -50,9 +50,14 @@ sys.exit(0 if np.max(np.abs(u[0, :, 0] - 0.01 * y)) < 1e-14 and f.attrs['step'] 
 # SIGTERM: checkpoint at the end of the step, exit 0; then restart to the end.
 sed 's/^end_time_s = .*/end_time_s = 1.0e9/; s/cells = \[4, 32, 4\]/cells = [16, 64, 16]/' \
   "$src/datasets/scenes/couette.toml" >"$tmp/long.toml"
+wait_for() {  # wait_for FILE SECONDS: until FILE exists (the run is inside its time loop by then)
+  local n=0
+  while [ ! -e "$1" ] && [ $n -lt $(($2 * 10)) ]; do sleep 0.1; n=$((n + 1)); done
+}
 "$dns" "$tmp/long.toml" --out "$tmp/long" >"$tmp/long.out" 2>&1 &
 pid=$!
-sleep 3
+wait_for "$tmp/long/scene.toml" 60
+sleep 1
 kill -TERM $pid
 wait $pid
 echo $? >"$tmp/rc"
@@ -65,7 +70,8 @@ sed 's/checkpoint_every = 0//; s/\[output\]/[output]\ncheckpoint_every = 1/' "$t
 grep -q "checkpoint_every = 1" "$tmp/kill.toml" || printf '[output]\ncheckpoint_every = 1\n' >>"$tmp/kill.toml"
 "$dns" "$tmp/kill.toml" --out "$tmp/kill" >/dev/null 2>&1 &
 pid=$!
-sleep 4
+wait_for "$tmp/kill/checkpoint.h5" 60
+sleep 1.5
 kill -KILL $pid
 wait $pid 2>/dev/null
 h5_readable() { h5ls "$1" >/dev/null 2>&1; }
