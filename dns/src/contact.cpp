@@ -1,0 +1,67 @@
+#include "rheobed/dns/contact.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace rheobed::dns {
+namespace {
+constexpr double kA = 0.716, kB = 0.830, kC = 0.744, kAlpha = 1.111, kTau0 = 3.218;
+constexpr double kPi = 3.14159265358979323846;
+}  // namespace
+
+NormalCoefficients adaptive_normal_coefficients(double e, double tc, double m, double u_in) {
+  if (!(e > 0 && e <= 1 && tc > 0 && m > 0 && u_in > 0))
+    throw std::invalid_argument(
+        "adaptive_normal_coefficients: need 0 < e <= 1, T_c > 0, m_eff > 0, u_in > 0");
+  const double nu = std::pow(std::log(e), 2);
+  const double a2t2 = kAlpha * kAlpha * kTau0 * kTau0;
+  const double lam = (-kC * nu / 2 + std::sqrt(kC * kC * nu * nu / 4 + a2t2 * nu)) / a2t2;
+  const double t_star = std::sqrt(1 - kA * lam - kB * lam * lam) * tc / kTau0;
+  return {m / std::sqrt(u_in * std::pow(t_star, 5)), 2 * lam * m / t_star};
+}
+
+double critical_impact_speed(double eta, double rho_p, double d, double st_crit) {
+  return 9.0 * st_crit * eta / (rho_p * d);
+}
+
+double minimum_stiffness(double load, double radius, double fraction) {
+  return std::abs(load) * std::pow(fraction * radius, -1.5);
+}
+
+double hertz_stiffness(double E, double nu, double r_eff) {
+  const double e_star = E / (2.0 * (1.0 - nu * nu));  // two bodies of the same material
+  return 4.0 / 3.0 * e_star * std::sqrt(r_eff);
+}
+
+double hertz_contact_time(double k, double m, double u_in) {
+  return kTau0 * std::pow(m * m / (k * k * u_in), 0.2);
+}
+
+TangentialCoefficients tangential_coefficients(double e, double tc, double m, double nu_p) {
+  const double kappa = 2 * (1 - nu_p) / (2 - nu_p);
+  const double kt = kappa * m * kPi * kPi / (tc * tc);
+  const double le = std::log(e);
+  return {kt, 2 * (-le / std::sqrt(kPi * kPi + le * le)) * std::sqrt(m * kt)};
+}
+
+Vec3 tangential_force(TangentialSpring& s, const TangentialCoefficients& c, double mu, double fn, Vec3 n,
+                      Vec3 g_t, double dt) {
+  // Rotate the stored spring into the current tangent plane, keeping its length.
+  const double len = norm(s.xi);
+  Vec3 xi = s.xi - dot(s.xi, n) * n;
+  const double plane_len = norm(xi);
+  if (plane_len > 0) xi = (len / plane_len) * xi;
+  xi = xi + dt * g_t;
+  Vec3 f = -1.0 * (c.stiffness * xi) - c.damping * g_t;
+  const double cap = mu * std::abs(fn), fm = norm(f);
+  s.sliding = fm > cap;
+  if (s.sliding) {
+    f = (fm > 0 ? cap / fm : 0.0) * f;
+    // Reset: the spring that alone would carry the capped force (the dashpot part is not stored).
+    xi = (-1.0 / c.stiffness) * (f + c.damping * g_t);
+  }
+  s.xi = xi;
+  return f;
+}
+
+}  // namespace rheobed::dns
