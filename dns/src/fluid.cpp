@@ -60,21 +60,22 @@ struct StageCoefficients {
   double dt, alpha, gamma, zeta, nu, force, inv_l, inv_l2;
 };
 
+// Output: out[o.offset + i + j o.stride_y + k o.stride_z] (a field, or an FFT solver's input directly).
 template <int C, bool kCrankNicolson>
-void predictor_kernel(const std::array<Field, 3>& u, const Field& p, Field& rhs, Field& prev,
-                      const int first[3], const StageCoefficients& k) {
+void predictor_kernel(const std::array<Field, 3>& u, const Field& p, const SpectralSolver::InputLayout& o,
+                      Field& prev, const int first[3], const StageCoefficients& k) {
   const Field& fc = u[C];
   const std::ptrdiff_t s[3] = {1, fc.stride_y(), fc.stride_z()};
   const std::ptrdiff_t ec = s[C];
   const double* uc = fc.data();
   const double* ud[3] = {u[0].data(), u[1].data(), u[2].data()};
   const double* pp = p.data();
-  double* r = rhs.data();
   double* pv = prev.data();
   const double a2dt = 2.0 * k.alpha * k.dt;
   for (int kk = first[2]; kk < fc.nz(); ++kk)
     for (int j = first[1]; j < fc.ny(); ++j) {
       const std::size_t row = fc.index(0, j, kk);
+      double* r = o.data + o.offset + j * o.stride_y + kk * o.stride_z;
       for (int i = first[0]; i < fc.nx(); ++i) {
         const std::size_t P = row + static_cast<std::size_t>(i);
         const double up = 0.5 * (uc[P] + uc[P + ec]), lo = 0.5 * (uc[P - ec] + uc[P]);
@@ -95,23 +96,26 @@ void predictor_kernel(const std::array<Field, 3>& u, const Field& p, Field& rhs,
                    a2dt * k.force;
         if constexpr (kCrankNicolson) v += k.alpha * k.nu * k.dt * lap;
         pv[P] = N;
-        r[P] = v;
+        r[i] = v;
       }
     }
 }
 
 }  // namespace
 
-void Fluid::divergence(const std::array<Field, 3>& v, Field& out) const {
-  const double inv_l = 1.0 / domain_.spacing;
-  const std::ptrdiff_t sy = out.stride_y(), sz = out.stride_z();
-  for (int k = 0; k < out.nz(); ++k)
-    for (int j = 0; j < out.ny(); ++j) {
-      const std::size_t row = out.index(0, j, k);
+void Fluid::divergence(const std::array<Field, 3>& v, double scale, const SpectralSolver::InputLayout& out,
+                       Field* copy) const {
+  const double f = scale / domain_.spacing;
+  const std::ptrdiff_t sy = v[0].stride_y(), sz = v[0].stride_z();
+  for (int k = 0; k < v[0].nz(); ++k)
+    for (int j = 0; j < v[0].ny(); ++j) {
+      const std::size_t row = v[0].index(0, j, k);
       const double *a = v[0].data() + row, *b = v[1].data() + row, *c = v[2].data() + row;
-      double* o = out.data() + row;
-      for (int i = 0; i < out.nx(); ++i)
-        o[i] = ((a[i + 1] - a[i]) + (b[i + sy] - b[i]) + (c[i + sz] - c[i])) * inv_l;
+      double* o = out.data + out.offset + j * out.stride_y + k * out.stride_z;
+      for (int i = 0; i < v[0].nx(); ++i)
+        o[i] = ((a[i + 1] - a[i]) + (b[i + sy] - b[i]) + (c[i + sz] - c[i])) * f;
+      if (copy)
+        for (int i = 0; i < v[0].nx(); ++i) copy->data()[row + i] = o[i];
     }
 }
 
@@ -132,58 +136,63 @@ void Fluid::step(double dt) {
     const double a = kAlpha[stage], g = kGamma[stage], z = kZeta[stage];
     fill_all_ghosts();
     // All predictors from u^{k-1} first: the predictor of one component must not see another's u*.
+    // With Crank-Nicolson they write straight into the Helmholtz solvers' inputs (no copy).
     for (int c = 0; c < 3; ++c) {
       const int f[3] = {first(c, 0), first(c, 1), first(c, 2)};
       const StageCoefficients k{dt, a, g, z, nu_, c == 0 ? forcing_ / options_.density : 0.0, inv_l, inv_l2};
+      const SpectralSolver::InputLayout out =
+          cn ? helmholtz_[c]->input_layout()
+             : SpectralSolver::InputLayout{rhs_[c].data(),
+                                           static_cast<std::ptrdiff_t>(rhs_[c].index(0, 0, 0)),
+                                           rhs_[c].stride_y(), rhs_[c].stride_z()};
       switch (c * 2 + (cn ? 1 : 0)) {
         case 0:
-          predictor_kernel<0, false>(u, p, rhs_[c], previous_[c], f, k);
+          predictor_kernel<0, false>(u, p, out, previous_[c], f, k);
           break;
         case 1:
-          predictor_kernel<0, true>(u, p, rhs_[c], previous_[c], f, k);
+          predictor_kernel<0, true>(u, p, out, previous_[c], f, k);
           break;
         case 2:
-          predictor_kernel<1, false>(u, p, rhs_[c], previous_[c], f, k);
+          predictor_kernel<1, false>(u, p, out, previous_[c], f, k);
           break;
         case 3:
-          predictor_kernel<1, true>(u, p, rhs_[c], previous_[c], f, k);
+          predictor_kernel<1, true>(u, p, out, previous_[c], f, k);
           break;
         case 4:
-          predictor_kernel<2, false>(u, p, rhs_[c], previous_[c], f, k);
+          predictor_kernel<2, false>(u, p, out, previous_[c], f, k);
           break;
         default:
-          predictor_kernel<2, true>(u, p, rhs_[c], previous_[c], f, k);
+          predictor_kernel<2, true>(u, p, out, previous_[c], f, k);
           break;
+      }
+      if (cn && domain_.wall(1) && c != 1) {
+        // Lift the moving-wall values of tangential components into the right-hand side: the solver's
+        // mirror ghost is -u, the wall's is 2U - u, so lap gains 2U/lambda^2 next to the wall.
+        const double lift = a * nu_ * dt * 2.0 * inv_l2;
+        const double lo = domain_.lower_wall_velocity[c], hi = domain_.upper_wall_velocity[c];
+        if (lo != 0.0 || hi != 0.0)
+          for (int kk = 0; kk < u[c].nz(); ++kk)
+            for (int i = f[0]; i < u[c].nx(); ++i) {
+              out.data[out.offset + i + kk * out.stride_z] += lift * lo;
+              out.data[out.offset + i + (u[c].ny() - 1) * out.stride_y + kk * out.stride_z] += lift * hi;
+            }
       }
     }
     for (int c = 0; c < 3; ++c) {
       if (cn) {
-        // Lift the moving-wall values of tangential components into the right-hand side: the solver's
-        // mirror ghost is -u, the wall's is 2U - u, so lap gains 2U/lambda^2 next to the wall.
-        const double coef = a * nu_ * dt;
-        if (domain_.wall(1) && c != 1) {
-          const double lo = domain_.lower_wall_velocity[c], hi = domain_.upper_wall_velocity[c];
-          if (lo != 0.0 || hi != 0.0)
-            for (int k = 0; k < u[c].nz(); ++k)
-              for (int i = first(c, 0); i < u[c].nx(); ++i) {
-                rhs_[c](i, 0, k) += coef * 2.0 * lo * inv_l2;
-                rhs_[c](i, u[c].ny() - 1, k) += coef * 2.0 * hi * inv_l2;
-              }
-        }
         const double t0 = MPI_Wtime();
-        helmholtz_[c]->solve_helmholtz(rhs_[c], u[c], coef);
+        helmholtz_[c]->solve_helmholtz_input(u[c], a * nu_ * dt);
         timers_.helmholtz += MPI_Wtime() - t0;
       } else {
         std::swap(u[c], rhs_[c]);  // u* = rhs (the boundary faces stay as they were: fill_ghosts resets them)
       }
     }
-    // Projection.
+    // Projection: div u*/(2 alpha dt) straight into the Poisson solver's input (and kept for p with CN).
     for (int c = 0; c < 3; ++c) fill_ghosts(u[c], c);
-    divergence(u, div_);
     const double inv_2adt = 1.0 / (2.0 * a * dt);
-    for (double& v : div_.storage()) v *= inv_2adt;
+    divergence(u, inv_2adt, poisson_->input_layout(), cn ? &div_ : nullptr);
     const double t0 = MPI_Wtime();
-    poisson_->solve_poisson(div_, phi_);
+    poisson_->solve_poisson_input(phi_);
     timers_.poisson += MPI_Wtime() - t0;
     fill_ghosts(phi_, kPressure);
     for (int c = 0; c < 3; ++c) {
@@ -204,11 +213,15 @@ void Fluid::step(double dt) {
       double* pp = p.data();
       const double* ph = phi_.data();
       const double* dv = div_.data();
-      const double c_lap = cn ? a * nu_ * dt : 0.0;
+      const double c_lap = a * nu_ * dt;
       for (int k = 0; k < p.nz(); ++k)
         for (int j = 0; j < p.ny(); ++j) {
           const std::size_t row = p.index(0, j, k);
-          for (int i = 0; i < p.nx(); ++i) pp[row + i] += ph[row + i] - c_lap * dv[row + i];
+          if (cn) {
+            for (int i = 0; i < p.nx(); ++i) pp[row + i] += ph[row + i] - c_lap * dv[row + i];
+          } else {
+            for (int i = 0; i < p.nx(); ++i) pp[row + i] += ph[row + i];
+          }
         }
     }
     if (options_.flow_rate) {  // constant flow rate: a uniform shift of u, reported as a body force

@@ -102,6 +102,12 @@ void SpectralSolver::solve(const Field& f, Field& x, double c, bool poisson) {
       double* dst = buffer_ + (static_cast<ptrdiff_t>(k) * ny + j) * nx;
       for (int i = 0; i < nx; ++i) dst[i] = src[i];
     }
+  solve_input(x, c, poisson);
+}
+
+void SpectralSolver::solve_input(Field& x, double c, bool poisson) {
+  const int nx = count_[0], ny = count_[1], nz = count_[2];
+  const int fx = first_[0], fy = first_[1], fz = first_[2];
   fftw_execute(forward_);
   // Transposed layout: [y (local)][z][x].
   const double scale = 1.0 / norm_;
@@ -131,6 +137,20 @@ void SpectralSolver::solve(const Field& f, Field& x, double c, bool poisson) {
       double* dst = &x(fx, j + fy, k + fz);
       for (int i = 0; i < nx; ++i) dst[i] = src[i];
     }
+}
+
+SpectralSolver::InputLayout SpectralSolver::input_layout() const {
+  const std::ptrdiff_t nx = count_[0], ny = count_[1];
+  return {buffer_, -first_[0] - first_[1] * nx - first_[2] * nx * ny, nx, nx * ny};
+}
+
+void SpectralSolver::solve_poisson_input(Field& x) {
+  solve_input(x, 0.0, true);
+}
+
+void SpectralSolver::solve_helmholtz_input(Field& x, double c) {
+  if (!(c > 0)) throw std::invalid_argument("solve_helmholtz: the coefficient must be > 0");
+  solve_input(x, c, false);
 }
 
 bool load_fft_wisdom(const std::string& path, MPI_Comm comm) {

@@ -78,7 +78,9 @@ class Fluid {
   int first(int c, int axis) const { return (axis == c && domain_.wall(axis)) ? 1 : 0; }
 
  private:
-  void divergence(const std::array<Field, 3>& v, Field& out) const;
+  // scale div v at the cell centres into a solver input (and into *copy when given).
+  void divergence(const std::array<Field, 3>& v, double scale, const SpectralSolver::InputLayout& out,
+                  Field* copy) const;
   double bulk_velocity() const;
 
   Domain domain_;

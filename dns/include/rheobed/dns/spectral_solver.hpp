@@ -50,6 +50,16 @@ class SpectralSolver {
   // (1 - c lap) x = f, c > 0.
   void solve_helmholtz(const Field& f, Field& x, double c);
 
+  // Zero-copy use: write the right-hand side straight into the solver's input (the unknown (i, j, k) of
+  // this rank, in field indices, goes to data[offset + i + j stride_y + k stride_z]), then solve into x.
+  struct InputLayout {
+    double* data;
+    std::ptrdiff_t offset, stride_y, stride_z;
+  };
+  InputLayout input_layout() const;
+  void solve_poisson_input(Field& x);
+  void solve_helmholtz_input(Field& x, double c);
+
   // First interior index per axis of the unknowns (1 for the normal velocity on a wall axis, else 0) and
   // the number of unknowns per axis on this rank.
   const std::array<int, 3>& first() const { return first_; }
@@ -57,6 +67,7 @@ class SpectralSolver {
 
  private:
   void solve(const Field& f, Field& x, double c, bool poisson);
+  void solve_input(Field& x, double c, bool poisson);
 
   std::array<int, 3> first_{}, count_{};    // unknowns: [first, first + count) per axis (z: local)
   std::array<std::vector<double>, 3> eig_;  // eigenvalues per axis (global index)
