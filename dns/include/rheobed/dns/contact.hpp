@@ -21,6 +21,11 @@ struct Vec3 {
   friend Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
   friend double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
   friend double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
+  friend Vec3 cross(Vec3 a, Vec3 b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+  }
+  Vec3& operator+=(Vec3 b) { return *this = *this + b; }
+  Vec3& operator-=(Vec3 b) { return *this = *this - b; }
 };
 
 // Adaptive collision time model (Kempe & Froehlich 2012), closed form of Ray, Kempe & Froehlich (2015):

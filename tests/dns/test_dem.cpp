@@ -1,0 +1,212 @@
+// The DEM core: normal impacts (restitution and duration against steps per collision), oblique impacts
+// (sliding regime and angular momentum about the contact point), wet impacts, a particle resting on a
+// wall for 1e5 steps, and the refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "rheobed/dns/dem.hpp"
+
+using namespace rheobed::dns;
+
+namespace {
+constexpr double kR = 5e-4, kRho = 2500, kU = 0.1, kTc = 1e-3;
+
+DemOptions dry_box() {
+  DemOptions o;
+  o.length_x = o.length_z = 0.02;
+  o.height = 0.02;
+  o.gravity = {0, 0, 0};
+  o.collision_time = kTc;
+  return o;
+}
+
+struct Measured {
+  double restitution, duration;
+};
+
+// Two spheres (or a sphere and the bottom wall) approaching head-on at relative speed kU, the contact
+// starting at a random phase within a step; steps_per_collision = T_c/dt.
+Measured normal_impact(bool wall, double e, double steps_per_collision, double phase) {
+  DemOptions o = dry_box();
+  o.restitution = e;
+  const double dt = kTc / steps_per_collision;
+  ParticleSet p;
+  const double gap = (10.0 + phase) * kU * dt;  // reached after 10 + phase steps
+  if (wall) {
+    p.add(0, {0.01, kR + gap, 0.01}, kR, kRho, false, {0, -kU, 0});
+  } else {
+    p.add(0, {0.01 - kR - gap / 2, 0.01, 0.01}, kR, kRho, false, {kU / 2, 0, 0});
+    p.add(1, {0.01 + kR + gap / 2, 0.01, 0.01}, kR, kRho, false, {-kU / 2, 0, 0});
+  }
+  Dem dem(std::move(p), o);
+  double t = 0, start = -1, end = -1;
+  for (int s = 0; s < 100000 && end < 0; ++s) {
+    dem.step(dt);
+    t += dt;
+    if (start < 0 && dem.contacts() > 0) start = t;
+    if (start >= 0 && dem.contacts() == 0) end = t;
+  }
+  const auto& q = dem.particles();
+  const double v_out = wall ? q.u[0].y : q.u[1].x - q.u[0].x;
+  return {v_out / kU, end - start};
+}
+}  // namespace
+
+TEST(Dem, NormalImpactRestitutionAndDurationConverge) {
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> phase(0, 1);
+  std::printf("steps/collision  e_dry   e/e_dry range (8 phases)      T/T_c range\n");
+  for (bool wall : {false, true})
+    for (double e : {0.97, 0.9, 0.8})
+      for (double spc : {20.0, 50.0, 100.0, 200.0}) {
+        double emin = 9, emax = 0, tmin = 9, tmax = 0;
+        for (int k = 0; k < 8; ++k) {
+          const Measured m = normal_impact(wall, e, spc, phase(rng));
+          emin = std::min(emin, m.restitution / e);
+          emax = std::max(emax, m.restitution / e);
+          tmin = std::min(tmin, m.duration / kTc);
+          tmax = std::max(tmax, m.duration / kTc);
+        }
+        std::printf("%s %5.0f  %.2f  [%.4f, %.4f]  [%.4f, %.4f]\n", wall ? "wall    " : "particle", spc, e,
+                    emin, emax, tmin, tmax);
+        if (spc >= 100) {
+          EXPECT_NEAR(emin, 1.0, 0.005) << "e " << e << " steps " << spc << (wall ? " wall" : "");
+          EXPECT_NEAR(emax, 1.0, 0.005) << "e " << e << " steps " << spc << (wall ? " wall" : "");
+          EXPECT_NEAR(tmin, 1.0, 0.02 + 1.0 / spc);  // the duration is resolved to one step
+          EXPECT_NEAR(tmax, 1.0, 0.02 + 1.0 / spc);
+        }
+      }
+}
+
+// Oblique impacts on the bottom wall. Sliding (large tangential speed): v_t' = v_t - mu (1 + e) v_n.
+// Always: the angular momentum about the contact point, I w_z - m R v_x, is kept (the contact forces act
+// there), and the energy does not grow.
+TEST(Dem, ObliqueImpactsOnAWall) {
+  for (double vt : {0.01, 0.03, 0.3, 1.0}) {  // sticking ... sliding
+    DemOptions o = dry_box();
+    const double dt = kTc / 200;
+    ParticleSet p;
+    p.add(0, {0.01, kR + 5 * kU * dt, 0.01}, kR, kRho, false, {vt, -kU, 0});
+    Dem dem(std::move(p), o);
+    const double m = dem.particles().mass(0), I = dem.particles().inertia(0);
+    auto L = [&] { return I * dem.particles().omega[0].z - m * kR * dem.particles().u[0].x; };
+    const double L0 = L(), E0 = dem.energy().kinetic;
+    bool touched = false;
+    for (int s = 0; s < 5000; ++s) {
+      dem.step(dt);
+      touched = touched || dem.contacts() > 0;
+      EXPECT_LE(dem.energy().kinetic, E0 * (1 + 1e-9));
+      if (touched && dem.contacts() == 0) break;
+    }
+    const auto& q = dem.particles();
+    EXPECT_NEAR(L(), L0, 1e-3 * std::abs(L0)) << "v_t " << vt;
+    const double e = q.u[0].y / kU;
+    EXPECT_NEAR(e, 0.97, 0.01);
+    if (vt >= 0.3) {  // sliding through the whole contact
+      EXPECT_NEAR(q.u[0].x, vt - 0.15 * (1 + e) * kU, 0.02 * vt) << "v_t " << vt;
+    } else {  // sticking: the contact point ends (nearly) rolling
+      EXPECT_LT(std::abs(q.u[0].x + q.omega[0].z * kR), 0.5 * vt) << "v_t " << vt;
+    }
+  }
+}
+
+// Wet impacts with lubrication only (no resolved fluid): e/e_dry rises with the Stokes number
+// St = rho_p u d/(9 eta), the trend of exp(-35/St) (Legendre et al. 2005).
+TEST(Dem, WetImpactRestitutionRisesWithStokesNumber) {
+  double previous = -1;
+  std::printf("St    e_wet/e_dry   exp(-35/St)\n");
+  for (double st : {10.0, 30.0, 100.0, 300.0, 1000.0}) {
+    DemOptions o = dry_box();
+    o.lubrication_viscosity = kRho * kU * 2 * kR / (9 * st);
+    o.lubrication_range = 2 * (2 * kR / 10);  // 2 lambda at d_p/lambda = 10
+    const double dt = kTc / 200;
+    ParticleSet p;
+    p.add(0, {0.01, kR + 3 * o.lubrication_range, 0.01}, kR, kRho, false, {0, -kU, 0});
+    Dem dem(std::move(p), o);
+    double y_max = 0;
+    bool bounced = false;
+    for (int s = 0; s < 40000; ++s) {
+      dem.step(dt);
+      if (dem.particles().u[0].y > 0) bounced = true;
+      if (bounced && dem.particles().x[0].y > kR + o.lubrication_range) break;
+      y_max = std::max(y_max, dem.particles().x[0].y);
+    }
+    const double ratio = bounced ? std::max(0.0, dem.particles().u[0].y) / kU / 0.97 : 0.0;
+    std::printf("%5.0f  %.3f  %.3f\n", st, ratio, std::exp(-35 / st));
+    EXPECT_GE(ratio, previous - 1e-9) << st;
+    previous = ratio;
+    EXPECT_FALSE(std::isnan(ratio));
+  }
+  EXPECT_GT(previous, 0.8);  // St = 1000: nearly dry
+}
+
+// A particle settling on the wall and resting for 1e5 steps: no drift, no energy gain, and the contact force
+// balances the weight to 1e-6.
+TEST(Dem, ParticleRestingOnAWall) {
+  DemOptions o = dry_box();
+  o.gravity = {0, -9.81, 0};
+  const double dt = kTc / 100;
+  ParticleSet p;
+  p.add(0, {0.01, kR, 0.01}, kR, kRho);
+  Dem dem(std::move(p), o);
+  const double W = dem.particles().mass(0) * 9.81;
+  double ke_early = 0, ke_late = 0, y_max = 0;
+  for (int s = 0; s < 100000; ++s) {
+    dem.step(dt);
+    const double ke = dem.energy().kinetic;
+    (s < 1000 ? ke_early : ke_late) =
+        std::max(s < 1000 ? ke_early : ke_late, s < 50000 && s >= 1000 ? 0.0 : ke);
+    y_max = std::max(y_max, dem.particles().x[0].y);
+  }
+  EXPECT_LE(y_max, kR);                  // never rises above where it was put: no energy gain
+  EXPECT_LT(ke_late, 1e-9 * ke_early);  // the settling oscillation has died out (speeds ~ 1e-9 m/s)
+  const auto& q = dem.particles();
+  EXPECT_NEAR(q.f_normal[0].y, W, 1e-6 * W);
+  EXPECT_EQ(q.x[0].x, 0.01);
+  EXPECT_EQ(q.x[0].z, 0.01);
+  EXPECT_LT(kR - q.x[0].y, 1.001e-3 * kR);  // the k_n floor: the weight overlaps at most 1e-3 R
+}
+
+TEST(Dem, Refusals) {
+  DemOptions o = dry_box();
+  ParticleSet p;
+  p.add(3, {0.01, 0.01, 0.01}, kR, kRho);
+  p.add(7, {0.01 + 1.5 * kR, 0.01, 0.01}, kR, kRho);
+  try {
+    Dem dem(p, o);
+    FAIL() << "overlap accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("particles 3 and 7 overlap"), std::string::npos) << e.what();
+  }
+  ParticleSet q;
+  q.add(5, {0.01, o.height - 2 * kR, 0.01}, kR, kRho, false, {0, 100.0, 0});  // tunnels through the top wall
+  Dem dem(q, o);
+  try {
+    dem.step(1e-4);
+    FAIL() << "escape accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 5 left the domain"), std::string::npos) << e.what();
+  }
+}
+
+// Unstretched glass (material Hertz, E = 63 GPa): the step limit is a fraction of the Hertz contact time,
+// T_H = 3.218 (m_eff^2/(k_n^2 u_in))^{1/5}; at T_H/50 the impact is stable and conserves energy to e.
+TEST(Dem, StiffMaterialHertzContact) {
+  DemOptions o = dry_box();
+  o.normal = NormalLaw::kMaterialHertz;
+  o.youngs_modulus = 63e9;
+  const double m = kRho * 4.0 / 3.0 * M_PI * kR * kR * kR;
+  const double th = hertz_contact_time(hertz_stiffness(63e9, 0.22, kR), m, kU);
+  EXPECT_GT(th, 1e-6);
+  EXPECT_LT(th, 1e-5);  // microseconds: 1000x below the stretched T_c
+  const double dt = th / 50;
+  ParticleSet p;
+  p.add(0, {0.01, kR + 3 * kU * dt, 0.01}, kR, kRho, false, {0, -kU, 0});
+  Dem dem(std::move(p), o);
+  for (int s = 0; s < 1000; ++s) dem.step(dt);
+  EXPECT_GT(dem.particles().u[0].y, 0.9 * kU);
+  EXPECT_LT(dem.particles().u[0].y, 1.0 * kU);
+}
