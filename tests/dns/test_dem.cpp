@@ -161,7 +161,7 @@ TEST(Dem, ParticleRestingOnAWall) {
         std::max(s < 1000 ? ke_early : ke_late, s < 50000 && s >= 1000 ? 0.0 : ke);
     y_max = std::max(y_max, dem.particles().x[0].y);
   }
-  EXPECT_LE(y_max, kR);                  // never rises above where it was put: no energy gain
+  EXPECT_LE(y_max, kR);                 // never rises above where it was put: no energy gain
   EXPECT_LT(ke_late, 1e-9 * ke_early);  // the settling oscillation has died out (speeds ~ 1e-9 m/s)
   const auto& q = dem.particles();
   EXPECT_NEAR(q.f_normal[0].y, W, 1e-6 * W);
@@ -209,4 +209,33 @@ TEST(Dem, StiffMaterialHertzContact) {
   for (int s = 0; s < 1000; ++s) dem.step(dt);
   EXPECT_GT(dem.particles().u[0].y, 0.9 * kU);
   EXPECT_LT(dem.particles().u[0].y, 1.0 * kU);
+}
+
+#include "rheobed/dns/bed.hpp"
+
+// A reduced bed (8 x 8 d_p footprint, 10 layers): the solid fraction away from the bottom layer and the
+// surface lies in the random packing range 0.57-0.62, and the same seed gives the same bed bit for bit.
+TEST(Bed, GeneratedBedHasRandomPackingFraction) {
+  DemOptions o;
+  const double d = 1e-3;
+  o.length_x = o.length_z = 8 * d;
+  o.height = 30 * d;
+  o.collision_time = 2e-4;
+  o.friction = 0.15;
+  BedOptions b;
+  b.mobile = 640;
+  b.fixed = 40;
+  b.diameter = d;
+  b.dt = 1e-5;  // 20 steps per stretched collision
+  const BedResult r = generate_bed(o, b);
+  ASSERT_TRUE(r.settled) << "time " << r.time;
+  const double top = bed_top(r.particles);
+  const double phi = slab_volume_fraction(r.particles, o.length_x, o.length_z, 2.5 * d, top - 2 * d);
+  std::printf("bed: %d spheres settled in %.3f s (%lld steps), top %.2f d_p, phi = %.4f\n", b.mobile, r.time,
+              static_cast<long long>(r.steps), top / d, phi);
+  EXPECT_GT(phi, 0.57);
+  EXPECT_LT(phi, 0.62);
+  const BedResult again = generate_bed(o, b);
+  EXPECT_EQ(again.steps, r.steps);
+  EXPECT_EQ(again.particles.x.back().y, r.particles.x.back().y);
 }
