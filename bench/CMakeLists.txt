@@ -10,3 +10,7 @@ rheobed_warnings(fit-study)
 add_executable(bench-fluid-step bench_fluid_step.cpp)
 target_link_libraries(bench-fluid-step PRIVATE rheobed::dns CLI11::CLI11)
 rheobed_warnings(bench-fluid-step)
+
+add_executable(dem-settled-bed dem_settled_bed.cpp)
+target_link_libraries(dem-settled-bed PRIVATE rheobed::dns)
+rheobed_warnings(dem-settled-bed)

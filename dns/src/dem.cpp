@@ -44,7 +44,9 @@ Dem::Dem(ParticleSet particles, const DemOptions& options) : p_(std::move(partic
   build_neighbours();
   for (const auto& [a, b] : pairs_) {  // initially overlapping particles are refused, naming them
     const double gap = norm(minimum_image(p_.x[b] - p_.x[a])) - p_.radius[a] - p_.radius[b];
-    if (gap < -1e-9 * std::min(p_.radius[a], p_.radius[b]))
+    // Resting contacts of a settled bed overlap by at most ~1e-3 R (the stiffness floor): those load fine;
+    // deeper overlaps are not a physical start.
+    if (gap < -1e-2 * std::min(p_.radius[a], p_.radius[b]))
       throw std::invalid_argument("particles " + std::to_string(p_.id[a]) + " and " +
                                   std::to_string(p_.id[b]) + " overlap by " + std::to_string(-gap) +
                                   " m at the start");
