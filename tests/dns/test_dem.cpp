@@ -235,6 +235,12 @@ TEST(Bed, GeneratedBedHasRandomPackingFraction) {
               static_cast<long long>(r.steps), top / d, phi);
   EXPECT_GT(phi, 0.57);
   EXPECT_LT(phi, 0.62);
+  // The settled bed loads as an initial condition (its resting overlaps are accepted) and stays at rest.
+  Dem loaded(r.particles, o);
+  for (int s = 0; s < 200; ++s) loaded.step(b.dt);
+  double vmax = 0;
+  for (const Vec3& v : loaded.particles().u) vmax = std::max(vmax, norm(v));
+  EXPECT_LT(vmax, 0.01);  // no explosion from the loaded overlaps (~ sqrt(g d) = 0.1 m/s scale)
   const BedResult again = generate_bed(o, b);
   EXPECT_EQ(again.steps, r.steps);
   EXPECT_EQ(again.particles.x.back().y, r.particles.x.back().y);
