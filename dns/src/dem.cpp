@@ -25,7 +25,7 @@ void ParticleSet::add(std::int64_t pid, Vec3 pos, double r, double rho, bool is_
 }
 
 double ParticleSet::mass(std::size_t i) const {
-  return density[i] * 4.0 / 3.0 * kPi * std::pow(radius[i], 3);
+  return density[i] * 4.0 / 3.0 * kPi * radius[i] * radius[i] * radius[i];
 }
 double ParticleSet::inertia(std::size_t i) const {
   return 0.4 * mass(i) * radius[i] * radius[i];
@@ -155,22 +155,16 @@ void Dem::pair_force(std::size_t a, std::size_t b, double dt) {
   }
   if (overlap <= 0) return;
   const auto key = std::minmax(p_.id[a], p_.id[b]);
-  auto it = history_.find({key.first, key.second});
-  if (it == history_.end()) {
-    if (gn <= 0) return;  // a contact starts only while approaching
-    const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
-    const double u_in =
-        std::max(gn, o_.lubrication_viscosity ? critical_impact_speed(*o_.lubrication_viscosity,
-                                                                      std::max(p_.density[a], p_.density[b]),
-                                                                      2 * std::min(ra, rb), o_.st_crit)
-                                              : 0.0);
-    it = history_
-             .emplace(std::make_pair(key.first, key.second),
-                      make_contact(m_eff, r_eff, std::max(u_in, o_.min_impact_speed), weight))
-             .first;
-  }
-  seen_.push_back({key.first, key.second});
-  Contact& c = it->second;
+  const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
+  const double floor =
+      o_.lubrication_viscosity
+          ? critical_impact_speed(*o_.lubrication_viscosity, std::max(p_.density[a], p_.density[b]),
+                                  2 * std::min(ra, rb), o_.st_crit)
+          : o_.min_impact_speed;
+  // A contact starts only while approaching.
+  Contact* found = find_or_start({key.first, key.second}, gn > 0, m_eff, r_eff, std::max(gn, floor), weight);
+  if (!found) return;
+  Contact& c = *found;
   const Vec3 fn = normal_force(c.normal, overlap, n, g_n);
   p_.f_normal[a] += fn;
   p_.f_normal[b] -= fn;
@@ -195,19 +189,13 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
     p_.f_lubrication[a] += lubrication_force(*o_.lubrication_viscosity, r, -overlap, o_.min_gap_fraction * r,
                                              o_.lubrication_range, g_n);
   if (overlap <= 0) return;
-  const std::pair<std::int64_t, std::int64_t> key{p_.id[a], -1 - wall};
-  auto it = history_.find(key);
-  if (it == history_.end()) {
-    if (gn <= 0) return;
-    const double u_in =
-        std::max(gn, o_.lubrication_viscosity
-                         ? critical_impact_speed(*o_.lubrication_viscosity, p_.density[a], 2 * r, o_.st_crit)
-                         : 0.0);
-    it = history_.emplace(key, make_contact(m, r, std::max(u_in, o_.min_impact_speed), m * norm(o_.gravity)))
-             .first;
-  }
-  seen_.push_back(key);
-  Contact& c = it->second;
+  const double floor = o_.lubrication_viscosity ? critical_impact_speed(*o_.lubrication_viscosity,
+                                                                        p_.density[a], 2 * r, o_.st_crit)
+                                                : o_.min_impact_speed;
+  Contact* found =
+      find_or_start({p_.id[a], -1 - wall}, gn > 0, m, r, std::max(gn, floor), m * norm(o_.gravity));
+  if (!found) return;
+  Contact& c = *found;
   const Vec3 fn = normal_force(c.normal, overlap, n, g_n);
   p_.f_normal[a] += fn;
   if (o_.friction) {
@@ -217,17 +205,28 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
   }
 }
 
+Dem::Contact* Dem::find_or_start(const Key& key, bool start, double m_eff, double r_eff, double speed,
+                                 double load) {
+  auto it = history_.find(key);
+  if (it == history_.end()) {
+    if (!start) return nullptr;
+    it = history_.emplace(key, make_contact(m_eff, r_eff, speed, load)).first;
+  }
+  it->second.seen = evaluation_;
+  return &it->second;
+}
+
 void Dem::compute_forces(double dt) {
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
-    const double volume = 4.0 / 3.0 * kPi * std::pow(p_.radius[i], 3);
+    const double volume = 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
     p_.f_gravity[i] = p_.fixed[i] ? Vec3{} : ((p_.density[i] - o_.fluid_density) * volume) * o_.gravity;
   }
   double moved = 0;
   for (std::size_t i = 0; i < n; ++i) moved = std::max(moved, norm(minimum_image(p_.x[i] - x_at_build_[i])));
   if (2 * moved > o_.skin) build_neighbours();
-  seen_.clear();
+  ++evaluation_;
   for (const auto& [a, b] : pairs_) pair_force(a, b, dt);
   const double near = (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -236,9 +235,8 @@ void Dem::compute_forces(double dt) {
     if (p_.x[i].y + p_.radius[i] >= o_.height - near) wall_force(i, 1, dt);
   }
   // Contacts not seen this evaluation have ended: their history goes.
-  std::sort(seen_.begin(), seen_.end());
   for (auto it = history_.begin(); it != history_.end();)
-    it = std::binary_search(seen_.begin(), seen_.end(), it->first) ? std::next(it) : history_.erase(it);
+    it = it->second.seen == evaluation_ ? std::next(it) : history_.erase(it);
 }
 
 void Dem::step(double dt) {
@@ -271,7 +269,8 @@ DemEnergy Dem::energy() const {
     if (p_.fixed[i]) continue;
     e.kinetic +=
         0.5 * p_.mass(i) * dot(p_.u[i], p_.u[i]) + 0.5 * p_.inertia(i) * dot(p_.omega[i], p_.omega[i]);
-    const double m_sub = (p_.density[i] - o_.fluid_density) * 4.0 / 3.0 * kPi * std::pow(p_.radius[i], 3);
+    const double m_sub =
+        (p_.density[i] - o_.fluid_density) * 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
     e.potential -= m_sub * dot(o_.gravity, p_.x[i]);
   }
   return e;

@@ -10,8 +10,8 @@
 #pragma once
 
 #include <cstdint>
-#include <map>
 #include <optional>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -79,7 +79,15 @@ class Dem {
     NormalCoefficients normal;
     TangentialCoefficients tangential;
     TangentialSpring spring;
+    std::uint64_t seen = 0;  // the force evaluation that last found it
   };
+  using Key = std::pair<std::int64_t, std::int64_t>;  // (id, id) or (id, -1 - wall)
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const {
+      return std::hash<std::int64_t>()(k.first * 1000003 ^ (k.second + 0x9E3779B97F4A7C15LL));
+    }
+  };
+  Contact* find_or_start(const Key& key, bool start, double m_eff, double r_eff, double speed, double load);
   void compute_forces(double dt);
   void build_neighbours();
   Vec3 minimum_image(Vec3 d) const;
@@ -92,8 +100,8 @@ class Dem {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs_;  // Verlet list
   std::vector<Vec3> x_at_build_;
   double reach_ = 0;
-  std::map<std::pair<std::int64_t, std::int64_t>, Contact> history_;  // (id, id) or (id, -1 - wall)
-  std::vector<std::pair<std::int64_t, std::int64_t>> seen_;           // contacts of this evaluation
+  std::unordered_map<Key, Contact, KeyHash> history_;
+  std::uint64_t evaluation_ = 0;
 };
 
 }  // namespace rheobed::dns
