@@ -195,28 +195,23 @@ void Fluid::step(double dt) {
     poisson_->solve_poisson_input(phi_);
     timers_.poisson += MPI_Wtime() - t0;
     fill_ghosts(phi_, kPressure);
-    for (int c = 0; c < 3; ++c) {
-      const std::ptrdiff_t sc = c == 0 ? 1 : (c == 1 ? u[c].stride_y() : u[c].stride_z());
-      double* uc = u[c].data();
-      const double* ph = phi_.data();
-      for (int k = first(c, 2); k < u[c].nz(); ++k)
-        for (int j = first(c, 1); j < u[c].ny(); ++j) {
-          const std::size_t row = u[c].index(0, j, k);
-          for (int i = first(c, 0); i < u[c].nx(); ++i) {
-            const std::size_t P = row + static_cast<std::size_t>(i);
-            uc[P] -= 2.0 * a * dt * (ph[P] - ph[P - sc]) * inv_l;
-          }
-        }
-    }
-    // p^k = p^{k-1} + phi - alpha nu dt lap phi, with lap phi = div u*/(2 alpha dt) from the solve.
+    // One pass: u -= 2 alpha dt grad phi at the unknowns of each component, and
+    // p^k = p^{k-1} + phi [- alpha nu dt lap phi, CN, with lap phi = div u*/(2 alpha dt) from the solve].
     {
-      double* pp = p.data();
+      const double g2 = 2.0 * a * dt * inv_l, c_lap = cn ? a * nu_ * dt : 0.0;
+      const std::ptrdiff_t sy = p.stride_y(), sz = p.stride_z();
+      double *pu = u[0].data(), *pv = u[1].data(), *pw = u[2].data(), *pp = p.data();
       const double* ph = phi_.data();
       const double* dv = div_.data();
-      const double c_lap = a * nu_ * dt;
+      const int fu = first(0, 0), fv = first(1, 1), fw = first(2, 2);
       for (int k = 0; k < p.nz(); ++k)
         for (int j = 0; j < p.ny(); ++j) {
           const std::size_t row = p.index(0, j, k);
+          for (int i = fu; i < p.nx(); ++i) pu[row + i] -= g2 * (ph[row + i] - ph[row + i - 1]);
+          if (j >= fv)
+            for (int i = 0; i < p.nx(); ++i) pv[row + i] -= g2 * (ph[row + i] - ph[row + i - sy]);
+          if (k >= fw)
+            for (int i = 0; i < p.nx(); ++i) pw[row + i] -= g2 * (ph[row + i] - ph[row + i - sz]);
           if (cn) {
             for (int i = 0; i < p.nx(); ++i) pp[row + i] += ph[row + i] - c_lap * dv[row + i];
           } else {
