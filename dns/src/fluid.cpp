@@ -232,8 +232,8 @@ void Fluid::step(double dt) {
   timers_.total += MPI_Wtime() - t_start;
 }
 
-double Fluid::stable_dt(double cfl) const {
-  double vmax = diagnostics().max_velocity;
+double Fluid::stable_dt(double cfl, const FluidDiagnostics& current) const {
+  const double vmax = current.max_velocity;
   double dt = vmax > 0 ? cfl * domain_.spacing / vmax : std::numeric_limits<double>::infinity();
   if (options_.diffusion == Diffusion::kExplicit) dt = std::min(dt, viscous_step_limit(domain_.spacing, nu_));
   return dt;

@@ -210,8 +210,7 @@ void Simulation::restart(const std::filesystem::path& path) {
   fluid_->fill_all_ghosts();
 }
 
-void Simulation::record_series(double dt) {
-  const FluidDiagnostics g = fluid_->diagnostics();
+void Simulation::record_series(double dt, const FluidDiagnostics& g) {
   if (slab_.rank == 0)
     series_.push_back({static_cast<double>(step_), time_, dt, g.flow_rate, g.wall_shear_lower,
                        g.wall_shear_upper, g.kinetic_energy, g.max_divergence, fluid_->forcing()});
@@ -307,22 +306,24 @@ Simulation::Outcome Simulation::run() {
   auto last_checkpoint = start;
   const std::int64_t start_step = step_;
   const double start_time = time_;
-  if (series_.empty()) record_series(0.0);
+  FluidDiagnostics g = fluid_->diagnostics();  // refreshed once per step, used for dt, checks and series
+  if (series_.empty()) record_series(0.0, g);
   auto done = [&] {
     if (scene_.max_steps && step_ >= *scene_.max_steps) return true;
     return scene_.end_time && time_ >= *scene_.end_time * (1 - 1e-12);
   };
   Outcome outcome = Outcome::kFinished;
   while (!done()) {
-    double dt = scene_.dt ? *scene_.dt : std::min(fluid_->stable_dt(scene_.cfl), scene_.max_dt);
+    double dt = scene_.dt ? *scene_.dt : std::min(fluid_->stable_dt(scene_.cfl, g), scene_.max_dt);
     if (scene_.end_time) dt = std::min(dt, *scene_.end_time - time_);
     fluid_->step(dt);
     time_ += dt;
     ++step_;
-    if (!std::isfinite(fluid_->diagnostics().kinetic_energy))
+    g = fluid_->diagnostics();
+    if (!std::isfinite(g.kinetic_energy))
       throw std::runtime_error("the flow diverged at step " + std::to_string(step_));
     const bool last = done();
-    if ((scene_.series_every > 0 && step_ % scene_.series_every == 0) || last) record_series(dt);
+    if ((scene_.series_every > 0 && step_ % scene_.series_every == 0) || last) record_series(dt, g);
     if (scene_.snapshot_every > 0 && step_ % scene_.snapshot_every == 0) write_snapshot();
     // Stop requests and wall-clock checkpoints are decided together on every rank.
     int flags[2] = {g_stop_requested ? 1 : 0, 0};

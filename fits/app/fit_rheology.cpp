@@ -243,12 +243,10 @@ int main(int argc, char** argv) {
     // Read and clean.
     std::vector<rr::Profile> profiles;
     std::vector<std::string> names;
-    std::vector<fs::path> hashed;
     for (const fs::path& p : inputs) {
       profiles.push_back(
           rr::read_profile(p, {.required = {"J", "mu", "phi"}, .require_increasing_y = false}));
       names.push_back(p.filename().string());
-      hashed.push_back(p);
     }
     const rf::FitData data = rf::collect(profiles, names);
 
@@ -358,7 +356,7 @@ int main(int argc, char** argv) {
     config << "j_max=" << j_max << " bootstrap=" << replicates << " seed=" << seed << " scheme=" << scheme
            << " block_length=" << block_length << " loss=" << loss << " loss_scale=" << loss_scale
            << " morris_normalisation=" << normalisation << " jamming_ratio=" << jamming_ratio;
-    const rr::Provenance prov = rr::make_provenance("fit-rheology", config.str(), hashed);
+    const rr::Provenance prov = rr::make_provenance("fit-rheology", config.str(), inputs);
     j["provenance"] = {{"program", prov.program},
                        {"version", prov.version},
                        {"configuration", prov.configuration},

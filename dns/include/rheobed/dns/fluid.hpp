@@ -59,7 +59,9 @@ class Fluid {
   // One RK3 step of size dt [s].
   void step(double dt);
   // The CFL step cfl lambda / max(|u|+|v|+|w|) (inf at rest), limited by the viscous bound when explicit.
-  double stable_dt(double cfl) const;
+  double stable_dt(double cfl) const { return stable_dt(cfl, diagnostics()); }
+  // The same from diagnostics already at hand (one pass over the fields per step in a run).
+  double stable_dt(double cfl, const FluidDiagnostics& current) const;
   FluidDiagnostics diagnostics() const;  // collective over the slab's communicator
 
   // Fills ghosts: periodic copies, MPI halos in z, wall mirrors.

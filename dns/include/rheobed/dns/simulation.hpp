@@ -48,7 +48,7 @@ class Simulation {
   void write_snapshot();
 
  private:
-  void record_series(double dt);
+  void record_series(double dt, const FluidDiagnostics& g);
   void write_series() const;
   void write_xdmf() const;
   void scatter(Variable var, const std::vector<double>& global);
