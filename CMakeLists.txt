@@ -33,6 +33,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_subdirectory(rheology)
 add_subdirectory(fits)
+add_subdirectory(reconstruct)
 add_subdirectory(dns)
 if(RHEOBED_BUILD_BENCH)
   add_subdirectory(bench)

@@ -14,4 +14,5 @@ endfunction()
 
 add_subdirectory(rheology)
 add_subdirectory(fits)
+add_subdirectory(reconstruct)
 add_subdirectory(dns)

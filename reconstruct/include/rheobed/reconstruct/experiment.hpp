@@ -1,0 +1,107 @@
+// experiment.toml: the description of one run of the channel experiment (DESIGN.md §3).
+//
+// Tables [camera], [channel], [fluid], [particles] are required with every key below except
+// fluid.velocity_profile; [processing] is optional and every key has the default written here. Unknown
+// tables or keys are errors (with a "did you mean" hint); so are non-physical values. Errors are
+// ExperimentError naming the file, the field ("fluid.viscosity_pa_s") and what was expected.
+//
+// Conventions: image row 0 is the top of the image; pixel centres sit at integer row coordinates, and
+// y = (camera.y_zero_row - row) * mm_per_pixel * 1e-3 [m], so y grows upward (towards row 0) from the
+// channel bottom. Columns are x, streamwise, growing to the right.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace rheobed::reconstruct {
+
+class ExperimentError : public std::runtime_error {
+ public:
+  ExperimentError(std::string file, std::string field, const std::string& expected);
+  const std::string& file() const { return file_; }
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string file_, field_;
+};
+
+enum class PivMode { kEnsemble, kInstantaneous };
+
+struct Processing {
+  // Frames per burst; PIV pairs are taken within a burst only (>= 2).
+  int frames_per_average = 10;
+  // Height of the profile bins in particle diameters (the paper: d_p/2); bins are centred on h_p and
+  // on h_p -/+ k * bin.
+  double bin_d_p = 0.5;
+  // Image columns [first, last) that enter the means; the whole width by default.
+  std::optional<std::array<int, 2>> roi_columns;
+  // Optional static mask image (same size as the frames; non-zero = usable pixel), relative to the
+  // experiment.toml's directory.
+  std::optional<std::filesystem::path> mask_image;
+  // Rows within this many pixels of a wall (y = 0, y = L_y) are excluded (the wall's blurred edge).
+  double wall_margin_px = 4.0;
+  // Gaussian smoothing of the grey-level profile before the interface search [d_p].
+  double interface_smoothing_d_p = 0.08;
+  // The clear-fluid fit starts this far above h_p [d_p].
+  double clear_fluid_margin_d_p = 0.5;
+  // A given bed height [m] replaces the detection (e.g. to separate interface and model errors).
+  std::optional<double> bed_height_m;
+  // PIV: interrogation window width and height [px] (height 0: square), overlap fraction in x,
+  // passes (2 = a second pass with the windows offset by the first pass's displacement), mode.
+  int piv_window_px = 32;
+  int piv_window_height_px = 0;
+  double piv_overlap = 0.5;
+  int piv_passes = 2;
+  PivMode piv_mode = PivMode::kEnsemble;
+  // Normalised median test (Westerweel & Scarano 2005): threshold and noise level [px].
+  double outlier_threshold = 2.0;
+  double outlier_epsilon_px = 0.1;
+  // h_c: where u_p falls below this fraction of u_p,in.
+  double h_c_fraction = 0.05;
+  // A_c: mean of A over [h_c - a_c_depth_d_p d_p, h_c].
+  double a_c_depth_d_p = 2.0;
+  // Side-wall correction of the clear-fluid flux (DESIGN.md §4; off, as in the paper).
+  bool side_wall_correction = false;
+  double gravity_m_s2 = 9.81;
+};
+
+struct Experiment {
+  // [camera]
+  double mm_per_pixel = 0;
+  double frame_interval_s = 0;
+  double y_zero_row = 0;
+  // [channel]
+  double channel_height_m = 0;  // L_y
+  double channel_width_m = 0;   // L_z
+  // [fluid]
+  double fluid_viscosity_pa_s = 0;
+  double fluid_density_kg_m3 = 0;
+  double flow_rate_m3_s = 0;
+  // Measured u_f(y) above the bed (CSV with columns y_m, u_f_m_s), relative to the toml's directory:
+  // then u_f, G and tau_f(h_p) come from it and are not reconstructed.
+  std::optional<std::filesystem::path> velocity_profile;
+  // [particles]
+  double particle_diameter_m = 0;
+  double particle_density_kg_m3 = 0;
+  double phi_c = 0;
+
+  Processing processing;
+
+  // Image row -> y [m] and back (see the file comment).
+  double y_of_row(double row) const { return (y_zero_row - row) * mm_per_pixel * 1e-3; }
+  double row_of_y(double y) const { return y_zero_row - y / (mm_per_pixel * 1e-3); }
+  double pixel_m() const { return mm_per_pixel * 1e-3; }
+  double d_p_px() const { return particle_diameter_m / pixel_m(); }
+};
+
+// Parses and validates; `source` names the file in errors. Relative paths stay as written.
+Experiment parse_experiment(const std::string& text, const std::string& source);
+// Reads `path`; relative paths in it are resolved against its directory.
+Experiment load_experiment(const std::filesystem::path& path);
+// TOML text that parse_experiment() reads back to the same values (every processing key written).
+std::string to_toml(const Experiment& experiment);
+
+}  // namespace rheobed::reconstruct

@@ -1,0 +1,3 @@
+rheobed_add_test(test_reconstruct
+  SOURCES test_experiment.cpp
+  LIBS rheobed::reconstruct)
