@@ -7,6 +7,9 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_library(rheobed_reconstruct
   src/experiment.cpp
+  src/frames.cpp
+  src/grey_level.cpp
+  src/piv.cpp
   # renderer sources (render.cpp, packing.cpp) are added below this line
   )
 add_library(rheobed::reconstruct ALIAS rheobed_reconstruct)

@@ -1,0 +1,43 @@
+// Frame sequences: listing, reading and checking the camera frames of one run (DESIGN.md §3).
+//
+// Frames are DIR/*.png, *.tif or *.tiff, 8- or 16-bit single-channel grey, sorted by file name, all of one
+// size and bit depth. They come in bursts of frames_per_average; a trailing incomplete burst is left out
+// (and counted). Every problem is an ExperimentError naming the file, the field and what was expected.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <vector>
+
+#include "rheobed/reconstruct/experiment.hpp"
+
+namespace rheobed::reconstruct {
+
+struct FrameSet {
+  std::vector<std::filesystem::path> paths;  // the frames used (complete bursts), sorted by name
+  int frames_per_burst = 0;
+  int bursts = 0;
+  int unused = 0;  // frames of a trailing incomplete burst
+  int rows = 0, cols = 0;
+  int bit_depth = 0;  // 8 or 16
+};
+
+// Lists and orders the frames of `dir`; checks there is at least one burst. The images are not read.
+FrameSet list_frames(const std::filesystem::path& dir, int frames_per_burst);
+
+// Reads every frame of the set as CV_32F, checking each: readable, single-channel, 8/16-bit, the size and
+// bit depth of the first, neither blank (no contrast: max - min < 2 levels) nor saturated (more than 5 % of
+// the pixels at the largest level of the bit depth). Fills rows, cols and bit_depth. `seconds_io` (if not
+// null) receives the time spent decoding.
+std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io = nullptr);
+
+// Checks one decoded frame (CV_8U or CV_16U, one channel) as read_frames does; `name` is used in errors.
+void check_frame(const cv::Mat& image, const std::string& name);
+
+// The usable-pixel mask (CV_8U, 1 = usable): inside the optional roi_columns, inside the channel
+// (0 < y < L_y) minus wall_margin_px rows at each wall, and non-zero in the optional mask image (which must
+// have the frames' size).
+cv::Mat usable_mask(const Experiment& experiment, int rows, int cols);
+
+}  // namespace rheobed::reconstruct

@@ -1,0 +1,103 @@
+// Particle image velocimetry by FFT cross-correlation of interrogation windows (Willert & Gharib 1991;
+// Raffel et al., "Particle Image Velocimetry", 3rd ed., ch. 5-6):
+//  - each window's mean is removed; R(d) = sum_p a(p) b(p + d) by FFTW (single precision, r2c/c2r) and
+//    normalised by sqrt(sum a^2 sum b^2), so the peak is a correlation coefficient;
+//  - integer peak, then the three-point Gaussian fit in each direction (parabolic where a neighbour <= 0);
+//  - multi-pass with window offset (Westerweel, Dabiri & Gharib 1997): pass k > 1 shifts the windows of
+//    frame a and b by -/+ half the rounded displacement of pass k-1, so the residual is sub-pixel and the
+//    in-plane loss of pairs vanishes;
+//  - outliers by the normalised median test (Westerweel & Scarano 2005) over the 3x3 neighbourhood;
+//  - ensemble correlation (Meinhart, Wereley & Santiago 2000): correlation planes summed over many pairs
+//    (and here over every window of a row of windows) before the peak search, for low-texture images.
+// Coordinates are image pixels: u along +column (x), v along +row (down the image). A window covering
+// columns [x0, x0 + W) has its centre at x0 + (W - 1)/2.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace rheobed::reconstruct {
+
+struct PivOptions {
+  int window_width = 32;
+  int window_height = 32;
+  double overlap = 0.5;  // grid step = window (1 - overlap), in both directions
+  int passes = 1;        // 1: single pass; >= 2: window-offset passes
+  double outlier_threshold = 2.0;
+  double outlier_epsilon = 0.1;  // [px]
+  int threads = 0;               // 0: all (OpenMP)
+};
+
+struct VectorField {
+  int nx = 0, ny = 0;               // vectors per row and per column of the grid
+  std::vector<double> x, y;         // window centres [px], row-major (ny rows of nx)
+  std::vector<double> u, v;         // displacement [px per frame pair]
+  std::vector<double> peak;         // correlation coefficient at the peak
+  std::vector<unsigned char> valid; // 0: rejected by the normalised median test or no peak
+  int rejected() const;
+};
+
+struct RowDisplacement {
+  std::vector<double> dx, dy;        // displacement of each row of windows [px]
+  std::vector<double> peak;          // ensemble correlation coefficient at the peak
+  std::vector<double> peak_ratio;    // primary / secondary peak (> 1; NaN without a secondary)
+  std::vector<int> windows;          // window correlations summed into the row
+};
+
+class Piv {
+ public:
+  explicit Piv(const PivOptions& options);
+  ~Piv();
+  Piv(const Piv&) = delete;
+  Piv& operator=(const Piv&) = delete;
+
+  const PivOptions& options() const { return options_; }
+
+  // Instantaneous PIV of one pair (CV_32F, same size) on the regular grid covering the image.
+  VectorField pair(const cv::Mat& a, const cv::Mat& b) const;
+  // The same for consecutive pairs (0,1), (1,2), ... of a sequence; the first pass reuses each frame's
+  // window spectra for both of its pairs.
+  std::vector<VectorField> sequence(std::span<const cv::Mat> frames) const;
+
+  // Ensemble correlation of rows of windows: for every row centre (image row coordinate, the window's
+  // centre row), the correlation planes of all windows with x0 in [col0, col1 - W] (step from the
+  // overlap) and of all given pairs (a[i], b[i]) are summed, then the peak is found. Passes as above, the
+  // offset per row from the previous pass. Rows whose window leaves the image get NaN.
+  RowDisplacement ensemble_rows(std::span<const cv::Mat* const> a, std::span<const cv::Mat* const> b,
+                                std::span<const double> row_centres, int col0, int col1) const;
+
+ private:
+  struct Impl;
+  PivOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Normalised median test over the 3x3 neighbourhood of each vector (in place on field.valid): a vector is
+// rejected when |u - u_med| / (r_med + eps) > threshold in either component, with u_med the median of its
+// valid neighbours and r_med the median of their residuals about it. Returns the number rejected.
+int normalised_median_test(VectorField& field, double threshold, double epsilon);
+
+// Replaces each rejected vector by the median of its valid neighbours (kept rejected in `valid`).
+void replace_outliers(VectorField& field);
+
+// Sub-pixel position of a peak from three samples at -1, 0, +1: Gaussian fit, parabolic when a sample <= 0.
+double subpixel_peak(double minus, double centre, double plus);
+
+}  // namespace rheobed::reconstruct
+
+namespace rheobed::reconstruct {
+
+// A pair of synthetic PIV images (CV_32F) of Gaussian particle images, the standard accuracy test
+// (Raffel et al. ch. 6): `density` particles per pixel at uniform random positions, e^-2 diameter
+// `diameter` px, each pixel integrating the Gaussian exactly (erf), peak level `level`; frame b has every
+// particle displaced by (dx, dy) px, so the exact answer is known at every window. Seeded.
+struct DotImages {
+  cv::Mat a, b;
+};
+DotImages gaussian_dots(int cols, int rows, double dx, double dy, double density, double diameter,
+                        double level, unsigned long long seed);
+
+}  // namespace rheobed::reconstruct

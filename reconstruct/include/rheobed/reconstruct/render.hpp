@@ -1,0 +1,168 @@
+// Synthetic laser-sheet frames of the channel experiment with an exact truth, for testing the image
+// pipeline (DESIGN.md §4 "Image method"; reconstruct/README.md "Renderer").
+//
+// Scene. The light sheet is the plane z = 0 (infinitely thin). A bead of radius R centred at (x, y, z)
+// with |z| < R appears as a disc of radius sqrt(R^2 - z^2) centred on the image of (x, y). Camera mapping
+// (Experiment): row(y) = e.row_of_y(y) (pixel centres at integer rows, row 0 at the top, y up) and
+// column c has its centre at x = c * e.pixel_m(), so pixel (row, c) covers x in [(c - 1/2) p, (c + 1/2) p]
+// and rows [row - 1/2, row + 1/2].
+//
+// Intensity. The coverage c in [0, 1] of each pixel by bead discs is computed exactly (area of disc ∩
+// pixel, summed over discs and clipped at 1; the discs of non-overlapping spheres are disjoint) or by
+// s x s supersampling (union of discs). A pixel whose centre lies inside the channel (0 < y < L_y) has
+// I = [(1 - c) P0l + c P0s] (1 - y / y0) with P0s = bead_level P0l (dyed fluid bright, beads dark); a
+// pixel with y >= L_y (the top wall) or y <= 0 (the bottom wall) has the constant wall_level. Then, in
+// this order: Gaussian optics blur (cv::GaussianBlur, sigma in px), shot noise (Gaussian, variance
+// I / gain grey levels^2; gain = electrons per grey level), read noise (Gaussian, sigma grey levels),
+// rounding to the nearest level and clipping to [0, 2^bit_depth - 1]. Per burst the laser drifts:
+// P0l and y0 are each multiplied by (1 + drift N(0, 1)).
+//
+// Beads from a BedModel (render()): per burst a fresh random packing (packing.hpp) at experiment.phi_c
+// in a box periodic in x, y, z: x over the frame width plus 2 d_p on each side, z in [-2 d_p, 2 d_p], y
+// from 1 d_p below the frame's bottom edge up to h_p (the y length adjusted so phi is exact, the box's
+// top at h_p). Only beads with centre y_c <= h_p - R are kept (so the bed top is exactly h_p), each with
+// probability phi_target(y_c) / phi_c. Frame k of the burst (k = 0 .. frames_per_burst - 1) shows every
+// bead moved by u_p(y_c) k frame_interval_s in x, wrapped periodically in the box (a wrap happens
+// >= 1.5 d_p outside the frame, so nothing pops in or out of view).
+//
+// Beads from DNS snapshots (render_snapshots(); DESIGN.md §3 "DNS snapshot"): the particles of one
+// snapshot per burst (cycled if there are fewer snapshots than bursts), with z shifted so that the sheet
+// is at the domain's mid-plane z = L_z / 2, the DNS y taken as the channel's y (y = 0 at the bottom wall)
+// and x as the image's x (the periodic domain is tiled along x to fill the frame). Within a burst every
+// particle moves by its own (u, v, w) k frame_interval_s; x and z wrap periodically in the domain.
+//
+// Truth, from the noise-free coverage (what an image can see), per image row r (row 0 first):
+// y_m = e.y_of_row(r); phi = mean coverage over the row's columns and all frames; u_p_m_s = sum of
+// c u_bead / sum of c over the row's pixels and all frames (NaN where nothing covers the row). Rows whose
+// centre is in a wall (y >= L_y or y <= 0) have phi = u_p = NaN. h_p_m is the model's h_p, or for
+// snapshots the mean over bursts of max(y_i + r_i) over all particles at the burst's first frame (the
+// top of the highest bead: crude if particles are in suspension above the bed).
+//
+// Random numbers: every stream (packing, thinning, drift, each frame's noise) has its own
+// std::mt19937_64 seeded from (seed, burst, frame, stream) through SplitMix64, and the uniform and normal
+// variates are mapped by our own code, so a run is bit-reproducible and independent of the order in
+// which frames are computed.
+//
+// Errors: std::invalid_argument for bad options, models or inputs (naming the field or file);
+// std::runtime_error for internal failures (a packing that does not converge, a failed write).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rheobed/reconstruct/experiment.hpp"
+
+namespace rheobed::reconstruct {
+
+// The prescribed bed: volume fraction target and particle velocity as functions of the bead centre
+// height y_c.
+struct BedModel {
+  double h_p_m = 0;               // bed surface (the top of the highest beads) [m]
+  double phi_top_fraction = 0.5;  // phi target at h_p, as a fraction of phi_c
+  double transition_d_p = 1.5;    // the target rises linearly to phi_c over this depth below h_p [d_p]
+  double u_p_in_m_s = 0;          // u_p(y_c) = u_p_in exp((y_c - h_p) / (decay_d_p d_p))
+  double decay_d_p = 0.8;
+  // When non-empty, (y_m, value) tables, y strictly increasing, interpolated linearly and held constant
+  // beyond their ends, replace the formulas: phi_target values in [0, phi_c], u_p in m/s.
+  std::vector<std::pair<double, double>> phi_table;
+  std::vector<std::pair<double, double>> u_p_table;
+
+  double phi_target(double y_c, double phi_c, double d_p) const;
+  double u_p(double y_c, double d_p) const;
+};
+
+struct RenderOptions {
+  int width_px = 320;
+  int height_px = 600;
+  int bursts = 3;
+  int frames_per_burst = 10;
+  std::uint64_t seed = 1;
+  // Anti-aliasing: 0 = exact pixel coverage; otherwise s x s samples per pixel, 4 <= s <= 32.
+  int supersample = 0;
+  double P0l = 3000;         // dyed-fluid grey level extrapolated to y = 0 (> 0)
+  double y0_m = 0.116;       // linear decay length of the sheet's intensity (> 0; inf: none)
+  double bead_level = 0.2;   // P0s / P0l, in [0, 1]
+  double wall_level = 300;   // grey level of the walls (y >= L_y, y <= 0), >= 0
+  double drift = 0;          // per-burst relative laser drift (sigma of P0l and y0), in [0, 0.2]
+  double blur_px = 0;        // Gaussian optics blur sigma [px], >= 0 (0: none)
+  double gain = 0;           // electrons per grey level for shot noise, >= 0 (0: no shot noise)
+  double read_noise = 0;     // read noise sigma [grey levels], >= 0
+  int bit_depth = 16;        // 8 or 16
+};
+
+struct BurstTruth {
+  double P0l = 0;        // after drift
+  double y0_m = 0;       // after drift
+  double h_p_m = 0;
+  std::uint64_t packing_seed = 0;  // model path: the packing's seed (0 for snapshots)
+  std::string snapshot;  // snapshot path: the file used
+  int beads = 0;         // beads in the scene (model: after thinning)
+  int beads_in_sheet = 0;  // of which cut by the sheet at the burst's first frame
+};
+
+struct Truth {
+  std::vector<double> y_m, phi, u_p_m_s;  // one entry per image row, row 0 first
+  double h_p_m = 0;
+  double u_p_in_m_s = 0;  // model: u_p at y_c = h_p (u_p_in, or the table there); snapshots: NaN
+  double phi_c = 0;
+  std::uint64_t seed = 0;
+  std::vector<BurstTruth> bursts;
+};
+
+struct RenderedRun {
+  // Burst-major: frames[b * frames_per_burst + k]; CV_8UC1 or CV_16UC1, height_px x width_px.
+  std::vector<cv::Mat> frames;
+  Truth truth;
+  RenderOptions options;
+  std::optional<BedModel> model;                 // set by render()
+  std::vector<std::filesystem::path> snapshots;  // set by render_snapshots()
+};
+
+// Throws std::invalid_argument naming the first bad field ("bit_depth: expected 8 or 16").
+void validate(const RenderOptions& options);
+void validate(const BedModel& model, const Experiment& experiment);
+
+RenderedRun render(const Experiment& experiment, const RenderOptions& options, const BedModel& model);
+RenderedRun render_snapshots(const Experiment& experiment, const RenderOptions& options,
+                             const std::vector<std::filesystem::path>& snapshots);
+
+// One DNS snapshot's particles (DESIGN.md §3): domain_m, /particles/x (N x 3), /particles/u (N x 3),
+// /particles/radius (N). std::invalid_argument naming the file and the item if unreadable or malformed.
+struct Snapshot {
+  std::array<double, 3> domain_m = {0, 0, 0};
+  std::vector<std::array<double, 3>> x, u;
+  std::vector<double> radius;
+};
+Snapshot read_snapshot(const std::filesystem::path& path);
+
+enum class ImageFormat { kTiff, kPng };
+// "tiff"/"tif" or "png"; std::invalid_argument otherwise.
+ImageFormat parse_image_format(const std::string& name);
+
+// Writes DIR/frame_BBB_FF.tif (16- or 8-bit TIFF, deflate-compressed) or .png, DIR/experiment.toml
+// (`experiment` with processing.frames_per_average = frames_per_burst), DIR/truth.csv (header
+// `row,y_m,phi,u_p_m_s`, shortest round-trip numbers, "nan" where undefined) and DIR/truth.json
+// (scalars, per-burst P0l / y0_m / h_p_m, all options and the model or snapshot list). Everything is
+// written into a temporary sibling directory that is then renamed onto DIR. An existing DIR that is
+// not an empty directory is refused (std::invalid_argument) unless `overwrite`; it is then replaced
+// (moved aside, the new one renamed into place, the old one removed).
+void write_run(const RenderedRun& run, const Experiment& experiment, const std::filesystem::path& dir,
+               ImageFormat format, bool overwrite = false);
+
+// The synthetic counterparts of the paper's runs ("run1", "run12"); every assumed value is documented
+// in render.cpp. std::invalid_argument for other names.
+struct RenderPreset {
+  Experiment experiment;
+  RenderOptions options;
+  BedModel model;
+  ImageFormat format = ImageFormat::kTiff;
+};
+RenderPreset render_preset(const std::string& name);
+
+}  // namespace rheobed::reconstruct

@@ -1,0 +1,122 @@
+#include "rheobed/reconstruct/frames.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+namespace rheobed::reconstruct {
+
+namespace fs = std::filesystem;
+
+FrameSet list_frames(const fs::path& dir, int frames_per_burst) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw ExperimentError(dir.string(), "", "a directory of frames (*.png, *.tif, *.tiff)");
+  FrameSet set;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (!entry.is_regular_file()) continue;
+    std::string ext = entry.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (ext == ".png" || ext == ".tif" || ext == ".tiff") set.paths.push_back(entry.path());
+  }
+  std::sort(set.paths.begin(), set.paths.end());
+  const int n = static_cast<int>(set.paths.size());
+  if (n == 0) throw ExperimentError(dir.string(), "frames", "at least one *.png, *.tif or *.tiff frame");
+  if (n < frames_per_burst)
+    throw ExperimentError(dir.string(), "frames",
+                          "at least processing.frames_per_average = " + std::to_string(frames_per_burst) +
+                              " frames (one burst), found " + std::to_string(n));
+  set.frames_per_burst = frames_per_burst;
+  set.bursts = n / frames_per_burst;
+  set.unused = n - set.bursts * frames_per_burst;
+  set.paths.resize(static_cast<std::size_t>(set.bursts * frames_per_burst));
+  return set;
+}
+
+void check_frame(const cv::Mat& image, const std::string& name) {
+  if (image.empty()) throw ExperimentError(name, "image", "a readable 8- or 16-bit grey PNG or TIFF");
+  if (image.channels() != 1)
+    throw ExperimentError(name, "channels",
+                          "a single-channel grey image, found " + std::to_string(image.channels()) + " channels");
+  if (image.depth() != CV_8U && image.depth() != CV_16U)
+    throw ExperimentError(name, "bit depth", "8- or 16-bit unsigned grey levels");
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(image, &lo, &hi);
+  if (hi - lo < 2) throw ExperimentError(name, "pixels", "an image with contrast (the frame is blank)");
+  const double top = image.depth() == CV_8U ? 255.0 : 65535.0;
+  const double saturated = cv::countNonZero(image >= top) / static_cast<double>(image.total());
+  if (saturated > 0.05)
+    throw ExperimentError(name, "pixels",
+                          "at most 5 % of pixels at the top level " + std::to_string(static_cast<int>(top)) +
+                              " (found " + std::to_string(static_cast<int>(std::lround(100 * saturated))) +
+                              " %: the frame is saturated)");
+}
+
+std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io) {
+  std::vector<cv::Mat> frames;
+  frames.reserve(set.paths.size());
+  double io = 0;
+  for (std::size_t i = 0; i < set.paths.size(); ++i) {
+    const std::string name = set.paths[i].string();
+    const auto t0 = std::chrono::steady_clock::now();
+    cv::Mat raw = cv::imread(name, cv::IMREAD_UNCHANGED);
+    io += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    check_frame(raw, name);
+    const int depth = raw.depth() == CV_8U ? 8 : 16;
+    if (i == 0) {
+      set.rows = raw.rows;
+      set.cols = raw.cols;
+      set.bit_depth = depth;
+    } else {
+      if (raw.rows != set.rows || raw.cols != set.cols)
+        throw ExperimentError(name, "size",
+                              std::to_string(set.cols) + "x" + std::to_string(set.rows) + " pixels like " +
+                                  set.paths[0].filename().string() + ", found " + std::to_string(raw.cols) + "x" +
+                                  std::to_string(raw.rows));
+      if (depth != set.bit_depth)
+        throw ExperimentError(name, "bit depth",
+                              std::to_string(set.bit_depth) + "-bit like " + set.paths[0].filename().string() +
+                                  ", found " + std::to_string(depth) + "-bit");
+    }
+    cv::Mat f;
+    raw.convertTo(f, CV_32F);
+    frames.push_back(std::move(f));
+  }
+  if (seconds_io) *seconds_io = io;
+  return frames;
+}
+
+cv::Mat usable_mask(const Experiment& e, int rows, int cols) {
+  cv::Mat mask(rows, cols, CV_8U, cv::Scalar(0));
+  int c0 = 0, c1 = cols;
+  if (e.processing.roi_columns) {
+    c0 = (*e.processing.roi_columns)[0];
+    c1 = std::min((*e.processing.roi_columns)[1], cols);
+    if (c0 >= c1)
+      throw ExperimentError("experiment.toml", "processing.roi_columns",
+                            "columns inside the frame width " + std::to_string(cols));
+  }
+  const double margin = e.processing.wall_margin_px * e.pixel_m();
+  for (int r = 0; r < rows; ++r) {
+    const double y = e.y_of_row(r);
+    if (y > margin && y < e.channel_height_m - margin) mask.row(r).colRange(c0, c1).setTo(1);
+  }
+  if (e.processing.mask_image) {
+    const std::string name = e.processing.mask_image->string();
+    cv::Mat m = cv::imread(name, cv::IMREAD_UNCHANGED);
+    if (m.empty() || m.channels() != 1) throw ExperimentError(name, "processing.mask_image", "a readable single-channel image");
+    if (m.rows != rows || m.cols != cols)
+      throw ExperimentError(name, "processing.mask_image",
+                            "the frames' size " + std::to_string(cols) + "x" + std::to_string(rows));
+    cv::Mat nz = m != 0;
+    mask.setTo(0, nz == 0);
+  }
+  if (cv::countNonZero(mask) == 0)
+    throw ExperimentError("experiment.toml", "camera.y_zero_row",
+                          "a frame that shows the channel interior (no usable pixel between the walls)");
+  return mask;
+}
+
+}  // namespace rheobed::reconstruct

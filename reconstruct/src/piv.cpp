@@ -1,0 +1,451 @@
+#include "rheobed/reconstruct/piv.hpp"
+
+#include <fftw3.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+
+namespace rheobed::reconstruct {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::mutex& planner_mutex() {
+  static std::mutex m;  // the FFTW planner is not thread-safe
+  return m;
+}
+
+struct Peak {
+  double dx = kNaN, dy = kNaN, value = kNaN, ratio = kNaN;
+};
+
+int wrap(int i, int n) { return i < n / 2 ? i : i - n; }
+
+}  // namespace
+
+double subpixel_peak(double m, double c, double p) {
+  if (m > 0 && c > 0 && p > 0) {
+    const double lm = std::log(m), lc = std::log(c), lp = std::log(p);
+    const double den = 2 * (lm - 2 * lc + lp);
+    if (den < 0) return std::clamp((lm - lp) / den, -0.5, 0.5);
+  }
+  const double den = 2 * (m - 2 * c + p);
+  return den < 0 ? std::clamp((m - p) / den, -0.5, 0.5) : 0.0;
+}
+
+namespace {
+struct Workspace {
+  float* real = nullptr;
+  fftwf_complex* spec_a = nullptr;
+  fftwf_complex* spec_b = nullptr;
+  fftwf_complex* prod = nullptr;
+  std::size_t n_spec = 0;
+  Workspace(int w, int h, int nc) {
+    real = fftwf_alloc_real(static_cast<std::size_t>(w * h));
+    n_spec = static_cast<std::size_t>(h * nc);
+    spec_a = fftwf_alloc_complex(n_spec);
+    spec_b = fftwf_alloc_complex(n_spec);
+    prod = fftwf_alloc_complex(n_spec);
+  }
+  ~Workspace() {
+    fftwf_free(real);
+    fftwf_free(spec_a);
+    fftwf_free(spec_b);
+    fftwf_free(prod);
+  }
+  Workspace(const Workspace&) = delete;
+  Workspace& operator=(const Workspace&) = delete;
+};
+
+}  // namespace
+
+struct Piv::Impl {
+  int w, h, nc;  // window width, height, complex columns w/2+1
+  fftwf_plan forward = nullptr, inverse = nullptr;
+
+  // Buffers kept between calls (allocating and first-touching tens of MB per pair cost more than the
+  // correlations on this machine): per-thread workspaces and the window spectra of two frames, all from
+  // fftwf_malloc so that the new-array execute sees the planned alignment. One Piv serves one caller
+  // thread at a time.
+  mutable std::vector<std::unique_ptr<Workspace>> pool;
+  mutable fftwf_complex* spectra[2] = {nullptr, nullptr};
+  mutable std::size_t spectra_size = 0;
+
+  void ensure(int threads) const {
+    while (static_cast<int>(pool.size()) < threads) pool.push_back(std::make_unique<Workspace>(w, h, nc));
+  }
+  void ensure_spectra(std::size_t n) const {
+    if (n <= spectra_size) return;
+    for (auto& p : spectra) {
+      fftwf_free(p);
+      p = fftwf_alloc_complex(n);
+      if (!p) throw std::bad_alloc();
+    }
+    spectra_size = n;
+  }
+
+  Impl(int w_, int h_) : w(w_), h(h_), nc(w_ / 2 + 1) {
+    std::lock_guard<std::mutex> lock(planner_mutex());
+    Workspace ws(w, h, nc);
+    forward = fftwf_plan_dft_r2c_2d(h, w, ws.real, ws.spec_a, FFTW_MEASURE);
+    inverse = fftwf_plan_dft_c2r_2d(h, w, ws.prod, ws.real, FFTW_MEASURE);
+    if (!forward || !inverse) throw std::runtime_error("PIV: FFTW could not plan a " + std::to_string(w) + "x" + std::to_string(h) + " window");
+  }
+  ~Impl() {
+    for (auto& p : spectra) fftwf_free(p);
+    std::lock_guard<std::mutex> lock(planner_mutex());
+    fftwf_destroy_plan(forward);
+    fftwf_destroy_plan(inverse);
+  }
+
+  bool inside(const cv::Mat& img, int x0, int y0) const {
+    return x0 >= 0 && y0 >= 0 && x0 + w <= img.cols && y0 + h <= img.rows;
+  }
+
+  // Mean-free window of img at (x0, y0) -> spectrum; returns the window's energy sum (a - mean)^2. The
+  // mean is removed in Fourier space (the DC coefficient set to zero), which is the same and saves a pass.
+  double spectrum(Workspace& ws, const cv::Mat& img, int x0, int y0, fftwf_complex* out) const {
+    double sum = 0, sum2 = 0;
+    for (int r = 0; r < h; ++r) {
+      const float* p = img.ptr<float>(y0 + r) + x0;
+      float* q = ws.real + r * w;
+#pragma omp simd reduction(+ : sum, sum2)
+      for (int c = 0; c < w; ++c) {
+        q[c] = p[c];
+        sum += static_cast<double>(p[c]);
+        sum2 += static_cast<double>(p[c]) * static_cast<double>(p[c]);
+      }
+    }
+    fftwf_execute_dft_r2c(forward, ws.real, out);
+    out[0][0] = out[0][1] = 0.0f;
+    return std::max(0.0, sum2 - sum * sum / (w * h));
+  }
+
+  // prod (+)= conj(a) * b
+  void cross(const fftwf_complex* a, const fftwf_complex* b, fftwf_complex* prod, bool accumulate) const {
+    const int n = h * nc;
+    const float* fa = &a[0][0];
+    const float* fb = &b[0][0];
+    float* fp = &prod[0][0];
+    if (accumulate) {
+#pragma omp simd
+      for (int i = 0; i < n; ++i) {
+        fp[2 * i] += fa[2 * i] * fb[2 * i] + fa[2 * i + 1] * fb[2 * i + 1];
+        fp[2 * i + 1] += fa[2 * i] * fb[2 * i + 1] - fa[2 * i + 1] * fb[2 * i];
+      }
+    } else {
+#pragma omp simd
+      for (int i = 0; i < n; ++i) {
+        fp[2 * i] = fa[2 * i] * fb[2 * i] + fa[2 * i + 1] * fb[2 * i + 1];
+        fp[2 * i + 1] = fa[2 * i] * fb[2 * i + 1] - fa[2 * i + 1] * fb[2 * i];
+      }
+    }
+  }
+
+  // Inverse transform of prod (destroyed) into ws.real and the normalised peak.
+  Peak peak(Workspace& ws, double norm, bool want_ratio) const {
+    fftwf_execute_dft_c2r(inverse, ws.prod, ws.real);
+    const float* c = ws.real;
+    float top = c[0];
+#pragma omp simd reduction(max : top)
+    for (int i = 1; i < w * h; ++i) top = std::max(top, c[i]);
+    int best = 0;
+    while (c[best] != top) ++best;
+    const int bi = best / w, bj = best % w;
+    auto at = [&](int i, int j) { return static_cast<double>(c[((i + h) % h) * w + (j + w) % w]); };
+    Peak p;
+    const double c0 = at(bi, bj);
+    if (!(c0 > 0) || !(norm > 0)) return p;
+    p.dy = wrap(bi, h) + subpixel_peak(at(bi - 1, bj), c0, at(bi + 1, bj));
+    p.dx = wrap(bj, w) + subpixel_peak(at(bi, bj - 1), c0, at(bi, bj + 1));
+    const double scale = 1.0 / (static_cast<double>(w) * h * norm);
+    p.value = c0 * scale;
+    if (want_ratio) {
+      double second = -HUGE_VAL;
+      for (int i = 0; i < h; ++i) {
+        int di = std::abs(i - bi);
+        di = std::min(di, h - di);
+        for (int j = 0; j < w; ++j) {
+          int dj = std::abs(j - bj);
+          dj = std::min(dj, w - dj);
+          if (di <= 2 && dj <= 2) continue;
+          second = std::max(second, static_cast<double>(c[i * w + j]));
+        }
+      }
+      p.ratio = second > 0 ? c0 / second : HUGE_VAL;
+    }
+    return p;
+  }
+};
+
+int VectorField::rejected() const {
+  return static_cast<int>(std::count(valid.begin(), valid.end(), 0));
+}
+
+Piv::Piv(const PivOptions& options) : options_(options) {
+  if (options.window_width < 4 || options.window_height < 4)
+    throw std::invalid_argument("PIV: windows need at least 4x4 pixels");
+  if (!(options.overlap >= 0 && options.overlap < 1)) throw std::invalid_argument("PIV: overlap must be in [0, 1)");
+  if (options.passes < 1) throw std::invalid_argument("PIV: passes must be >= 1");
+  impl_ = std::make_unique<Impl>(options.window_width, options.window_height);
+}
+
+Piv::~Piv() = default;
+
+namespace {
+
+int step_of(int window, double overlap) { return std::max(1, static_cast<int>(std::lround(window * (1 - overlap)))); }
+
+double median_of(std::vector<double>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
+VectorField make_grid(int cols, int rows, const PivOptions& o) {
+  VectorField f;
+  const int sx = step_of(o.window_width, o.overlap), sy = step_of(o.window_height, o.overlap);
+  if (cols < o.window_width || rows < o.window_height) throw std::invalid_argument("PIV: image smaller than a window");
+  f.nx = (cols - o.window_width) / sx + 1;
+  f.ny = (rows - o.window_height) / sy + 1;
+  const std::size_t n = static_cast<std::size_t>(f.nx) * f.ny;
+  f.x.resize(n), f.y.resize(n), f.u.assign(n, kNaN), f.v.assign(n, kNaN), f.peak.assign(n, kNaN), f.valid.assign(n, 0);
+  for (int j = 0; j < f.ny; ++j)
+    for (int i = 0; i < f.nx; ++i) {
+      f.x[static_cast<std::size_t>(j * f.nx + i)] = i * sx + 0.5 * (o.window_width - 1);
+      f.y[static_cast<std::size_t>(j * f.nx + i)] = j * sy + 0.5 * (o.window_height - 1);
+    }
+  return f;
+}
+
+}  // namespace
+
+int normalised_median_test(VectorField& f, double threshold, double epsilon) {
+  std::vector<unsigned char> out = f.valid;
+  int rejected = 0;
+  std::vector<double> nu, nv, ru, rv;
+  for (int j = 0; j < f.ny; ++j)
+    for (int i = 0; i < f.nx; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j * f.nx + i);
+      if (!f.valid[k]) continue;
+      nu.clear(), nv.clear();
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          if (!di && !dj) continue;
+          const int ii = i + di, jj = j + dj;
+          if (ii < 0 || jj < 0 || ii >= f.nx || jj >= f.ny) continue;
+          const std::size_t q = static_cast<std::size_t>(jj * f.nx + ii);
+          if (f.valid[q]) nu.push_back(f.u[q]), nv.push_back(f.v[q]);
+        }
+      if (nu.size() < 2) continue;  // too isolated to judge
+      std::vector<double> cu = nu, cv = nv;
+      const double mu = median_of(cu), mv = median_of(cv);
+      ru.resize(nu.size()), rv.resize(nv.size());
+      for (std::size_t q = 0; q < nu.size(); ++q) ru[q] = std::abs(nu[q] - mu), rv[q] = std::abs(nv[q] - mv);
+      const double rmu = median_of(ru), rmv = median_of(rv);
+      const double tu = std::abs(f.u[k] - mu) / (rmu + epsilon), tv = std::abs(f.v[k] - mv) / (rmv + epsilon);
+      if (tu > threshold || tv > threshold) out[k] = 0, ++rejected;
+    }
+  f.valid = std::move(out);
+  return rejected;
+}
+
+void replace_outliers(VectorField& f) {
+  std::vector<double> u = f.u, v = f.v, nu, nv;
+  for (int j = 0; j < f.ny; ++j)
+    for (int i = 0; i < f.nx; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j * f.nx + i);
+      if (f.valid[k]) continue;
+      nu.clear(), nv.clear();
+      for (int radius = 1; radius <= 3 && nu.empty(); ++radius)
+        for (int dj = -radius; dj <= radius; ++dj)
+          for (int di = -radius; di <= radius; ++di) {
+            const int ii = i + di, jj = j + dj;
+            if (ii < 0 || jj < 0 || ii >= f.nx || jj >= f.ny) continue;
+            const std::size_t q = static_cast<std::size_t>(jj * f.nx + ii);
+            if (f.valid[q]) nu.push_back(f.u[q]), nv.push_back(f.v[q]);
+          }
+      if (!nu.empty()) u[k] = median_of(nu), v[k] = median_of(nv);
+    }
+  f.u = std::move(u), f.v = std::move(v);
+}
+
+namespace {
+
+int thread_count(const PivOptions& o) { return o.threads > 0 ? o.threads : omp_get_max_threads(); }
+
+}  // namespace
+
+std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
+  const Impl& im = *impl_;
+  const PivOptions& o = options_;
+  if (frames.size() < 2) return {};
+  for (const auto& f : frames)
+    if (f.type() != CV_32F || f.size() != frames[0].size()) throw std::invalid_argument("PIV: frames must be CV_32F of one size");
+  const int threads = thread_count(o);
+  im.ensure(threads);
+  auto& pool = im.pool;
+  const VectorField grid = make_grid(frames[0].cols, frames[0].rows, o);
+  const std::size_t n = grid.x.size(), ns = static_cast<std::size_t>(im.h * im.nc);
+  const int sx = step_of(o.window_width, o.overlap), sy = step_of(o.window_height, o.overlap);
+  // Pass-1 spectra of the previous and the current frame, one block per window.
+  im.ensure_spectra(n * ns);
+  fftwf_complex* spec_prev = im.spectra[0];
+  fftwf_complex* spec_cur = im.spectra[1];
+  std::vector<double> energy_prev(n), energy_cur(n);
+  auto window_spectra = [&](const cv::Mat& img, fftwf_complex* spec, std::vector<double>& energy) {
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) {
+      auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
+      const int i = static_cast<int>(k) % grid.nx, j = static_cast<int>(k) / grid.nx;
+      energy[k] = im.spectrum(ws, img, i * sx, j * sy, spec + k * ns);
+    }
+  };
+  window_spectra(frames[0], spec_prev, energy_prev);
+  std::vector<VectorField> out;
+  for (std::size_t f = 1; f < frames.size(); ++f) {
+    window_spectra(frames[f], spec_cur, energy_cur);
+    VectorField field = grid;
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) {
+      auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
+      im.cross(spec_prev + k * ns, spec_cur + k * ns, ws.prod, false);
+      const Peak p = im.peak(ws, std::sqrt(energy_prev[k] * energy_cur[k]), false);
+      field.u[k] = p.dx, field.v[k] = p.dy, field.peak[k] = p.value;
+      field.valid[k] = std::isfinite(p.dx) ? 1 : 0;
+    }
+    for (int pass = 2; pass <= o.passes; ++pass) {
+      VectorField predictor = field;
+      normalised_median_test(predictor, o.outlier_threshold, o.outlier_epsilon);
+      replace_outliers(predictor);
+      const cv::Mat& a = frames[f - 1];
+      const cv::Mat& b = frames[f];
+#pragma omp parallel for num_threads(threads) schedule(static)
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!std::isfinite(predictor.u[k])) continue;
+        auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
+        const int i = static_cast<int>(k) % grid.nx, j = static_cast<int>(k) / grid.nx;
+        const int nu = static_cast<int>(std::lround(predictor.u[k])), nv = static_cast<int>(std::lround(predictor.v[k]));
+        const int ha = nu / 2, hb = nu - ha, va = nv / 2, vb = nv - va;
+        const int ax = i * sx - ha, ay = j * sy - va, bx = i * sx + hb, by = j * sy + vb;
+        if (!im.inside(a, ax, ay) || !im.inside(b, bx, by)) continue;  // keep the previous pass
+        const double ea = im.spectrum(ws, a, ax, ay, ws.spec_a);
+        const double eb = im.spectrum(ws, b, bx, by, ws.spec_b);
+        im.cross(ws.spec_a, ws.spec_b, ws.prod, false);
+        const Peak p = im.peak(ws, std::sqrt(ea * eb), false);
+        if (!std::isfinite(p.dx)) continue;
+        field.u[k] = nu + p.dx, field.v[k] = nv + p.dy, field.peak[k] = p.value, field.valid[k] = 1;
+      }
+    }
+    normalised_median_test(field, o.outlier_threshold, o.outlier_epsilon);
+    out.push_back(std::move(field));
+    std::swap(spec_prev, spec_cur);
+    std::swap(energy_prev, energy_cur);
+  }
+  return out;
+}
+
+VectorField Piv::pair(const cv::Mat& a, const cv::Mat& b) const {
+  const cv::Mat frames[2] = {a, b};
+  auto out = sequence(std::span<const cv::Mat>(frames, 2));
+  return std::move(out.front());
+}
+
+RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<const cv::Mat* const> b,
+                                   std::span<const double> row_centres, int col0, int col1) const {
+  const Impl& im = *impl_;
+  const PivOptions& o = options_;
+  if (a.size() != b.size() || a.empty()) throw std::invalid_argument("PIV: ensemble needs matching, non-empty pair lists");
+  const std::size_t nr = row_centres.size();
+  RowDisplacement out;
+  out.dx.assign(nr, kNaN), out.dy.assign(nr, kNaN), out.peak.assign(nr, kNaN), out.peak_ratio.assign(nr, kNaN);
+  out.windows.assign(nr, 0);
+  const int sx = step_of(o.window_width, o.overlap);
+  std::vector<int> x0s;
+  for (int x0 = col0; x0 + im.w <= col1; x0 += sx) x0s.push_back(x0);
+  const int threads = thread_count(o);
+  im.ensure(threads);
+  auto& pool = im.pool;
+  std::vector<double> pdx(nr, 0.0), pdy(nr, 0.0);
+  for (int pass = 1; pass <= o.passes; ++pass) {
+#pragma omp parallel for num_threads(threads) schedule(dynamic)
+    for (std::size_t r = 0; r < nr; ++r) {
+      auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
+      if (pass > 1 && !std::isfinite(out.dx[r])) continue;
+      const int y0 = static_cast<int>(std::lround(row_centres[r] - 0.5 * (im.h - 1)));
+      const int nu = pass > 1 ? static_cast<int>(std::lround(out.dx[r])) : 0;
+      const int nv = pass > 1 ? static_cast<int>(std::lround(out.dy[r])) : 0;
+      const int ha = nu / 2, hb = nu - ha, va = nv / 2, vb = nv - va;
+      double norm = 0;
+      int count = 0;
+      for (std::size_t q = 0; q < a.size(); ++q)
+        for (int x0 : x0s) {
+          if (!im.inside(*a[q], x0 - ha, y0 - va) || !im.inside(*b[q], x0 + hb, y0 + vb)) continue;
+          const double ea = im.spectrum(ws, *a[q], x0 - ha, y0 - va, ws.spec_a);
+          const double eb = im.spectrum(ws, *b[q], x0 + hb, y0 + vb, ws.spec_b);
+          // The running sum lives in spec_b's partner buffer: accumulate into `prod` after the first.
+          if (count == 0)
+            im.cross(ws.spec_a, ws.spec_b, ws.prod, false);
+          else
+            im.cross(ws.spec_a, ws.spec_b, ws.prod, true);
+          norm += std::sqrt(ea * eb);
+          ++count;
+        }
+      if (count == 0) {
+        out.dx[r] = out.dy[r] = kNaN;
+        continue;
+      }
+      const Peak p = im.peak(ws, norm, true);
+      out.windows[r] = count;
+      out.peak[r] = p.value;
+      out.peak_ratio[r] = p.ratio;
+      out.dx[r] = std::isfinite(p.dx) ? nu + p.dx : kNaN;
+      out.dy[r] = std::isfinite(p.dy) ? nv + p.dy : kNaN;
+    }
+  }
+  return out;
+}
+
+}  // namespace rheobed::reconstruct
+
+#include <random>
+
+namespace rheobed::reconstruct {
+
+DotImages gaussian_dots(int cols, int rows, double dx, double dy, double density, double diameter, double level,
+                        unsigned long long seed) {
+  std::mt19937_64 rng(seed);
+  const double margin = 8 + std::abs(dx) + std::abs(dy);
+  std::uniform_real_distribution<double> ux(-margin, cols + margin), uy(-margin, rows + margin);
+  const auto n = static_cast<std::size_t>(std::lround(density * (cols + 2 * margin) * (rows + 2 * margin)));
+  const double sigma = diameter / 4.0, s2 = std::sqrt(2.0) * sigma;
+  const int reach = static_cast<int>(std::ceil(3 * sigma)) + 1;
+  // Pixel (c, r) covers [c - 1/2, c + 1/2] x [r - 1/2, r + 1/2]; the integral of the unit-peak Gaussian over
+  // it is (pi sigma^2 / 2) (erf(..) - erf(..)) (erf(..) - erf(..)) / (2 pi sigma^2) * 2 pi sigma^2.
+  auto paint = [&](cv::Mat& img, double px, double py) {
+    const int c0 = static_cast<int>(std::floor(px)) - reach, r0 = static_cast<int>(std::floor(py)) - reach;
+    for (int r = std::max(0, r0); r <= std::min(rows - 1, r0 + 2 * reach); ++r) {
+      const double fy = 0.5 * (std::erf((r + 0.5 - py) / s2) - std::erf((r - 0.5 - py) / s2));
+      float* row = img.ptr<float>(r);
+      for (int c = std::max(0, c0); c <= std::min(cols - 1, c0 + 2 * reach); ++c) {
+        const double fx = 0.5 * (std::erf((c + 0.5 - px) / s2) - std::erf((c - 0.5 - px) / s2));
+        row[c] += static_cast<float>(level * 2 * M_PI * sigma * sigma * fx * fy);
+      }
+    }
+  };
+  DotImages out{cv::Mat::zeros(rows, cols, CV_32F), cv::Mat::zeros(rows, cols, CV_32F)};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = ux(rng), y = uy(rng);
+    paint(out.a, x, y);
+    paint(out.b, x + dx, y + dy);
+  }
+  return out;
+}
+
+}  // namespace rheobed::reconstruct
