@@ -13,7 +13,8 @@ namespace fs = std::filesystem;
 
 FrameSet list_frames(const fs::path& dir, int frames_per_burst) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw ExperimentError(dir.string(), "", "a directory of frames (*.png, *.tif, *.tiff)");
+  if (!fs::is_directory(dir, ec))
+    throw ExperimentError(dir.string(), "", "a directory of frames (*.png, *.tif, *.tiff)");
   FrameSet set;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     if (!entry.is_regular_file()) continue;
@@ -38,8 +39,9 @@ FrameSet list_frames(const fs::path& dir, int frames_per_burst) {
 void check_frame(const cv::Mat& image, const std::string& name) {
   if (image.empty()) throw ExperimentError(name, "image", "a readable 8- or 16-bit grey PNG or TIFF");
   if (image.channels() != 1)
-    throw ExperimentError(name, "channels",
-                          "a single-channel grey image, found " + std::to_string(image.channels()) + " channels");
+    throw ExperimentError(
+        name, "channels",
+        "a single-channel grey image, found " + std::to_string(image.channels()) + " channels");
   if (image.depth() != CV_8U && image.depth() != CV_16U)
     throw ExperimentError(name, "bit depth", "8- or 16-bit unsigned grey levels");
   double lo = 0, hi = 0;
@@ -73,12 +75,13 @@ std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io) {
       if (raw.rows != set.rows || raw.cols != set.cols)
         throw ExperimentError(name, "size",
                               std::to_string(set.cols) + "x" + std::to_string(set.rows) + " pixels like " +
-                                  set.paths[0].filename().string() + ", found " + std::to_string(raw.cols) + "x" +
-                                  std::to_string(raw.rows));
+                                  set.paths[0].filename().string() + ", found " + std::to_string(raw.cols) +
+                                  "x" + std::to_string(raw.rows));
       if (depth != set.bit_depth)
         throw ExperimentError(name, "bit depth",
-                              std::to_string(set.bit_depth) + "-bit like " + set.paths[0].filename().string() +
-                                  ", found " + std::to_string(depth) + "-bit");
+                              std::to_string(set.bit_depth) + "-bit like " +
+                                  set.paths[0].filename().string() + ", found " + std::to_string(depth) +
+                                  "-bit");
     }
     cv::Mat f;
     raw.convertTo(f, CV_32F);
@@ -106,7 +109,8 @@ cv::Mat usable_mask(const Experiment& e, int rows, int cols) {
   if (e.processing.mask_image) {
     const std::string name = e.processing.mask_image->string();
     cv::Mat m = cv::imread(name, cv::IMREAD_UNCHANGED);
-    if (m.empty() || m.channels() != 1) throw ExperimentError(name, "processing.mask_image", "a readable single-channel image");
+    if (m.empty() || m.channels() != 1)
+      throw ExperimentError(name, "processing.mask_image", "a readable single-channel image");
     if (m.rows != rows || m.cols != cols)
       throw ExperimentError(name, "processing.mask_image",
                             "the frames' size " + std::to_string(cols) + "x" + std::to_string(rows));

@@ -41,7 +41,8 @@ Line weighted_line(const std::vector<double>& x, const std::vector<double>& y, c
   for (std::size_t i = 0; i < x.size(); ++i) sw += w[i], sx += w[i] * x[i], sy += w[i] * y[i];
   const double mx = sx / sw, my = sy / sw;
   double sxx = 0, sxy = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) sxx += w[i] * (x[i] - mx) * (x[i] - mx), sxy += w[i] * (x[i] - mx) * (y[i] - my);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    sxx += w[i] * (x[i] - mx) * (x[i] - mx), sxy += w[i] * (x[i] - mx) * (y[i] - my);
   Line l;
   l.b = sxx > 0 ? sxy / sxx : 0.0;
   l.a = my - l.b * mx;
@@ -76,7 +77,8 @@ GreyLevels grey_levels(const std::vector<cv::Mat>& frames, int frames_per_burst,
   g.mean_image = cv::Mat::zeros(frames.front().size(), CV_32F);
   for (int b = 0; b < bursts; ++b) {
     cv::Mat sum = cv::Mat::zeros(frames.front().size(), CV_32F);
-    for (int k = 0; k < frames_per_burst; ++k) sum += frames[static_cast<std::size_t>(b * frames_per_burst + k)];
+    for (int k = 0; k < frames_per_burst; ++k)
+      sum += frames[static_cast<std::size_t>(b * frames_per_burst + k)];
     g.mean_image += sum;
     sum /= static_cast<float>(frames_per_burst);
     g.burst.push_back(row_means(sum, mask));
@@ -94,7 +96,8 @@ std::vector<double> smooth_rows(const std::vector<double>& v, int first, int las
   }
   const int half = static_cast<int>(std::ceil(3 * sigma));
   std::vector<double> w(static_cast<std::size_t>(2 * half + 1));
-  for (int k = -half; k <= half; ++k) w[static_cast<std::size_t>(k + half)] = std::exp(-0.5 * k * k / (sigma * sigma));
+  for (int k = -half; k <= half; ++k)
+    w[static_cast<std::size_t>(k + half)] = std::exp(-0.5 * k * k / (sigma * sigma));
   for (int r = first; r <= last; ++r) {
     double s = 0, sw = 0;
     for (int k = std::max(-half, first - r); k <= std::min(half, last - r); ++k) {
@@ -108,8 +111,8 @@ std::vector<double> smooth_rows(const std::vector<double>& v, int first, int las
   return out;
 }
 
-InterfaceEstimate detect_interface(const std::vector<double>& profile, const GreyLevels& g, const Experiment& e,
-                                   const std::string& source) {
+InterfaceEstimate detect_interface(const std::vector<double>& profile, const GreyLevels& g,
+                                   const Experiment& e, const std::string& source) {
   const double d = e.d_p_px();
   const int t = g.first_row, bottom = g.last_row;
   const int n = bottom - t + 1;
@@ -132,7 +135,8 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
   std::vector<double> cy(static_cast<std::size_t>(n + 1));
   for (int i = 0; i < n; ++i) cy[i + 1] = cy[i] + s[static_cast<std::size_t>(t + i)];
   auto fit = [&](int last) {  // rows t .. t + last
-    const double m = c0[last + 1], sx = c1[last + 1], sxx = c2[last + 1], sxy = c3[last + 1], sy = cy[last + 1];
+    const double m = c0[last + 1], sx = c1[last + 1], sxx = c2[last + 1], sxy = c3[last + 1],
+                 sy = cy[last + 1];
     const double den = m * sxx - sx * sx;
     Line l;
     l.b = den > 0 ? (m * sxy - sx * sy) / den : 0;
@@ -165,14 +169,16 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
     }
   }
   if (departure < 0)
-    throw ExperimentError(source, "interface",
-                          "a darker bed below the clear fluid (the grey-level profile follows the clear-fluid line "
-                          "down to the bottom of the usable rows: no bed in the frame?)");
+    throw ExperimentError(
+        source, "interface",
+        "a darker bed below the clear fluid (the grey-level profile follows the clear-fluid line "
+        "down to the bottom of the usable rows: no bed in the frame?)");
   est.departure_row = departure;
   est.kink.assign(profile.size(), kNaN);
   for (int r = t + 1; r < bottom; ++r)
-    est.kink[static_cast<std::size_t>(r)] = -(s[static_cast<std::size_t>(r - 1)] - 2 * s[static_cast<std::size_t>(r)] +
-                                              s[static_cast<std::size_t>(r + 1)]);
+    est.kink[static_cast<std::size_t>(r)] =
+        -(s[static_cast<std::size_t>(r - 1)] - 2 * s[static_cast<std::size_t>(r)] +
+          s[static_cast<std::size_t>(r + 1)]);
   const int lo = std::max(t + 1, static_cast<int>(std::floor(departure - 0.75 * d)));
   const int hi = std::min(bottom - 1, static_cast<int>(std::ceil(departure + 0.25 * d)));
   int best = lo;
@@ -180,7 +186,8 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
     if (est.kink[static_cast<std::size_t>(r)] > est.kink[static_cast<std::size_t>(best)]) best = r;
   double row = best;
   if (best > t + 1 && best < bottom - 1) {
-    const double km = est.kink[static_cast<std::size_t>(best - 1)], k0 = est.kink[static_cast<std::size_t>(best)],
+    const double km = est.kink[static_cast<std::size_t>(best - 1)],
+                 k0 = est.kink[static_cast<std::size_t>(best)],
                  kp = est.kink[static_cast<std::size_t>(best + 1)];
     const double den = km - 2 * k0 + kp;
     if (den < 0) row += std::clamp(0.5 * (km - kp) / den, -0.5, 0.5);
@@ -212,7 +219,8 @@ LaserFit fit_clear_fluid(const std::vector<double>& profile, const GreyLevels& g
     const double k = 1.345 * sigma;
     for (std::size_t i = 0; i < x.size(); ++i) w[i] = std::abs(res[i]) <= k ? 1.0 : k / std::abs(res[i]);
     const Line next = weighted_line(x, y, w);
-    const bool done = std::abs(next.a - l.a) <= 1e-12 * std::abs(l.a) && std::abs(next.b - l.b) <= 1e-9 * std::abs(l.b) + 1e-12;
+    const bool done = std::abs(next.a - l.a) <= 1e-12 * std::abs(l.a) &&
+                      std::abs(next.b - l.b) <= 1e-9 * std::abs(l.b) + 1e-12;
     l = next;
     if (done) break;
   }
@@ -224,7 +232,8 @@ LaserFit fit_clear_fluid(const std::vector<double>& profile, const GreyLevels& g
   for (std::size_t i = 0; i < x.size(); ++i) ss += std::pow(y[i] - f.at(x[i]), 2);
   f.rms = std::sqrt(ss / static_cast<double>(x.size()));
   if (!(f.a > 0))
-    throw ExperimentError(source, "clear fluid", "a positive clear-fluid grey level (P0l > 0) from the laser fit");
+    throw ExperimentError(source, "clear fluid",
+                          "a positive clear-fluid grey level (P0l > 0) from the laser fit");
   return f;
 }
 
@@ -241,7 +250,8 @@ Bins make_bins(double h_p, double height, double y_lo, double y_hi) {
   return b;
 }
 
-std::vector<double> bin_mean(const std::vector<double>& v, const std::vector<double>& row_y, const Bins& bins) {
+std::vector<double> bin_mean(const std::vector<double>& v, const std::vector<double>& row_y,
+                             const Bins& bins) {
   std::vector<double> sum(bins.y.size(), 0.0), cnt(bins.y.size(), 0.0);
   if (bins.y.empty()) return {};
   const double lo = bins.y.front() - 0.5 * bins.height;

@@ -24,7 +24,9 @@ struct Peak {
   double dx = kNaN, dy = kNaN, value = kNaN, ratio = kNaN;
 };
 
-int wrap(int i, int n) { return i < n / 2 ? i : i - n; }
+int wrap(int i, int n) {
+  return i < n / 2 ? i : i - n;
+}
 
 }  // namespace
 
@@ -94,7 +96,9 @@ struct Piv::Impl {
     Workspace ws(w, h, nc);
     forward = fftwf_plan_dft_r2c_2d(h, w, ws.real, ws.spec_a, FFTW_MEASURE);
     inverse = fftwf_plan_dft_c2r_2d(h, w, ws.prod, ws.real, FFTW_MEASURE);
-    if (!forward || !inverse) throw std::runtime_error("PIV: FFTW could not plan a " + std::to_string(w) + "x" + std::to_string(h) + " window");
+    if (!forward || !inverse)
+      throw std::runtime_error("PIV: FFTW could not plan a " + std::to_string(w) + "x" + std::to_string(h) +
+                               " window");
   }
   ~Impl() {
     for (auto& p : spectra) fftwf_free(p);
@@ -190,7 +194,8 @@ int VectorField::rejected() const {
 Piv::Piv(const PivOptions& options) : options_(options) {
   if (options.window_width < 4 || options.window_height < 4)
     throw std::invalid_argument("PIV: windows need at least 4x4 pixels");
-  if (!(options.overlap >= 0 && options.overlap < 1)) throw std::invalid_argument("PIV: overlap must be in [0, 1)");
+  if (!(options.overlap >= 0 && options.overlap < 1))
+    throw std::invalid_argument("PIV: overlap must be in [0, 1)");
   if (options.passes < 1) throw std::invalid_argument("PIV: passes must be >= 1");
   impl_ = std::make_unique<Impl>(options.window_width, options.window_height);
 }
@@ -199,7 +204,9 @@ Piv::~Piv() = default;
 
 namespace {
 
-int step_of(int window, double overlap) { return std::max(1, static_cast<int>(std::lround(window * (1 - overlap)))); }
+int step_of(int window, double overlap) {
+  return std::max(1, static_cast<int>(std::lround(window * (1 - overlap))));
+}
 
 double median_of(std::vector<double>& v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -211,11 +218,13 @@ double median_of(std::vector<double>& v) {
 VectorField make_grid(int cols, int rows, const PivOptions& o) {
   VectorField f;
   const int sx = step_of(o.window_width, o.overlap), sy = step_of(o.window_height, o.overlap);
-  if (cols < o.window_width || rows < o.window_height) throw std::invalid_argument("PIV: image smaller than a window");
+  if (cols < o.window_width || rows < o.window_height)
+    throw std::invalid_argument("PIV: image smaller than a window");
   f.nx = (cols - o.window_width) / sx + 1;
   f.ny = (rows - o.window_height) / sy + 1;
   const std::size_t n = static_cast<std::size_t>(f.nx) * f.ny;
-  f.x.resize(n), f.y.resize(n), f.u.assign(n, kNaN), f.v.assign(n, kNaN), f.peak.assign(n, kNaN), f.valid.assign(n, 0);
+  f.x.resize(n), f.y.resize(n), f.u.assign(n, kNaN), f.v.assign(n, kNaN), f.peak.assign(n, kNaN),
+      f.valid.assign(n, 0);
   for (int j = 0; j < f.ny; ++j)
     for (int i = 0; i < f.nx; ++i) {
       f.x[static_cast<std::size_t>(j * f.nx + i)] = i * sx + 0.5 * (o.window_width - 1);
@@ -278,7 +287,9 @@ void replace_outliers(VectorField& f) {
 
 namespace {
 
-int thread_count(const PivOptions& o) { return o.threads > 0 ? o.threads : omp_get_max_threads(); }
+int thread_count(const PivOptions& o) {
+  return o.threads > 0 ? o.threads : omp_get_max_threads();
+}
 
 }  // namespace
 
@@ -287,7 +298,8 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
   const PivOptions& o = options_;
   if (frames.size() < 2) return {};
   for (const auto& f : frames)
-    if (f.type() != CV_32F || f.size() != frames[0].size()) throw std::invalid_argument("PIV: frames must be CV_32F of one size");
+    if (f.type() != CV_32F || f.size() != frames[0].size())
+      throw std::invalid_argument("PIV: frames must be CV_32F of one size");
   const int threads = thread_count(o);
   im.ensure(threads);
   auto& pool = im.pool;
@@ -331,7 +343,8 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
         if (!std::isfinite(predictor.u[k])) continue;
         auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
         const int i = static_cast<int>(k) % grid.nx, j = static_cast<int>(k) / grid.nx;
-        const int nu = static_cast<int>(std::lround(predictor.u[k])), nv = static_cast<int>(std::lround(predictor.v[k]));
+        const int nu = static_cast<int>(std::lround(predictor.u[k])),
+                  nv = static_cast<int>(std::lround(predictor.v[k]));
         const int ha = nu / 2, hb = nu - ha, va = nv / 2, vb = nv - va;
         const int ax = i * sx - ha, ay = j * sy - va, bx = i * sx + hb, by = j * sy + vb;
         if (!im.inside(a, ax, ay) || !im.inside(b, bx, by)) continue;  // keep the previous pass
@@ -361,10 +374,12 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
                                    std::span<const double> row_centres, int col0, int col1) const {
   const Impl& im = *impl_;
   const PivOptions& o = options_;
-  if (a.size() != b.size() || a.empty()) throw std::invalid_argument("PIV: ensemble needs matching, non-empty pair lists");
+  if (a.size() != b.size() || a.empty())
+    throw std::invalid_argument("PIV: ensemble needs matching, non-empty pair lists");
   const std::size_t nr = row_centres.size();
   RowDisplacement out;
-  out.dx.assign(nr, kNaN), out.dy.assign(nr, kNaN), out.peak.assign(nr, kNaN), out.peak_ratio.assign(nr, kNaN);
+  out.dx.assign(nr, kNaN), out.dy.assign(nr, kNaN), out.peak.assign(nr, kNaN),
+      out.peak_ratio.assign(nr, kNaN);
   out.windows.assign(nr, 0);
   const int sx = step_of(o.window_width, o.overlap);
   std::vector<int> x0s;
@@ -414,14 +429,16 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
 
 }  // namespace rheobed::reconstruct
 
+#include <array>
 #include <random>
 
 namespace rheobed::reconstruct {
 
-DotImages gaussian_dots(int cols, int rows, double dx, double dy, double density, double diameter, double level,
-                        unsigned long long seed) {
+namespace {
+DotImages dots(int cols, int rows, const std::function<std::array<double, 2>(double)>& disp, double max_disp,
+               double density, double diameter, double level, unsigned long long seed) {
   std::mt19937_64 rng(seed);
-  const double margin = 8 + std::abs(dx) + std::abs(dy);
+  const double margin = 8 + max_disp;
   std::uniform_real_distribution<double> ux(-margin, cols + margin), uy(-margin, rows + margin);
   const auto n = static_cast<std::size_t>(std::lround(density * (cols + 2 * margin) * (rows + 2 * margin)));
   const double sigma = diameter / 4.0, s2 = std::sqrt(2.0) * sigma;
@@ -442,10 +459,34 @@ DotImages gaussian_dots(int cols, int rows, double dx, double dy, double density
   DotImages out{cv::Mat::zeros(rows, cols, CV_32F), cv::Mat::zeros(rows, cols, CV_32F)};
   for (std::size_t i = 0; i < n; ++i) {
     const double x = ux(rng), y = uy(rng);
+    const auto d = disp(y);
     paint(out.a, x, y);
-    paint(out.b, x + dx, y + dy);
+    paint(out.b, x + d[0], y + d[1]);
   }
   return out;
+}
+}  // namespace
+
+DotImages gaussian_dots(int cols, int rows, double dx, double dy, double density, double diameter,
+                        double level, unsigned long long seed) {
+  return dots(
+      cols, rows,
+      [&](double) {
+        return std::array<double, 2>{dx, dy};
+      },
+      std::abs(dx) + std::abs(dy), density, diameter, level, seed);
+}
+
+DotImages gaussian_dots(int cols, int rows, const std::function<double(double)>& dx_of_y, double density,
+                        double diameter, double level, unsigned long long seed) {
+  double top = 0;
+  for (int r = 0; r < rows; ++r) top = std::max(top, std::abs(dx_of_y(r)));
+  return dots(
+      cols, rows,
+      [&](double y) {
+        return std::array<double, 2>{dx_of_y(y), 0.0};
+      },
+      top + 2, density, diameter, level, seed);
 }
 
 }  // namespace rheobed::reconstruct

@@ -14,12 +14,12 @@ namespace rheobed::reconstruct {
 
 // Row means over the usable pixels. Index = image row (row 0 at the top, y decreasing with the index).
 struct GreyLevels {
-  std::vector<double> y;                    // y of each row [m]
-  std::vector<int> usable;                  // usable pixels per row (0: the row never enters a mean)
-  std::vector<std::vector<double>> burst;   // [burst][row]: mean over the burst's frames (NaN: unusable)
-  std::vector<double> mean;                 // [row]: mean over all frames
-  cv::Mat mean_image;                       // CV_32F mean of all frames (for the figure)
-  int first_row = -1, last_row = -1;        // the contiguous block of usable rows (top, bottom)
+  std::vector<double> y;                   // y of each row [m]
+  std::vector<int> usable;                 // usable pixels per row (0: the row never enters a mean)
+  std::vector<std::vector<double>> burst;  // [burst][row]: mean over the burst's frames (NaN: unusable)
+  std::vector<double> mean;                // [row]: mean over all frames
+  cv::Mat mean_image;                      // CV_32F mean of all frames (for the figure)
+  int first_row = -1, last_row = -1;       // the contiguous block of usable rows (top, bottom)
 };
 GreyLevels grey_levels(const std::vector<cv::Mat>& frames, int frames_per_burst, const cv::Mat& mask,
                        const Experiment& experiment);
@@ -49,8 +49,8 @@ struct LaserFit {
 };
 // Robust (Huber, k = 1.345 sigma_MAD, iteratively reweighted) straight-line fit of profile(y) over the
 // usable rows with y_from <= y <= y_to. Throws ExperimentError (field "clear fluid") with < 8 rows.
-LaserFit fit_clear_fluid(const std::vector<double>& profile, const GreyLevels& levels, double y_from, double y_to,
-                         const std::string& source);
+LaserFit fit_clear_fluid(const std::vector<double>& profile, const GreyLevels& levels, double y_from,
+                         double y_to, const std::string& source);
 
 // Profile bins of height `height` centred on h_p + k height, wholly inside [y_lo, y_hi]; y ascending.
 struct Bins {

@@ -15,6 +15,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -32,19 +33,19 @@ struct PivOptions {
 };
 
 struct VectorField {
-  int nx = 0, ny = 0;               // vectors per row and per column of the grid
-  std::vector<double> x, y;         // window centres [px], row-major (ny rows of nx)
-  std::vector<double> u, v;         // displacement [px per frame pair]
-  std::vector<double> peak;         // correlation coefficient at the peak
-  std::vector<unsigned char> valid; // 0: rejected by the normalised median test or no peak
+  int nx = 0, ny = 0;                // vectors per row and per column of the grid
+  std::vector<double> x, y;          // window centres [px], row-major (ny rows of nx)
+  std::vector<double> u, v;          // displacement [px per frame pair]
+  std::vector<double> peak;          // correlation coefficient at the peak
+  std::vector<unsigned char> valid;  // 0: rejected by the normalised median test or no peak
   int rejected() const;
 };
 
 struct RowDisplacement {
-  std::vector<double> dx, dy;        // displacement of each row of windows [px]
-  std::vector<double> peak;          // ensemble correlation coefficient at the peak
-  std::vector<double> peak_ratio;    // primary / secondary peak (> 1; NaN without a secondary)
-  std::vector<int> windows;          // window correlations summed into the row
+  std::vector<double> dx, dy;      // displacement of each row of windows [px]
+  std::vector<double> peak;        // ensemble correlation coefficient at the peak
+  std::vector<double> peak_ratio;  // primary / secondary peak (> 1; NaN without a secondary)
+  std::vector<int> windows;        // window correlations summed into the row
 };
 
 class Piv {
@@ -99,5 +100,8 @@ struct DotImages {
 };
 DotImages gaussian_dots(int cols, int rows, double dx, double dy, double density, double diameter,
                         double level, unsigned long long seed);
+// The same with a shear flow: every particle at row coordinate y moves by (dx_of_y(y), 0).
+DotImages gaussian_dots(int cols, int rows, const std::function<double(double)>& dx_of_y, double density,
+                        double diameter, double level, unsigned long long seed);
 
 }  // namespace rheobed::reconstruct

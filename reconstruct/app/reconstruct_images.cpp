@@ -1,0 +1,124 @@
+// reconstruct-images: laser-sheet frames of one run of the channel experiment -> a rheology Profile
+// (the paper's §2; DESIGN.md §3-§4).
+//
+//   reconstruct-images --frames DIR --meta experiment.toml --out run.h5 [--csv run.csv]
+//                      [--summary run.json] [--plots DIR]
+// Exit 0 on success, 2 on bad input or usage (one line on stderr naming the file, the field and what was
+// expected; nothing is written), 1 on an internal failure. Outputs are written atomically and only after
+// the whole analysis succeeded.
+#include <CLI/CLI.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "rheobed/reconstruct/analysis.hpp"
+#include "rheobed/reconstruct/experiment.hpp"
+#include "rheobed/rheology/atomic_file.hpp"
+#include "rheobed/rheology/profile_io.hpp"
+#include "rheobed/rheology/provenance.hpp"
+
+namespace fs = std::filesystem;
+namespace rc = rheobed::reconstruct;
+namespace rr = rheobed::rheology;
+
+namespace {
+
+// The data behind the paper's figure exp: the averaged image, the grey-level profile with its fit and h_p.
+void write_plot_data(const fs::path& dir, const rc::Experiment& e, const rc::ImageAnalysis& a) {
+  fs::create_directories(dir);
+  cv::Mat img;
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(a.grey.mean_image, &lo, &hi);
+  a.grey.mean_image.convertTo(img, CV_8U, 255.0 / std::max(hi - lo, 1e-9),
+                              -lo * 255.0 / std::max(hi - lo, 1e-9));
+  rr::write_atomically(dir / "mean_image.png", [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string() + ".png", img)) throw std::runtime_error("cannot write " + tmp.string());
+    fs::rename(tmp.string() + ".png", tmp);
+  });
+  rr::write_atomically(dir / "grey_profile.csv", [&](const fs::path& tmp) {
+    std::ofstream out(tmp);
+    out << "# h_p_m=" << rr::format_double(a.h_p) << " h_c_m=" << rr::format_double(a.h_c)
+        << " y_zero_row=" << rr::format_double(e.y_zero_row)
+        << " mm_per_pixel=" << rr::format_double(e.mm_per_pixel)
+        << " d_p_m=" << rr::format_double(e.particle_diameter_m) << " phi_c=" << rr::format_double(e.phi_c)
+        << "\n";
+    out << "row,y_m,P_I,P_I_smoothed,clear_fluid_line,A\n";
+    double a0 = 0, b0 = 0;
+    for (const auto& l : a.laser) a0 += l.a, b0 += l.b;
+    a0 /= static_cast<double>(a.laser.size()), b0 /= static_cast<double>(a.laser.size());
+    for (std::size_t r = 0; r < a.grey.y.size(); ++r) {
+      const double sm = a.interface.smoothed.empty() ? std::nan("") : a.interface.smoothed[r];
+      out << r << ',' << rr::format_double(a.grey.y[r]) << ',' << rr::format_double(a.grey.mean[r]) << ','
+          << rr::format_double(sm) << ',' << rr::format_double(a0 + b0 * a.grey.y[r]) << ','
+          << rr::format_double(a.A_row[r]) << '\n';
+    }
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "reconstruct-images: laser-sheet frames -> h_p, phi(y), u_p(y) -> Couette-Poiseuille -> rheology "
+      "profile"};
+  fs::path frames, meta, out, csv, summary, plots;
+  app.add_option("--frames", frames,
+                 "directory of frames (*.png, *.tif, *.tiff; 8/16-bit grey, sorted by name)")
+      ->required();
+  app.add_option("--meta", meta, "experiment.toml (DESIGN.md §3)")->required();
+  app.add_option("--out", out, "the Profile (HDF5, .h5)")->required();
+  app.add_option("--csv", csv, "also write the Profile as CSV");
+  app.add_option("--summary", summary, "also write the JSON summary (scalars)");
+  app.add_option("--plots", plots, "write the paper's figure exp for the run (PNG, PDF) and its data here");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "reconstruct-images: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  try {
+    const rc::Experiment e = rc::load_experiment(meta);
+    const rc::ImageAnalysis a = rc::analyse_frames(e, frames);
+    rr::Profile profile = rc::build_profile(e, a);
+    std::vector<fs::path> inputs{meta};
+    inputs.insert(inputs.end(), a.frames.paths.begin(), a.frames.paths.end());
+    if (e.processing.mask_image) inputs.push_back(*e.processing.mask_image);
+    if (e.velocity_profile) inputs.push_back(*e.velocity_profile);
+    profile.provenance = rr::make_provenance("reconstruct-images", rc::to_toml(e), inputs);
+    profile.scalars["seconds_io"] = a.seconds_io;
+    profile.scalars["seconds_compute"] = a.seconds_compute;
+    rr::write_profile_hdf5(profile, out);
+    if (!csv.empty()) rr::write_profile_csv(profile, csv);
+    if (!summary.empty()) rr::write_profile_summary_json(profile, summary);
+    if (!plots.empty()) {
+      write_plot_data(plots, e, a);
+      const std::string script = std::string(RHEOBED_SCRIPT_DIR) + "/plot_experiment.py";
+      const std::string cmd =
+          "/usr/bin/python3 '" + script + "' '" + plots.string() + "' '" + out.string() + "' > /dev/null";
+      if (std::system(cmd.c_str()) != 0)
+        throw std::runtime_error("plotting failed: " + cmd + " (needs Debian's python3-matplotlib)");
+    }
+    std::cout << "reconstruct-images: " << a.frames.bursts << " bursts of " << a.frames.frames_per_burst
+              << " frames, h_p = " << a.h_p * 1e3 << " mm (+- " << a.h_p_stderr * 1e3
+              << "), h_c = " << a.h_c * 1e3 << " mm, u_p,in = " << profile.scalars.at("u_p_in_m_s") * 1e3
+              << " mm/s, G = " << profile.scalars.at("dpdx_pa_m") << " Pa/m, io " << a.seconds_io
+              << " s, compute " << a.seconds_compute << " s -> " << out.string() << "\n";
+    return 0;
+  } catch (const rc::ExperimentError& e) {
+    std::cerr << "reconstruct-images: " << e.what() << "\n";
+    return 2;
+  } catch (const rr::ProfileError& e) {
+    std::cerr << "reconstruct-images: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "reconstruct-images: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,50 @@
+// The image method end to end (paper §2; DESIGN.md §4): frames -> grey levels -> h_p -> laser fit per
+// burst -> A(y) -> PIV u_p(y) -> h_c, A_c -> phi(y) -> Couette-Poiseuille reconstruction -> Profile.
+//
+// Bins of processing.bin_d_p d_p are centred on h_p and h_p -/+ k bin (so u_p,in and phi_in are the values
+// of the bin centred on the interface, which the paper's linear interpolation to h_p then reproduces).
+// Bins above h_p are clear fluid: u_p is NaN there, u_f comes from the reconstruction.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "rheobed/reconstruct/experiment.hpp"
+#include "rheobed/reconstruct/frames.hpp"
+#include "rheobed/reconstruct/grey_level.hpp"
+#include "rheobed/rheology/profile.hpp"
+
+namespace rheobed::reconstruct {
+
+struct ImageAnalysis {
+  FrameSet frames;
+  GreyLevels grey;
+  InterfaceEstimate interface;  // of the all-frame mean profile (unset when bed_height_m is given)
+  bool interface_given = false;
+  double h_p = 0;         // [m]
+  double h_p_stderr = 0;  // standard error from the spread of per-burst detections [m]
+  std::vector<double> h_p_bursts;
+  std::vector<LaserFit> laser;  // per burst
+  Bins bins;
+  std::vector<double> A_row;                 // [row] A averaged over bursts (NaN: unusable row)
+  std::vector<double> A, phi, phi_stderr;    // per bin
+  std::vector<double> u_p, u_p_stderr;       // per bin [m/s]; NaN above h_p or without valid vectors
+  std::vector<int> u_p_valid, u_p_rejected;  // vectors (ensemble: per-burst row estimates) per bin
+  double u_p_in = 0, phi_in = 0, h_c = 0, A_c = 0;
+  bool h_c_reached = true;  // false: u_p never fell below the fraction; h_c = the lowest bin
+  double seconds_io = 0, seconds_compute = 0;
+};
+
+// Reads the frames of `dir` and analyses them. ExperimentError on any bad input.
+ImageAnalysis analyse_frames(const Experiment& experiment, const std::filesystem::path& dir);
+// The same on frames already in memory (CV_32F, bursts of frames_per_average); `source` names them.
+ImageAnalysis analyse_frames(const Experiment& experiment, const std::vector<cv::Mat>& frames, FrameSet set,
+                             const std::string& source);
+
+// The rheology profile of an analysed run (every column of DESIGN.md §3 plus phi_std and u_p_std_m_s as
+// standard errors of the bin means, and A, u_p_valid, u_p_rejected), with the summary scalars.
+// Provenance is left for the caller to fill.
+rheology::Profile build_profile(const Experiment& experiment, const ImageAnalysis& analysis);
+
+}  // namespace rheobed::reconstruct

@@ -1,0 +1,452 @@
+#include "rheobed/reconstruct/analysis.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "rheobed/reconstruct/piv.hpp"
+#include "rheobed/rheology/profile_io.hpp"
+#include "rheobed/rheology/quantities.hpp"
+#include "rheobed/rheology/two_phase.hpp"
+
+namespace rheobed::reconstruct {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using Clock = std::chrono::steady_clock;
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += x, ++n;
+  return n ? s / n : kNaN;
+}
+
+// Standard error of the mean of the finite values (NaN with fewer than two).
+double stderr_of(const std::vector<double>& v) {
+  const double m = mean_of(v);
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += (x - m) * (x - m), ++n;
+  return n >= 2 ? std::sqrt(s / (n - 1) / n) : kNaN;
+}
+
+double median_of(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// 1-D normalised median test over the two neighbours on each side (in place on `valid`).
+void median_test_1d(const std::vector<double>& x, std::vector<unsigned char>& valid, double threshold,
+                    double eps) {
+  std::vector<unsigned char> out = valid;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (!valid[k]) continue;
+    std::vector<double> nb;
+    for (int d = -2; d <= 2; ++d) {
+      const long q = static_cast<long>(k) + d;
+      if (d == 0 || q < 0 || q >= static_cast<long>(x.size()) || !valid[static_cast<std::size_t>(q)])
+        continue;
+      nb.push_back(x[static_cast<std::size_t>(q)]);
+    }
+    if (nb.size() < 2) continue;
+    const double m = median_of(nb);
+    std::vector<double> r(nb.size());
+    for (std::size_t i = 0; i < nb.size(); ++i) r[i] = std::abs(nb[i] - m);
+    if (std::abs(x[k] - m) / (median_of(r) + eps) > threshold) out[k] = 0;
+  }
+  valid = std::move(out);
+}
+
+struct VelocityProfile {
+  std::vector<double> u, stderr_, valid, rejected;
+};
+
+VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& frames, const FrameSet& set,
+                            const Bins& bins, int col0, int col1) {
+  const Processing& p = e.processing;
+  PivOptions o;
+  o.window_width = p.piv_window_px;
+  o.window_height = p.piv_window_height_px > 0 ? p.piv_window_height_px : p.piv_window_px;
+  o.overlap = p.piv_overlap;
+  o.passes = p.piv_passes;
+  o.outlier_threshold = p.outlier_threshold;
+  o.outlier_epsilon = p.outlier_epsilon_px;
+  const Piv piv(o);
+  const std::size_t nb = bins.interface + 1;  // bins at and below h_p
+  const double to_m_s = e.pixel_m() / e.frame_interval_s;
+  VelocityProfile out;
+  out.u.assign(bins.y.size(), kNaN), out.stderr_.assign(bins.y.size(), kNaN);
+  out.valid.assign(bins.y.size(), 0), out.rejected.assign(bins.y.size(), 0);
+  std::vector<std::vector<double>> samples(nb);
+  const int F = set.frames_per_burst;
+  if (p.piv_mode == PivMode::kEnsemble) {
+    std::vector<double> rows(nb);
+    for (std::size_t k = 0; k < nb; ++k) rows[k] = e.row_of_y(bins.y[k]);
+    for (int b = 0; b < set.bursts; ++b) {
+      std::vector<const cv::Mat*> fa, fb;
+      for (int k = 0; k + 1 < F; ++k)
+        fa.push_back(&frames[static_cast<std::size_t>(b * F + k)]),
+            fb.push_back(&frames[static_cast<std::size_t>(b * F + k + 1)]);
+      const RowDisplacement d = piv.ensemble_rows(fa, fb, rows, col0, col1);
+      std::vector<unsigned char> ok(nb, 0);
+      for (std::size_t k = 0; k < nb; ++k)
+        ok[k] = std::isfinite(d.dx[k]) && d.peak_ratio[k] > 1.2 && d.peak[k] > 0.05 ? 1 : 0;
+      median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
+      for (std::size_t k = 0; k < nb; ++k) {
+        if (d.windows[k] == 0) continue;  // the window leaves the image: no estimate at all
+        if (ok[k])
+          samples[k].push_back(d.dx[k] * to_m_s), out.valid[k] += 1;
+        else
+          out.rejected[k] += 1;
+      }
+    }
+  } else {
+    for (int b = 0; b < set.bursts; ++b) {
+      std::vector<cv::Mat> burst;
+      for (int k = 0; k < F; ++k)
+        burst.push_back(frames[static_cast<std::size_t>(b * F + k)].colRange(col0, col1));
+      const auto fields = piv.sequence(burst);
+      for (const auto& f : fields)
+        for (std::size_t q = 0; q < f.u.size(); ++q) {
+          const double y = e.y_of_row(f.y[q]);
+          const double kk = std::round((y - bins.y.front()) / bins.height);
+          if (kk < 0 || kk >= static_cast<double>(nb)) continue;
+          const std::size_t k = static_cast<std::size_t>(kk);
+          if (std::abs(y - bins.y[k]) > 0.5 * bins.height + 1e-12) continue;
+          if (f.valid[q])
+            samples[k].push_back(f.u[q] * to_m_s), out.valid[k] += 1;
+          else
+            out.rejected[k] += 1;
+        }
+    }
+  }
+  for (std::size_t k = 0; k < nb; ++k) {
+    out.u[k] = mean_of(samples[k]);
+    out.stderr_[k] = stderr_of(samples[k]);
+  }
+  return out;
+}
+
+}  // namespace
+
+ImageAnalysis analyse_frames(const Experiment& e, const std::filesystem::path& dir) {
+  FrameSet set = list_frames(dir, e.processing.frames_per_average);
+  double io = 0;
+  std::vector<cv::Mat> frames = read_frames(set, &io);
+  ImageAnalysis a = analyse_frames(e, frames, set, dir.string());
+  a.seconds_io = io;
+  return a;
+}
+
+ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& frames, FrameSet set,
+                             const std::string& source) {
+  const auto t0 = Clock::now();
+  const Processing& p = e.processing;
+  if (frames.empty()) throw ExperimentError(source, "frames", "at least one burst of frames");
+  set.rows = frames.front().rows, set.cols = frames.front().cols;
+  if (set.frames_per_burst <= 0) set.frames_per_burst = p.frames_per_average;
+  set.bursts = static_cast<int>(frames.size()) / set.frames_per_burst;
+  if (set.bursts < 1)
+    throw ExperimentError(
+        source, "frames",
+        "at least processing.frames_per_average = " + std::to_string(set.frames_per_burst) + " frames");
+  ImageAnalysis a;
+  a.frames = set;
+  const cv::Mat mask = usable_mask(e, set.rows, set.cols);
+  a.grey = grey_levels(frames, set.frames_per_burst, mask, e);
+  const double d = e.particle_diameter_m;
+
+  // Interface: from the all-frame profile; the spread of per-burst detections gives its standard error.
+  if (p.bed_height_m) {
+    a.h_p = *p.bed_height_m;
+    a.interface_given = true;
+  } else {
+    a.interface = detect_interface(a.grey.mean, a.grey, e, source);
+    a.h_p = a.interface.h_p_m;
+    for (const auto& burst : a.grey.burst) {
+      try {
+        a.h_p_bursts.push_back(detect_interface(burst, a.grey, e, source).h_p_m);
+      } catch (const ExperimentError&) {
+        a.h_p_bursts.push_back(kNaN);  // a burst too noisy on its own: it still counts in the mean profile
+      }
+    }
+    a.h_p_stderr = stderr_of(a.h_p_bursts);
+    if (!std::isfinite(a.h_p_stderr)) a.h_p_stderr = 0;
+  }
+  const double y_top = a.grey.y[static_cast<std::size_t>(a.grey.first_row)];
+  const double y_bottom = a.grey.y[static_cast<std::size_t>(a.grey.last_row)];
+  if (!(a.h_p > y_bottom && a.h_p < y_top))
+    throw ExperimentError(source, p.bed_height_m ? "processing.bed_height_m" : "interface",
+                          "an interface inside the usable rows of the frames");
+
+  // Laser fit per burst over the clear fluid, then A = P_I / (a + b y) per row and burst.
+  std::vector<std::vector<double>> A_burst;
+  for (const auto& burst : a.grey.burst) {
+    a.laser.push_back(fit_clear_fluid(burst, a.grey, a.h_p + p.clear_fluid_margin_d_p * d, y_top, source));
+    std::vector<double> A(burst.size(), kNaN);
+    for (std::size_t r = 0; r < burst.size(); ++r)
+      if (std::isfinite(burst[r])) A[r] = burst[r] / a.laser.back().at(a.grey.y[r]);
+    A_burst.push_back(std::move(A));
+  }
+  a.A_row.assign(a.grey.y.size(), kNaN);
+  for (std::size_t r = 0; r < a.A_row.size(); ++r) {
+    std::vector<double> v;
+    for (const auto& A : A_burst) v.push_back(A[r]);
+    a.A_row[r] = mean_of(v);
+  }
+
+  // Bins: centred on h_p, wholly inside the usable rows and, for PIV, inside the frame by half a window.
+  const int wh = p.piv_window_height_px > 0 ? p.piv_window_height_px : p.piv_window_px;
+  const double half_window_m = 0.5 * wh * e.pixel_m();
+  const double lo = std::max(y_bottom, e.y_of_row(set.rows - 1) + half_window_m);
+  a.bins = make_bins(a.h_p, p.bin_d_p * d, lo, y_top);
+  if (a.bins.interface >= a.bins.y.size() || a.bins.interface < 3)
+    throw ExperimentError(
+        source, "frames",
+        "at least 3 bins of bed below h_p inside the frame (the frame ends too close below the interface)");
+  const std::size_t nbins = a.bins.y.size();
+  a.A = bin_mean(a.A_row, a.grey.y, a.bins);
+
+  // PIV within the usable columns.
+  int col0 = 0, col1 = set.cols;
+  if (p.roi_columns) col0 = (*p.roi_columns)[0], col1 = std::min((*p.roi_columns)[1], set.cols);
+  const VelocityProfile v = piv_profile(e, frames, set, a.bins, col0, col1);
+  a.u_p = v.u, a.u_p_stderr = v.stderr_;
+  a.u_p_valid.assign(v.valid.begin(), v.valid.end());
+  a.u_p_rejected.assign(v.rejected.begin(), v.rejected.end());
+  const std::size_t top = a.bins.interface;
+  a.u_p_in = a.u_p[top];
+  if (!std::isfinite(a.u_p_in) || !(a.u_p_in > 0))
+    throw ExperimentError(source, "u_p",
+                          "a positive particle velocity at the interface from PIV (no valid vectors at h_p)");
+
+  // h_c: where u_p falls below h_c_fraction u_p,in (linear between bins), searching down from h_p.
+  a.h_c = a.bins.y.front();
+  a.h_c_reached = false;
+  const double target = p.h_c_fraction * a.u_p_in;
+  std::size_t above = top;
+  for (std::size_t k = top; k-- > 0;) {
+    if (!std::isfinite(a.u_p[k])) continue;
+    if (a.u_p[k] < target) {
+      const double ua = a.u_p[above], ub = a.u_p[k];
+      const double f = ua > ub ? (ua - target) / (ua - ub) : 0.0;
+      a.h_c = a.bins.y[above] + f * (a.bins.y[k] - a.bins.y[above]);
+      a.h_c_reached = true;
+      break;
+    }
+    above = k;
+  }
+  // A_c: mean of A over [h_c - a_c_depth d_p, h_c].
+  std::vector<double> ac;
+  for (std::size_t r = 0; r < a.A_row.size(); ++r)
+    if (a.grey.y[r] >= a.h_c - p.a_c_depth_d_p * d && a.grey.y[r] <= a.h_c && std::isfinite(a.A_row[r]))
+      ac.push_back(a.A_row[r]);
+  const double rows_expected = p.a_c_depth_d_p * e.d_p_px();
+  if (static_cast<double>(ac.size()) < 0.25 * rows_expected)
+    throw ExperimentError(source, "frames",
+                          "usable rows down to processing.a_c_depth_d_p particle diameters below h_c for A_c "
+                          "(found " +
+                              std::to_string(ac.size()) + " rows)");
+  a.A_c = mean_of(ac);
+  if (!(a.A_c < 0.999))
+    throw ExperimentError(
+        source, "A_c", "a bed darker than the clear fluid (A_c < 1), found A_c = " + std::to_string(a.A_c));
+
+  // phi per bin; its standard error from the spread between bursts.
+  a.phi.assign(nbins, kNaN), a.phi_stderr.assign(nbins, kNaN);
+  std::vector<std::vector<double>> phi_b;
+  for (const auto& A : A_burst) phi_b.push_back(bin_mean(A, a.grey.y, a.bins));
+  for (std::size_t k = 0; k < nbins; ++k) {
+    a.phi[k] = e.phi_c * (a.A[k] - 1) / (a.A_c - 1);
+    std::vector<double> s;
+    for (const auto& pb : phi_b) s.push_back(e.phi_c * (pb[k] - 1) / (a.A_c - 1));
+    a.phi_stderr[k] = stderr_of(s);
+  }
+  a.phi_in = a.phi[top];
+  a.seconds_compute = std::chrono::duration<double>(Clock::now() - t0).count();
+  return a;
+}
+
+namespace {
+
+// Least-squares parabola u = c0 + c1 y + c2 y^2 through the measured clear-fluid points above h_p.
+std::array<double, 3> fit_parabola(const std::vector<double>& y, const std::vector<double>& u,
+                                   const std::string& file) {
+  if (y.size() < 4) throw ExperimentError(file, "u_f_m_s", "at least 4 measured points above h_p");
+  const double ym = std::accumulate(y.begin(), y.end(), 0.0) / static_cast<double>(y.size());
+  double m[3][4] = {};
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    const double t = y[i] - ym, basis[3] = {1, t, t * t};
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) m[r][c] += basis[r] * basis[c];
+      m[r][3] += basis[r] * u[i];
+    }
+  }
+  for (int c = 0; c < 3; ++c)  // Gauss-Jordan with partial pivoting
+    for (int r = 0; r < 3; ++r) {
+      if (r == c) continue;
+      const double f = m[r][c] / m[c][c];
+      for (int k = c; k < 4; ++k) m[r][k] -= f * m[c][k];
+    }
+  const double b0 = m[0][3] / m[0][0], b1 = m[1][3] / m[1][1], b2 = m[2][3] / m[2][2];
+  // Back to powers of y: u = b0 + b1 (y - ym) + b2 (y - ym)^2.
+  return {b0 - b1 * ym + b2 * ym * ym, b1 - 2 * b2 * ym, b2};
+}
+
+}  // namespace
+
+rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
+  namespace rh = rheobed::rheology;
+  const Processing& p = e.processing;
+  const std::size_t n = a.bins.y.size(), top = a.bins.interface;
+  const std::vector<double> y_bed(a.bins.y.begin(), a.bins.y.begin() + static_cast<std::ptrdiff_t>(top + 1));
+  std::vector<double> phi_bed(a.phi.begin(), a.phi.begin() + static_cast<std::ptrdiff_t>(top + 1));
+  std::vector<double> u_bed(a.u_p.begin(), a.u_p.begin() + static_cast<std::ptrdiff_t>(top + 1));
+  // Bins without a valid PIV estimate inside the bed: interpolate linearly from their neighbours (the
+  // immobile bed below h_c carries u_p ~ 0 either way); the count is reported.
+  int filled = 0;
+  for (std::size_t k = 0; k <= top; ++k) {
+    if (std::isfinite(u_bed[k])) continue;
+    std::size_t lo = k, hi = k;
+    while (lo > 0 && !std::isfinite(u_bed[lo])) --lo;
+    while (hi < top && !std::isfinite(u_bed[hi])) ++hi;
+    const bool lo_ok = std::isfinite(u_bed[lo]), hi_ok = std::isfinite(u_bed[hi]);
+    if (lo_ok && hi_ok)
+      u_bed[k] = u_bed[lo] + (u_bed[hi] - u_bed[lo]) * (y_bed[k] - y_bed[lo]) / (y_bed[hi] - y_bed[lo]);
+    else
+      u_bed[k] = lo_ok ? u_bed[lo] : u_bed[hi];
+    ++filled;
+  }
+  for (double& f : phi_bed)
+    if (!std::isfinite(f)) f = 0;  // cannot happen for bins inside the usable rows; kept finite for p_p
+
+  const double q_exp = e.flow_rate_m3_s / e.channel_width_m;
+  const rh::ChannelFlow channel{a.h_p, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s};
+  rh::FluidReconstruction rec = rh::reconstruct_fluid(y_bed, phi_bed, u_bed, channel);
+  const double h_f = e.channel_height_m - a.h_p;
+  double side_factor = 1.0;
+  const double G_2d = rec.flow.pressure_gradient;
+  if (p.side_wall_correction) {
+    // The duct carries side_factor of the 2-D flux at the same G: the 2-D-equivalent clear-fluid flux is
+    // q_f / side_factor (DESIGN.md §4).
+    side_factor = rh::side_wall_flux_factor(h_f, e.channel_width_m);
+    rec.flow = rh::CouettePoiseuille::from_flux(rec.clear_fluid_flux / side_factor, rec.interface_velocity,
+                                                a.h_p, e.channel_height_m, e.fluid_viscosity_pa_s);
+    rec.interface_stress = rec.flow.interface_stress();
+  }
+  double G = rec.flow.pressure_gradient, tau_f = rec.interface_stress;
+  bool measured_fluid = false;
+  std::array<double, 3> parabola{};
+  if (e.velocity_profile) {
+    const std::string file = e.velocity_profile->string();
+    rh::ValidationOptions vo;
+    vo.required = {"y_m", "u_f_m_s"};
+    const rh::Profile fluid = rh::read_profile_csv(*e.velocity_profile, vo);
+    std::vector<double> yy, uu;
+    const auto fy = fluid.column("y_m"), fu = fluid.column("u_f_m_s");
+    for (std::size_t i = 0; i < fy.size(); ++i)
+      if (fy[i] > a.h_p && fy[i] <= e.channel_height_m && std::isfinite(fu[i]))
+        yy.push_back(fy[i]), uu.push_back(fu[i]);
+    parabola = fit_parabola(yy, uu, file);
+    G = 2 * e.fluid_viscosity_pa_s * parabola[2];
+    tau_f = e.fluid_viscosity_pa_s * (parabola[1] + 2 * parabola[2] * a.h_p);
+    measured_fluid = true;
+  }
+  // G's uncertainty from h_p's (DESIGN.md §4: dG/G ~ 3 dh_p/h_f).
+  double G_stderr = 0;
+  if (a.h_p_stderr > 0 && !measured_fluid) {
+    auto G_at = [&](double h) {
+      return rh::CouettePoiseuille::from_flux(rec.clear_fluid_flux / side_factor, rec.interface_velocity, h,
+                                              e.channel_height_m, e.fluid_viscosity_pa_s)
+          .pressure_gradient;
+    };
+    G_stderr = 0.5 * std::abs(G_at(a.h_p + a.h_p_stderr) - G_at(a.h_p - a.h_p_stderr));
+  }
+
+  std::vector<double> u_f(n), gdot(n), pp(n, 0.0), u_p_col(n, kNaN), phi_col = a.phi;
+  const std::vector<double> gdot_bed = rh::shear_rate(y_bed, u_bed);
+  const std::vector<double> pp_bed = rh::particle_pressure(
+      y_bed, phi_bed, e.particle_density_kg_m3 - e.fluid_density_kg_m3, p.gravity_m_s2, a.h_p);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double y = a.bins.y[k];
+    if (k <= top) {
+      u_p_col[k] = a.u_p[k];
+      u_f[k] = u_bed[k];  // the fluid moves with the particles inside the bed (paper §2)
+      gdot[k] = gdot_bed[k];
+      pp[k] = pp_bed[k];
+    } else if (measured_fluid) {
+      u_f[k] = parabola[0] + parabola[1] * y + parabola[2] * y * y;
+      gdot[k] = parabola[1] + 2 * parabola[2] * y;
+    } else {
+      u_f[k] = rec.flow.velocity(y);
+      gdot[k] = rec.flow.shear_rate(y);
+    }
+  }
+  const std::vector<double> tau = rh::mixture_shear_stress(a.bins.y, tau_f, G, a.h_p);
+  const rh::RheologyColumns q = rh::rheology_columns(tau, gdot, pp, e.fluid_viscosity_pa_s);
+
+  rh::Profile prof;
+  prof.set_column("y_m", a.bins.y);
+  prof.set_column("phi", phi_col);
+  prof.set_column("u_p_m_s", u_p_col);
+  prof.set_column("u_f_m_s", u_f);
+  prof.set_column("gamma_dot_1_s", gdot);
+  prof.set_column("tau_pa", tau);
+  prof.set_column("p_p_pa", pp);
+  prof.set_column("J", q.J);
+  prof.set_column("mu", q.mu);
+  prof.set_column("eta_s", q.eta_s);
+  prof.set_column("eta_n", q.eta_n);
+  prof.set_column("phi_std", a.phi_stderr);
+  std::vector<double> ustd(n, kNaN);
+  for (std::size_t k = 0; k <= top; ++k) ustd[k] = a.u_p_stderr[k];
+  prof.set_column("u_p_std_m_s", ustd);
+  prof.set_column("A", a.A, std::string("1"));
+  prof.set_column("u_p_valid", std::vector<double>(a.u_p_valid.begin(), a.u_p_valid.end()), std::string("1"));
+  prof.set_column("u_p_rejected", std::vector<double>(a.u_p_rejected.begin(), a.u_p_rejected.end()),
+                  std::string("1"));
+
+  double P0l = 0, y0 = 0;
+  for (const auto& l : a.laser) P0l += l.P0l(), y0 += l.y0();
+  P0l /= static_cast<double>(a.laser.size()), y0 /= static_cast<double>(a.laser.size());
+  auto& s = prof.scalars;
+  s["h_p_m"] = a.h_p;
+  s["h_c_m"] = a.h_c;
+  s["u_p_in_m_s"] = rec.interface_velocity;
+  s["phi_in"] = rec.interface_phi;
+  s["q_f_m2_s"] = rec.clear_fluid_flux;
+  s["dpdx_pa_m"] = G;
+  s["tau_f_hp_pa"] = tau_f;
+  s["P0l"] = P0l;
+  s["y0_m"] = y0;
+  s["A_c"] = a.A_c;
+  s["h_p_stderr_m"] = a.h_p_stderr;
+  s["dpdx_stderr_pa_m"] = G_stderr;
+  s["q_bed_m2_s"] = rec.bed_flux;
+  s["q_f_exp_m2_s"] = q_exp;
+  s["h_f_m"] = h_f;
+  s["side_wall_factor"] = side_factor;
+  s["dpdx_2d_pa_m"] = G_2d;
+  s["measured_fluid_profile"] = measured_fluid ? 1.0 : 0.0;
+  s["h_c_reached"] = a.h_c_reached ? 1.0 : 0.0;
+  s["bursts"] = a.frames.bursts;
+  s["frames_per_average"] = a.frames.frames_per_burst;
+  s["frames_unused"] = a.frames.unused;
+  s["u_p_bins_filled"] = filled;
+  s["d_p_m"] = e.particle_diameter_m;
+  s["phi_c"] = e.phi_c;
+  s["fluid_viscosity_pa_s"] = e.fluid_viscosity_pa_s;
+  return prof;
+}
+
+}  // namespace rheobed::reconstruct
