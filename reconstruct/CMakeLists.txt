@@ -10,7 +10,11 @@ add_library(rheobed_reconstruct
   src/frames.cpp
   src/grey_level.cpp
   src/piv.cpp
+  src/analysis.cpp
+  src/truth.cpp
   # renderer sources (render.cpp, packing.cpp) are added below this line
+  src/packing.cpp
+  src/render.cpp
   )
 add_library(rheobed::reconstruct ALIAS rheobed_reconstruct)
 target_include_directories(rheobed_reconstruct PUBLIC include PRIVATE src)
@@ -20,3 +24,14 @@ target_link_libraries(rheobed_reconstruct
   PRIVATE PkgConfig::TOMLPP PkgConfig::FFTW3F OpenMP::OpenMP_CXX ${HDF5_C_LIBRARIES})
 target_include_directories(rheobed_reconstruct SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 rheobed_warnings(rheobed_reconstruct)
+
+# The renderer writes truth.json.
+target_link_libraries(rheobed_reconstruct PRIVATE nlohmann_json::nlohmann_json)
+add_executable(render-frames app/render_frames.cpp)
+target_link_libraries(render-frames PRIVATE rheobed::reconstruct CLI11::CLI11)
+rheobed_warnings(render-frames)
+
+add_executable(reconstruct-images app/reconstruct_images.cpp)
+target_link_libraries(reconstruct-images PRIVATE rheobed::reconstruct CLI11::CLI11)
+target_compile_definitions(reconstruct-images PRIVATE RHEOBED_SCRIPT_DIR="${CMAKE_SOURCE_DIR}/scripts")
+rheobed_warnings(reconstruct-images)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <sstream>
 
 #include "rheobed/reconstruct/piv.hpp"
@@ -48,8 +49,10 @@ double median_of(std::vector<double> v) {
 // 1-D normalised median test over the two neighbours on each side (in place on `valid`).
 void median_test_1d(const std::vector<double>& x, std::vector<unsigned char>& valid, double threshold,
                     double eps) {
+  // The two bins at each end are not judged: a one-sided neighbourhood of a steep profile (the top of the
+  // bed, where u_p doubles within a bin) is no reference.
   std::vector<unsigned char> out = valid;
-  for (std::size_t k = 0; k < x.size(); ++k) {
+  for (std::size_t k = 2; k + 2 < x.size(); ++k) {
     if (!valid[k]) continue;
     std::vector<double> nb;
     for (int d = -2; d <= 2; ++d) {
@@ -67,6 +70,13 @@ void median_test_1d(const std::vector<double>& x, std::vector<unsigned char>& va
   valid = std::move(out);
 }
 
+// The PIV window height: as given, or the bin height rounded to an even number of pixels (>= 8).
+int piv_window_height(const Experiment& e) {
+  if (e.processing.piv_window_height_px > 0) return e.processing.piv_window_height_px;
+  const double bin_px = e.processing.bin_d_p * e.d_p_px();
+  return std::max(8, 2 * static_cast<int>(std::lround(0.5 * bin_px)));
+}
+
 struct VelocityProfile {
   std::vector<double> u, stderr_, valid, rejected;
 };
@@ -76,12 +86,18 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
   const Processing& p = e.processing;
   PivOptions o;
   o.window_width = p.piv_window_px;
-  o.window_height = p.piv_window_height_px > 0 ? p.piv_window_height_px : p.piv_window_px;
+  o.window_height = piv_window_height(e);
   o.overlap = p.piv_overlap;
   o.passes = p.piv_passes;
   o.outlier_threshold = p.outlier_threshold;
   o.outlier_epsilon = p.outlier_epsilon_px;
   const Piv piv(o);
+  // The bin centred on h_p has beads only in its lower half: its windows cover just [h_p - bin/2, h_p]
+  // (half the height, centred a quarter bin below h_p), so that clear fluid does not dilute the sparse
+  // texture of the top layer.
+  PivOptions o_top = o;
+  o_top.window_height = std::max(8, 2 * static_cast<int>(std::lround(0.25 * bins.height / e.pixel_m())));
+  const Piv piv_top(o_top);
   const std::size_t nb = bins.interface + 1;  // bins at and below h_p
   const double to_m_s = e.pixel_m() / e.frame_interval_s;
   VelocityProfile out;
@@ -89,18 +105,37 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
   out.valid.assign(bins.y.size(), 0), out.rejected.assign(bins.y.size(), 0);
   std::vector<std::vector<double>> samples(nb);
   const int F = set.frames_per_burst;
+  std::vector<double> pooled(nb, kNaN);
   if (p.piv_mode == PivMode::kEnsemble) {
+    // The value of a bin is the ensemble over every pair of every burst (the most robust on the sparse
+    // texture at the top of the bed); the per-burst ensembles give its standard error (spread between
+    // bursts, which are independent bed configurations) and the valid/rejected counts.
     std::vector<double> rows(nb);
     for (std::size_t k = 0; k < nb; ++k) rows[k] = e.row_of_y(bins.y[k]);
+    const double top_row = e.row_of_y(bins.y[nb - 1] - 0.25 * bins.height);
+    auto ensemble = [&](std::span<const cv::Mat* const> fa, std::span<const cv::Mat* const> fb) {
+      RowDisplacement d = piv.ensemble_rows(fa, fb, std::span<const double>(rows).first(nb - 1), col0, col1);
+      const RowDisplacement t =
+          piv_top.ensemble_rows(fa, fb, std::span<const double>(&top_row, 1), col0, col1);
+      d.dx.push_back(t.dx[0]), d.dy.push_back(t.dy[0]), d.peak.push_back(t.peak[0]);
+      d.peak_ratio.push_back(t.peak_ratio[0]), d.windows.push_back(t.windows[0]);
+      return d;
+    };
+    std::vector<const cv::Mat*> all_a, all_b;
     for (int b = 0; b < set.bursts; ++b) {
       std::vector<const cv::Mat*> fa, fb;
       for (int k = 0; k + 1 < F; ++k)
         fa.push_back(&frames[static_cast<std::size_t>(b * F + k)]),
             fb.push_back(&frames[static_cast<std::size_t>(b * F + k + 1)]);
-      const RowDisplacement d = piv.ensemble_rows(fa, fb, rows, col0, col1);
+      all_a.insert(all_a.end(), fa.begin(), fa.end());
+      all_b.insert(all_b.end(), fb.begin(), fb.end());
+      if (set.bursts < 2) continue;
+      const RowDisplacement d = ensemble(fa, fb);
       std::vector<unsigned char> ok(nb, 0);
       for (std::size_t k = 0; k < nb; ++k)
-        ok[k] = std::isfinite(d.dx[k]) && d.peak_ratio[k] > 1.2 && d.peak[k] > 0.05 ? 1 : 0;
+        // No peak-ratio test: bead images (tens of pixels) give broad peaks whose shoulder is the
+        // "secondary" peak (ratio ~1.1-1.4 even when exact); the median test judges instead.
+        ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 ? 1 : 0;
       median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
       for (std::size_t k = 0; k < nb; ++k) {
         if (d.windows[k] == 0) continue;  // the window leaves the image: no estimate at all
@@ -109,6 +144,14 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
         else
           out.rejected[k] += 1;
       }
+    }
+    const RowDisplacement d = ensemble(all_a, all_b);
+    std::vector<unsigned char> ok(nb, 0);
+    for (std::size_t k = 0; k < nb; ++k) ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 ? 1 : 0;
+    median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
+    for (std::size_t k = 0; k < nb; ++k) {
+      pooled[k] = ok[k] ? d.dx[k] * to_m_s : kNaN;
+      if (set.bursts < 2 && d.windows[k] > 0) (ok[k] ? out.valid[k] : out.rejected[k]) += 1;
     }
   } else {
     for (int b = 0; b < set.bursts; ++b) {
@@ -131,7 +174,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
     }
   }
   for (std::size_t k = 0; k < nb; ++k) {
-    out.u[k] = mean_of(samples[k]);
+    out.u[k] = p.piv_mode == PivMode::kEnsemble && std::isfinite(pooled[k]) ? pooled[k] : mean_of(samples[k]);
     out.stderr_[k] = stderr_of(samples[k]);
   }
   return out;
@@ -206,7 +249,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& fr
   }
 
   // Bins: centred on h_p, wholly inside the usable rows and, for PIV, inside the frame by half a window.
-  const int wh = p.piv_window_height_px > 0 ? p.piv_window_height_px : p.piv_window_px;
+  const int wh = piv_window_height(e);
   const double half_window_m = 0.5 * wh * e.pixel_m();
   const double lo = std::max(y_bottom, e.y_of_row(set.rows - 1) + half_window_m);
   a.bins = make_bins(a.h_p, p.bin_d_p * d, lo, y_top);

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <vector>
 
+#include "rheobed/rheology/profile_io.hpp"
+
 namespace rheobed::reconstruct {
 
 ExperimentError::ExperimentError(std::string file, std::string field, const std::string& expected)
@@ -144,7 +146,7 @@ class Reader {
 };
 
 std::string toml_double(double v) {
-  std::string t = Reader::fmt(v);
+  std::string t = rheology::format_double(v);  // shortest text that reads back to the same double
   if (t.find_first_of(".eEn") == std::string::npos) t += ".0";
   return t;
 }

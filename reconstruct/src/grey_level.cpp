@@ -179,8 +179,8 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
     est.kink[static_cast<std::size_t>(r)] =
         -(s[static_cast<std::size_t>(r - 1)] - 2 * s[static_cast<std::size_t>(r)] +
           s[static_cast<std::size_t>(r + 1)]);
-  const int lo = std::max(t + 1, static_cast<int>(std::floor(departure - 0.75 * d)));
-  const int hi = std::min(bottom - 1, static_cast<int>(std::ceil(departure + 0.25 * d)));
+  const int lo = std::max(t + 1, static_cast<int>(std::floor(departure - 0.25 * d)));
+  const int hi = std::min(bottom - 1, static_cast<int>(std::ceil(departure + 0.1 * d)));
   int best = lo;
   for (int r = lo; r <= hi; ++r)
     if (est.kink[static_cast<std::size_t>(r)] > est.kink[static_cast<std::size_t>(best)]) best = r;

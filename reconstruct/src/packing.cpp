@@ -42,7 +42,8 @@ class CellList {
     for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
     order_.resize(count);
     std::vector<int> fill(start_.begin(), start_.end() - 1);
-    for (std::size_t i = 0; i < count; ++i) order_[static_cast<std::size_t>(fill[cell_[i]]++)] = static_cast<int>(i);
+    for (std::size_t i = 0; i < count; ++i)
+      order_[static_cast<std::size_t>(fill[cell_[i]]++)] = static_cast<int>(i);
   }
 
   // Calls f(i, j) once for every unordered pair i < j in the same or neighbouring cells.
@@ -55,7 +56,8 @@ class CellList {
           for (int oz : offsets_[2])
             for (int oy : offsets_[1])
               for (int ox : offsets_[0]) {
-                const int other = (((cz + oz) % n_[2]) * n_[1] + (cy + oy) % n_[1]) * n_[0] + (cx + ox) % n_[0];
+                const int other =
+                    (((cz + oz) % n_[2]) * n_[1] + (cy + oy) % n_[1]) * n_[0] + (cx + ox) % n_[0];
                 for (int p = start_[home]; p < start_[home + 1]; ++p)
                   for (int q = start_[other]; q < start_[other + 1]; ++q) {
                     const int i = order_[p], j = order_[q];

@@ -130,6 +130,33 @@ struct Piv::Impl {
     return std::max(0.0, sum2 - sum * sum / (w * h));
   }
 
+  // The window whose top-left corner is at the fractional position (x0, y0), by bilinear interpolation
+  // (used for the sub-pixel window offset), -> spectrum; returns its energy about the mean.
+  double spectrum_at(Workspace& ws, const cv::Mat& img, double x0, double y0, fftwf_complex* out) const {
+    const int ix = static_cast<int>(std::floor(x0)), iy = static_cast<int>(std::floor(y0));
+    const float fx = static_cast<float>(x0 - ix), fy = static_cast<float>(y0 - iy);
+    const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
+    double sum = 0, sum2 = 0;
+    for (int r = 0; r < h; ++r) {
+      const float* p0 = img.ptr<float>(iy + r) + ix;
+      const float* p1 = img.ptr<float>(iy + r + 1) + ix;
+      float* q = ws.real + r * w;
+#pragma omp simd reduction(+ : sum, sum2)
+      for (int c = 0; c < w; ++c) {
+        const float v = w00 * p0[c] + w01 * p0[c + 1] + w10 * p1[c] + w11 * p1[c + 1];
+        q[c] = v;
+        sum += static_cast<double>(v);
+        sum2 += static_cast<double>(v) * static_cast<double>(v);
+      }
+    }
+    fftwf_execute_dft_r2c(forward, ws.real, out);
+    out[0][0] = out[0][1] = 0.0f;
+    return std::max(0.0, sum2 - sum * sum / (w * h));
+  }
+  bool inside_at(const cv::Mat& img, double x0, double y0) const {
+    return x0 >= 0 && y0 >= 0 && std::floor(x0) + w + 1 <= img.cols && std::floor(y0) + h + 1 <= img.rows;
+  }
+
   // prod (+)= conj(a) * b
   void cross(const fftwf_complex* a, const fftwf_complex* b, fftwf_complex* prod, bool accumulate) const {
     const int n = h * nc;
@@ -152,14 +179,39 @@ struct Piv::Impl {
   }
 
   // Inverse transform of prod (destroyed) into ws.real and the normalised peak.
-  Peak peak(Workspace& ws, double norm, bool want_ratio) const {
+  Peak peak(Workspace& ws, double norm, bool want_ratio, bool unbias = false) const {
     fftwf_execute_dft_c2r(inverse, ws.prod, ws.real);
-    const float* c = ws.real;
-    float top = c[0];
-#pragma omp simd reduction(max : top)
-    for (int i = 1; i < w * h; ++i) top = std::max(top, c[i]);
+    float* c = ws.real;
+    if (unbias) {
+      // Circular correlation pairs only (W - |dx|)(H - |dy|) of the W H pixels at lag d; dividing by that
+      // fraction removes the bias towards zero displacement (Westerweel 1997), which is large when the
+      // particle images are comparable to the window (the beads of a laser-sheet bed image).
+      for (int i = 0; i < h; ++i) {
+        const float wy = 1.0f - static_cast<float>(std::abs(wrap(i, h))) / static_cast<float>(h);
+        for (int j = 0; j < w; ++j) {
+          const float wx = 1.0f - static_cast<float>(std::abs(wrap(j, w))) / static_cast<float>(w);
+          c[i * w + j] /= wx * wy;
+        }
+      }
+    }
     int best = 0;
-    while (c[best] != top) ++best;
+    if (unbias) {
+      // The division amplifies the noise of large lags: search |d| <= a quarter of the window (the usual
+      // one-quarter rule), where it is at most 1/(3/4)^2.
+      best = -1;
+      for (int i = 0; i < h; ++i) {
+        if (4 * std::abs(wrap(i, h)) > h) continue;
+        for (int j = 0; j < w; ++j) {
+          if (4 * std::abs(wrap(j, w)) > w) continue;
+          if (best < 0 || c[i * w + j] > c[best]) best = i * w + j;
+        }
+      }
+    } else {
+      float top = c[0];
+#pragma omp simd reduction(max : top)
+      for (int i = 1; i < w * h; ++i) top = std::max(top, c[i]);
+      while (c[best] != top) ++best;
+    }
     const int bi = best / w, bj = best % w;
     auto at = [&](int i, int j) { return static_cast<double>(c[((i + h) % h) * w + (j + w) % w]); };
     Peak p;
@@ -387,28 +439,28 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
   const int threads = thread_count(o);
   im.ensure(threads);
   auto& pool = im.pool;
-  std::vector<double> pdx(nr, 0.0), pdy(nr, 0.0);
   for (int pass = 1; pass <= o.passes; ++pass) {
 #pragma omp parallel for num_threads(threads) schedule(dynamic)
     for (std::size_t r = 0; r < nr; ++r) {
       auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
       if (pass > 1 && !std::isfinite(out.dx[r])) continue;
       const int y0 = static_cast<int>(std::lround(row_centres[r] - 0.5 * (im.h - 1)));
-      const int nu = pass > 1 ? static_cast<int>(std::lround(out.dx[r])) : 0;
-      const int nv = pass > 1 ? static_cast<int>(std::lround(out.dy[r])) : 0;
-      const int ha = nu / 2, hb = nu - ha, va = nv / 2, vb = nv - va;
+      // Pass 1 without offset; later passes shift the windows of a and b by -/+ half the previous
+      // displacement, by whole pixels or (subpixel_offset) exactly, by bilinear interpolation.
+      double ox = pass > 1 ? out.dx[r] : 0.0, oy = pass > 1 ? out.dy[r] : 0.0;
+      if (!o.subpixel_offset) ox = std::round(ox), oy = std::round(oy);
+      const double hax = o.subpixel_offset ? 0.5 * ox : static_cast<double>(static_cast<int>(ox) / 2);
+      const double hay = o.subpixel_offset ? 0.5 * oy : static_cast<double>(static_cast<int>(oy) / 2);
+      const double hbx = ox - hax, hby = oy - hay;
       double norm = 0;
       int count = 0;
       for (std::size_t q = 0; q < a.size(); ++q)
         for (int x0 : x0s) {
-          if (!im.inside(*a[q], x0 - ha, y0 - va) || !im.inside(*b[q], x0 + hb, y0 + vb)) continue;
-          const double ea = im.spectrum(ws, *a[q], x0 - ha, y0 - va, ws.spec_a);
-          const double eb = im.spectrum(ws, *b[q], x0 + hb, y0 + vb, ws.spec_b);
-          // The running sum lives in spec_b's partner buffer: accumulate into `prod` after the first.
-          if (count == 0)
-            im.cross(ws.spec_a, ws.spec_b, ws.prod, false);
-          else
-            im.cross(ws.spec_a, ws.spec_b, ws.prod, true);
+          const double ax = x0 - hax, ay = y0 - hay, bx = x0 + hbx, by = y0 + hby;
+          if (!im.inside_at(*a[q], ax, ay) || !im.inside_at(*b[q], bx, by)) continue;
+          const double ea = im.spectrum_at(ws, *a[q], ax, ay, ws.spec_a);
+          const double eb = im.spectrum_at(ws, *b[q], bx, by, ws.spec_b);
+          im.cross(ws.spec_a, ws.spec_b, ws.prod, count > 0);
           norm += std::sqrt(ea * eb);
           ++count;
         }
@@ -416,12 +468,12 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
         out.dx[r] = out.dy[r] = kNaN;
         continue;
       }
-      const Peak p = im.peak(ws, norm, true);
+      const Peak p = im.peak(ws, norm, true, o.unbias);
       out.windows[r] = count;
       out.peak[r] = p.value;
       out.peak_ratio[r] = p.ratio;
-      out.dx[r] = std::isfinite(p.dx) ? nu + p.dx : kNaN;
-      out.dy[r] = std::isfinite(p.dy) ? nv + p.dy : kNaN;
+      out.dx[r] = std::isfinite(p.dx) ? ox + p.dx : kNaN;
+      out.dy[r] = std::isfinite(p.dy) ? oy + p.dy : kNaN;
     }
   }
   return out;

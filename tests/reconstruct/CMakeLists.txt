@@ -1,3 +1,8 @@
 rheobed_add_test(test_reconstruct
-  SOURCES test_experiment.cpp
+  SOURCES test_experiment.cpp test_piv.cpp
   LIBS rheobed::reconstruct)
+rheobed_add_test(test_render
+  SOURCES test_render.cpp
+  LIBS rheobed::reconstruct)
+target_include_directories(test_render SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(test_render PRIVATE ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)

@@ -102,6 +102,8 @@ TEST(Piv, EnsembleRowsFollowAShearFlowOnSparseImages) {
   rc::PivOptions o;
   o.window_height = 16;
   o.passes = 2;
+  o.unbias = false;  // the classic integer-offset ensemble suits small particle images
+  o.subpixel_offset = false;
   const rc::Piv piv(o);
   const auto d = piv.ensemble_rows(a, b, rows, 0, 256);
   double se_ensemble = 0;
@@ -119,6 +121,35 @@ TEST(Piv, EnsembleRowsFollowAShearFlowOnSparseImages) {
     if (f.valid[k] && std::abs(f.u[k] - u(f.y[k])) < 0.1) ++good;
   EXPECT_LT(good, static_cast<int>(0.7 * static_cast<double>(f.u.size())));
   EXPECT_LT(std::sqrt(se_ensemble / static_cast<double>(rows.size())), 0.03);
+}
+
+// Particle images as large as a sizeable part of the window (the beads of a laser-sheet bed image) give
+// broad correlation peaks: circular correlation then biases towards zero displacement and the integer
+// offset does not remove it; the lag-weight correction and the sub-pixel offset do.
+TEST(Piv, LargeParticleImagesNeedTheUnbiasedSubpixelOffsetEnsemble) {
+  const double shift = 1.37;
+  std::vector<rc::DotImages> pairs;
+  for (int s = 0; s < 6; ++s) pairs.push_back(rc::gaussian_dots(256, 96, shift, 0.0, 0.004, 16.0, 1000, 70 + s));
+  std::vector<const cv::Mat*> a, b;
+  for (const auto& p : pairs) a.push_back(&p.a), b.push_back(&p.b);
+  const double rows[] = {30.0, 48.0, 66.0};
+  rc::PivOptions o;
+  o.window_width = 64;
+  o.window_height = 20;
+  o.passes = 3;
+  const auto good = rc::Piv(o).ensemble_rows(a, b, rows, 0, 256);
+  o.unbias = false;
+  o.subpixel_offset = false;
+  const auto classic = rc::Piv(o).ensemble_rows(a, b, rows, 0, 256);
+  double e_good = 0, e_classic = 0;
+  for (int k = 0; k < 3; ++k) {
+    e_good = std::max(e_good, std::abs(good.dx[k] - shift));
+    e_classic = std::max(e_classic, std::abs(classic.dx[k] - shift));
+  }
+  EXPECT_LT(e_good, 0.03);
+  EXPECT_GT(e_classic, 2 * e_good);
+  std::printf("16-px particle images, 1.37 px shift: max error %.3f px unbiased sub-pixel offset, %.3f px classic\n",
+              e_good, e_classic);
 }
 
 TEST(Piv, FeaturelessWindowsGiveNoVectorAndRowsOutsideTheImageNaN) {

@@ -49,12 +49,14 @@ struct Processing {
   double clear_fluid_margin_d_p = 0.5;
   // A given bed height [m] replaces the detection (e.g. to separate interface and model errors).
   std::optional<double> bed_height_m;
-  // PIV: interrogation window width and height [px] (height 0: square), overlap fraction in x,
-  // passes (2 = a second pass with the windows offset by the first pass's displacement), mode.
-  int piv_window_px = 32;
+  // PIV: interrogation window width and height [px] (height 0: the bin height, so each bin's velocity
+  // comes from its own rows), overlap fraction in x, passes (later passes offset the windows by the
+  // previous displacement), mode. The defaults suit beads of ~40 px: windows wider than a bead, as tall
+  // as a bin (measured on rendered run-1 frames: bench/reconstruct-study).
+  int piv_window_px = 64;
   int piv_window_height_px = 0;
   double piv_overlap = 0.5;
-  int piv_passes = 2;
+  int piv_passes = 3;
   PivMode piv_mode = PivMode::kEnsemble;
   // Normalised median test (Westerweel & Scarano 2005): threshold and noise level [px].
   double outlier_threshold = 2.0;

@@ -21,20 +21,20 @@
 namespace rheobed::reconstruct {
 
 struct PackingOptions {
-  double diameter = 1.0;                   // d (any length unit; the result is in the same unit)
-  double phi = 0.6;                        // target volume fraction, 0 < phi < 0.74
-  std::array<double, 3> lo = {0, 0, 0};    // box corner
+  double diameter = 1.0;                     // d (any length unit; the result is in the same unit)
+  double phi = 0.6;                          // target volume fraction, 0 < phi < 0.74
+  std::array<double, 3> lo = {0, 0, 0};      // box corner
   std::array<double, 3> length = {0, 0, 0};  // requested box lengths (each >= 2 d after adjustment)
-  int adjust_axis = 1;                     // the axis whose length is adjusted to make phi exact
+  int adjust_axis = 1;                       // the axis whose length is adjusted to make phi exact
   std::uint64_t seed = 1;
-  double max_overlap = 1e-3;               // converged when every overlap d - r < max_overlap * d
-  int max_iterations = 100000;             // std::runtime_error beyond this
+  double max_overlap = 1e-3;    // converged when every overlap d - r < max_overlap * d
+  int max_iterations = 100000;  // std::runtime_error beyond this
 };
 
 struct Packing {
   std::vector<std::array<double, 3>> centres;  // in [lo, lo + length) per axis
   std::array<double, 3> lo = {0, 0, 0};
-  std::array<double, 3> length = {0, 0, 0};    // the adjusted box
+  std::array<double, 3> length = {0, 0, 0};  // the adjusted box
   double diameter = 0;
   double phi = 0;          // N pi d^3 / 6 / (Lx Ly Lz) of the adjusted box
   double max_overlap = 0;  // largest d - r over all pairs (periodic minimum image) [units of d]

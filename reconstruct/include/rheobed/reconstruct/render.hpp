@@ -13,16 +13,17 @@
 // I = [(1 - c) P0l + c P0s] (1 - y / y0) with P0s = bead_level P0l (dyed fluid bright, beads dark); a
 // pixel with y >= L_y (the top wall) or y <= 0 (the bottom wall) has the constant wall_level. Then, in
 // this order: Gaussian optics blur (cv::GaussianBlur, sigma in px), shot noise (Gaussian, variance
-// I / gain grey levels^2; gain = electrons per grey level), read noise (Gaussian, sigma grey levels),
-// rounding to the nearest level and clipping to [0, 2^bit_depth - 1]. Per burst the laser drifts:
-// P0l and y0 are each multiplied by (1 + drift N(0, 1)).
+// I / gain grey levels^2; gain = electrons per grey level) plus read noise (Gaussian, sigma grey
+// levels), drawn as one Gaussian of the summed variance, rounding to the nearest level and clipping to [0,
+// 2^bit_depth - 1]. Per burst the laser drifts: P0l and y0 are each multiplied by (1 + drift N(0, 1)).
 //
 // Beads from a BedModel (render()): per burst a fresh random packing (packing.hpp) at experiment.phi_c
 // in a box periodic in x, y, z: x over the frame width plus 2 d_p on each side, z in [-2 d_p, 2 d_p], y
-// from 1 d_p below the frame's bottom edge up to h_p (the y length adjusted so phi is exact, the box's
-// top at h_p). Only beads with centre y_c <= h_p - R are kept (so the bed top is exactly h_p), each with
-// probability phi_target(y_c) / phi_c. Frame k of the burst (k = 0 .. frames_per_burst - 1) shows every
-// bead moved by u_p(y_c) k frame_interval_s in x, wrapped periodically in the box (a wrap happens
+// from 1 d_p below the frame's bottom edge up to h_p (at least 3 d_p tall; the y length adjusted so phi
+// is exact, the box's top at h_p; no beads at all if h_p is below the frame). Only beads with centre y_c <=
+// h_p - R are kept (so the bed top is exactly h_p), each with probability phi_target(y_c) / phi_c. Frame k of
+// the burst (k = 0 .. frames_per_burst - 1) shows every bead moved by u_p(y_c) k frame_interval_s in x,
+// wrapped periodically in the box (a wrap happens
 // >= 1.5 d_p outside the frame, so nothing pops in or out of view).
 //
 // Beads from DNS snapshots (render_snapshots(); DESIGN.md §3 "DNS snapshot"): the particles of one
@@ -34,9 +35,9 @@
 // Truth, from the noise-free coverage (what an image can see), per image row r (row 0 first):
 // y_m = e.y_of_row(r); phi = mean coverage over the row's columns and all frames; u_p_m_s = sum of
 // c u_bead / sum of c over the row's pixels and all frames (NaN where nothing covers the row). Rows whose
-// centre is in a wall (y >= L_y or y <= 0) have phi = u_p = NaN. h_p_m is the model's h_p, or for
-// snapshots the mean over bursts of max(y_i + r_i) over all particles at the burst's first frame (the
-// top of the highest bead: crude if particles are in suspension above the bed).
+// centre is in a wall (y >= L_y or y <= 0) have phi = u_p = NaN. h_p_m is the visible interface (see
+// Truth); h_p_beads_m is the model's h_p, or for snapshots the mean over bursts of max(y_i + r_i) over all
+// particles at the burst's first frame (the top of the highest bead: crude if particles are in suspension).
 //
 // Random numbers: every stream (packing, thinning, drift, each frame's noise) has its own
 // std::mt19937_64 seeded from (seed, burst, frame, stream) through SplitMix64, and the uniform and normal
@@ -83,32 +84,40 @@ struct RenderOptions {
   int bursts = 3;
   int frames_per_burst = 10;
   std::uint64_t seed = 1;
-  // Anti-aliasing: 0 = exact pixel coverage; otherwise s x s samples per pixel, 4 <= s <= 32.
+  // Anti-aliasing: 0 = exact pixel coverage; otherwise s x s samples per pixel, 4 <= s <= 8 (the union
+  // of discs is tracked per sample in one 64-bit mask per pixel).
   int supersample = 0;
-  double P0l = 3000;         // dyed-fluid grey level extrapolated to y = 0 (> 0)
-  double y0_m = 0.116;       // linear decay length of the sheet's intensity (> 0; inf: none)
-  double bead_level = 0.2;   // P0s / P0l, in [0, 1]
-  double wall_level = 300;   // grey level of the walls (y >= L_y, y <= 0), >= 0
-  double drift = 0;          // per-burst relative laser drift (sigma of P0l and y0), in [0, 0.2]
-  double blur_px = 0;        // Gaussian optics blur sigma [px], >= 0 (0: none)
-  double gain = 0;           // electrons per grey level for shot noise, >= 0 (0: no shot noise)
-  double read_noise = 0;     // read noise sigma [grey levels], >= 0
-  int bit_depth = 16;        // 8 or 16
+  double P0l = 3000;        // dyed-fluid grey level extrapolated to y = 0 (> 0)
+  double y0_m = 0.116;      // linear decay length of the sheet's intensity (> 0; inf: none)
+  double bead_level = 0.2;  // P0s / P0l, in [0, 1]
+  double wall_level = 300;  // grey level of the walls (y >= L_y, y <= 0), >= 0
+  double drift = 0;         // per-burst relative laser drift (sigma of P0l and y0), in [0, 0.2]
+  double blur_px = 0;       // Gaussian optics blur sigma [px], >= 0 (0: none)
+  double gain = 0;          // electrons per grey level for shot noise, >= 0 (0: no shot noise)
+  double read_noise = 0;    // read noise sigma [grey levels], >= 0
+  int bit_depth = 16;       // 8 or 16
 };
 
 struct BurstTruth {
-  double P0l = 0;        // after drift
-  double y0_m = 0;       // after drift
+  double P0l = 0;   // after drift
+  double y0_m = 0;  // after drift
   double h_p_m = 0;
   std::uint64_t packing_seed = 0;  // model path: the packing's seed (0 for snapshots)
-  std::string snapshot;  // snapshot path: the file used
-  int beads = 0;         // beads in the scene (model: after thinning)
-  int beads_in_sheet = 0;  // of which cut by the sheet at the burst's first frame
+  std::string snapshot;            // snapshot path: the file used
+  int beads = 0;                   // beads in the scene (model: after thinning)
+  int beads_in_sheet = 0;          // of which cut by the sheet at the burst's first frame
 };
+
+// The visible-interface threshold of Truth::h_p_m: a row coverage of 1 %.
+inline constexpr double kVisibleCoverage = 0.01;
 
 struct Truth {
   std::vector<double> y_m, phi, u_p_m_s;  // one entry per image row, row 0 first
+  // The interface: the highest height where the noise-free row coverage reaches kVisibleCoverage (what
+  // an image can see; the sheet cuts the top beads below their tops). h_p_beads_m is the top of the
+  // highest beads: the model's h_p, or the snapshots' mean highest bead top.
   double h_p_m = 0;
+  double h_p_beads_m = 0;
   double u_p_in_m_s = 0;  // model: u_p at y_c = h_p (u_p_in, or the table there); snapshots: NaN
   double phi_c = 0;
   std::uint64_t seed = 0;

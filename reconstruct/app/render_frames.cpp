@@ -1,0 +1,102 @@
+// render-frames: synthetic laser-sheet frames of the channel experiment with their exact truth
+// (reconstruct/README.md "Renderer"; render.hpp).
+//
+//   render-frames --out DIR [--preset run1|run12] [--seed N] [--bursts N] [--frames-per-burst N]
+//                 [--format tiff|png] [--bit-depth 8|16] [--width PX] [--height PX] [--noise-read SIGMA]
+//                 [--gain G] [--blur SIGMA] [--y0 M] [--drift F] [--snapshot FILE...] [--overwrite]
+//
+// Writes DIR/frame_BBB_FF.{tif,png}, DIR/experiment.toml, DIR/truth.csv, DIR/truth.json (atomically).
+// Options not given keep the preset's values. With --snapshot the beads come from DNS snapshots (one per
+// burst, cycled) instead of the preset's bed model. Exit 0 on success, 2 on bad usage or input (one line
+// on stderr), 1 on an internal failure.
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rheobed/reconstruct/experiment.hpp"
+#include "rheobed/reconstruct/render.hpp"
+
+namespace fs = std::filesystem;
+namespace rc = rheobed::reconstruct;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Render synthetic laser-sheet frames of the channel experiment with their exact truth"};
+  fs::path out;
+  std::string preset = "run1", format;
+  std::uint64_t seed = 0;
+  int bursts = 0, frames = 0, bit_depth = 0, width = 0, height = 0;
+  double read_noise = 0, gain = 0, blur = 0, y0 = 0, drift = 0;
+  std::vector<fs::path> snapshots;
+  bool overwrite = false;
+  app.add_option("--out", out, "output directory (created; refused if not empty without --overwrite)")
+      ->required();
+  app.add_option("--preset", preset, "run1 (borosilicate, 16-bit TIFF) or run12 (PMMA, 8-bit PNG)")
+      ->capture_default_str();
+  auto* o_seed = app.add_option("--seed", seed, "random seed (packings, thinning, drift, noise)");
+  auto* o_bursts = app.add_option("--bursts", bursts, "number of bursts (independent bed configurations)");
+  auto* o_frames = app.add_option("--frames-per-burst", frames, "frames per burst (>= 2)");
+  auto* o_format = app.add_option("--format", format, "tiff or png");
+  auto* o_bits = app.add_option("--bit-depth", bit_depth, "8 or 16");
+  auto* o_width = app.add_option("--width", width, "frame width [px]");
+  auto* o_height =
+      app.add_option("--height", height, "frame height [px] (the top wall stays in the top rows)");
+  auto* o_read = app.add_option("--noise-read", read_noise, "read noise sigma [grey levels]");
+  auto* o_gain = app.add_option("--gain", gain, "electrons per grey level for shot noise (0: none)");
+  auto* o_blur = app.add_option("--blur", blur, "Gaussian optics blur sigma [px] (0: none)");
+  auto* o_y0 = app.add_option("--y0", y0, "decay length y0 of the sheet's intensity [m]");
+  auto* o_drift = app.add_option("--drift", drift, "per-burst relative laser drift of P0l and y0");
+  app.add_option("--snapshot", snapshots, "DNS snapshot files (.h5), one per burst, cycled");
+  app.add_flag("--overwrite", overwrite, "replace an existing non-empty output directory");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "render-frames: " << e.what() << '\n';
+    return 2;
+  }
+
+  try {
+    rc::RenderPreset p;
+    try {
+      p = rc::render_preset(preset);
+      rc::RenderOptions& o = p.options;
+      if (*o_seed) o.seed = seed;
+      if (*o_bursts) o.bursts = bursts;
+      if (*o_frames) o.frames_per_burst = frames;
+      if (*o_format) p.format = rc::parse_image_format(format);
+      if (*o_bits) o.bit_depth = bit_depth;
+      if (*o_width) o.width_px = width;
+      if (*o_height) o.height_px = height;
+      if (*o_read) o.read_noise = read_noise;
+      if (*o_gain) o.gain = gain;
+      if (*o_blur) o.blur_px = blur;
+      if (*o_y0) o.y0_m = y0;
+      if (*o_drift) o.drift = drift;
+      rc::validate(o);
+      if (o.frames_per_burst < 2)
+        throw std::invalid_argument("--frames-per-burst: expected >= 2 (PIV pairs within a burst)");
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "render-frames: " << e.what() << '\n';
+      return 2;
+    }
+    const rc::RenderedRun run = snapshots.empty() ? rc::render(p.experiment, p.options, p.model)
+                                                  : rc::render_snapshots(p.experiment, p.options, snapshots);
+    rc::write_run(run, p.experiment, out, p.format, overwrite);
+    std::cout << "render-frames: " << run.frames.size() << " frames (" << p.options.bursts << " bursts) in "
+              << out.string() << '\n';
+    return 0;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "render-frames: " << e.what() << '\n';
+    return 2;
+  } catch (const rc::ExperimentError& e) {
+    std::cerr << "render-frames: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "render-frames: internal error: " << e.what() << '\n';
+    return 1;
+  }
+}

@@ -1,0 +1,34 @@
+// Accuracy of the image method against the exact truth of rendered frames (render.hpp): the issue's
+// measures, on the analysis's own bins.
+//   h_p error in d_p; phi RMS error in d_p/2 bins over [h_c - 2 d_p, h_p]; u_p RMS error over [h_c, h_p]
+//   relative to the truth u_p,in; G against the truth-profile value (the same reconstruction applied to the
+//   truth phi and u_p on bins centred on the true h_p).
+// Truth per bin: phi = mean of the rows' noise-free area fractions, u_p = area-weighted mean velocity.
+#pragma once
+
+#include <filesystem>
+
+#include "rheobed/reconstruct/analysis.hpp"
+#include "rheobed/reconstruct/render.hpp"
+
+namespace rheobed::reconstruct {
+
+// truth.csv and truth.json of a rendered run directory (only the fields the comparison needs).
+Truth read_truth(const std::filesystem::path& dir);
+
+struct TruthComparison {
+  double h_p_error_d_p = 0;  // (estimate - truth) / d_p
+  double phi_rms = 0;        // over the bins in [h_c - 2 d_p, h_p]
+  int phi_bins = 0;
+  double u_p_rms_rel = 0;  // RMS (u_p - truth) / truth u_p,in over the bins in [h_c, h_p]
+  int u_p_bins = 0;
+  double G = 0, G_truth = 0;  // [Pa/m]
+  double G_rel_error = 0;     // (G - G_truth) / |G_truth|
+  double G_stderr_rel = 0;    // the reported standard error of G from h_p's, relative
+  double u_p_in_truth = 0;    // truth-profile value at h_p [m/s]
+};
+
+TruthComparison compare_with_truth(const Experiment& experiment, const ImageAnalysis& analysis,
+                                   const rheology::Profile& profile, const Truth& truth);
+
+}  // namespace rheobed::reconstruct

@@ -1,0 +1,900 @@
+// Synthetic laser-sheet frames with an exact truth (render.hpp).
+#include "rheobed/reconstruct/render.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <exception>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+#include "rheobed/reconstruct/packing.hpp"
+#include "rheobed/rheology/profile_io.hpp"
+
+namespace rheobed::reconstruct {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---------------------------------------------------------------------------------------------------
+// Random numbers: one std::mt19937_64 per stream, seeded through SplitMix64; uniform and normal
+// variates mapped here so that they do not depend on the standard library's distributions.
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+enum Stream : std::uint64_t { kPackingStream = 1, kThinningStream, kDriftStream, kNoiseStream };
+
+std::uint64_t stream_seed(std::uint64_t seed, int burst, int frame, Stream stream) {
+  std::uint64_t s = splitmix64(seed);
+  s = splitmix64(s ^ static_cast<std::uint64_t>(burst));
+  s = splitmix64(s ^ static_cast<std::uint64_t>(frame));
+  return splitmix64(s ^ static_cast<std::uint64_t>(stream));
+}
+
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : rng_(seed) {}
+  // Uniform in [0, 1).
+  double uniform() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
+  // Standard normal (Marsaglia's polar method, both variates used).
+  double normal() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    double a, b, q;
+    do {
+      a = 2 * uniform() - 1;
+      b = 2 * uniform() - 1;
+      q = a * a + b * b;
+    } while (q >= 1 || q == 0);
+    const double f = std::sqrt(-2 * std::log(q) / q);
+    spare_ = b * f;
+    has_spare_ = true;
+    return a * f;
+  }
+
+ private:
+  std::mt19937_64 rng_;
+  bool has_spare_ = false;
+  double spare_ = 0;
+};
+
+// ---------------------------------------------------------------------------------------------------
+
+double interpolate(const std::vector<std::pair<double, double>>& table, double y) {
+  if (y <= table.front().first) return table.front().second;
+  if (y >= table.back().first) return table.back().second;
+  const auto it = std::upper_bound(table.begin(), table.end(), y,
+                                   [](double v, const std::pair<double, double>& p) { return v < p.first; });
+  const auto& [y1, v1] = *it;
+  const auto& [y0, v0] = *(it - 1);
+  return v0 + (v1 - v0) * (y - y0) / (y1 - y0);
+}
+
+void check_table(const std::vector<std::pair<double, double>>& table, const std::string& name) {
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    if (!std::isfinite(table[i].first) || !std::isfinite(table[i].second))
+      throw std::invalid_argument(name + ": expected finite (y_m, value) entries");
+    if (i > 0 && !(table[i].first > table[i - 1].first))
+      throw std::invalid_argument(name + ": expected strictly increasing y_m");
+  }
+}
+
+// A bead in the scene: centre and velocity at the burst's first frame.
+struct Bead {
+  double x, y, z, r, u, v, w;
+};
+
+// How the scene's beads move and wrap within a burst.
+struct Scene {
+  std::vector<Bead> beads;
+  double x_lo = 0, period_x = 0;  // x wraps into [x_lo, x_lo + period_x)
+  double z_lo = 0, period_z = 0;  // z wraps into [z_lo, z_lo + period_z) when period_z > 0
+};
+
+double wrap_into(double v, double lo, double period) {
+  double s = v - lo;
+  s -= period * std::floor(s / period);
+  if (s >= period) s -= period;
+  return lo + s;
+}
+
+// Per-frame coverage and coverage-weighted velocity, H x W, row-major.
+struct Coverage {
+  int width = 0, height = 0;
+  std::vector<double> c, cu;
+  std::vector<std::uint64_t> mask;  // supersampling: covered subsamples per pixel
+};
+
+// Signed integrals of the disc's indicator: F(X, Y) = area of {disc of radius r at the origin} ∩
+// {between 0 and X} x {between 0 and Y}. Column corners and row corners are prepared separately, so that
+// the pixel grid's F table needs no transcendental function per corner.
+struct Corner {
+  double sign, a, g_or_t, gt;  // a = min(|X|, r); columns: g_or_t = G(a); rows: g_or_t = t(a), gt = G(t)
+};
+
+inline double big_g(double t, double r, double r2) {
+  return 0.5 * (t * std::sqrt(std::max(0.0, r2 - t * t)) + r2 * std::asin(std::min(1.0, t / r)));
+}
+
+void add_disc_exact(Coverage& cov, double cx, double cy, double rho, double u, std::vector<Corner>& cols,
+                    std::vector<Corner>& rows, std::vector<double>& table) {
+  const int c0 = std::max(0, static_cast<int>(std::floor(cx - rho - 0.5)));
+  const int c1 = std::min(cov.width - 1, static_cast<int>(std::ceil(cx + rho + 0.5)));
+  const int r0 = std::max(0, static_cast<int>(std::floor(cy - rho - 0.5)));
+  const int r1 = std::min(cov.height - 1, static_cast<int>(std::ceil(cy + rho + 0.5)));
+  if (c0 > c1 || r0 > r1) return;
+  const double r2 = rho * rho;
+  const int nc = c1 - c0 + 2, nr = r1 - r0 + 2;
+  cols.resize(static_cast<std::size_t>(nc));
+  rows.resize(static_cast<std::size_t>(nr));
+  for (int i = 0; i < nc; ++i) {
+    const double X = (c0 + i - 0.5) - cx;
+    const double a = std::min(std::abs(X), rho);
+    cols[i] = {X < 0 ? -1.0 : 1.0, a, big_g(a, rho, r2), 0};
+  }
+  for (int j = 0; j < nr; ++j) {
+    const double Y = (r0 + j - 0.5) - cy;
+    const double a = std::min(std::abs(Y), rho);
+    const double t = std::sqrt(std::max(0.0, r2 - a * a));
+    rows[j] = {Y < 0 ? -1.0 : 1.0, a, t, big_g(t, rho, r2)};
+  }
+  table.resize(static_cast<std::size_t>(nc * nr));
+  for (int j = 0; j < nr; ++j) {
+    const Corner& rw = rows[j];
+    for (int i = 0; i < nc; ++i) {
+      const Corner& cl = cols[i];
+      // Inside the disc up to the corner: a rectangle; else the rectangle to where the arc crosses
+      // Y = a_row, then the area under the arc.
+      const double f = cl.a * cl.a + rw.a * rw.a <= r2 ? cl.a * rw.a : rw.g_or_t * rw.a + cl.g_or_t - rw.gt;
+      table[static_cast<std::size_t>(j * nc + i)] = cl.sign * rw.sign * f;
+    }
+  }
+  for (int j = 0; j + 1 < nr; ++j)
+    for (int i = 0; i + 1 < nc; ++i) {
+      const auto at = [&](int jj, int ii) { return table[static_cast<std::size_t>(jj * nc + ii)]; };
+      const double area = at(j + 1, i + 1) - at(j, i + 1) - at(j + 1, i) + at(j, i);
+      if (!(area > 1e-15)) continue;
+      const auto p = static_cast<std::size_t>((r0 + j) * cov.width + c0 + i);
+      const double a = std::min(area, 1.0);
+      cov.c[p] += a;
+      cov.cu[p] += a * u;
+    }
+}
+
+void add_disc_supersampled(Coverage& cov, double cx, double cy, double rho, double u, int s) {
+  const int c0 = std::max(0, static_cast<int>(std::floor(cx - rho - 0.5)));
+  const int c1 = std::min(cov.width - 1, static_cast<int>(std::ceil(cx + rho + 0.5)));
+  const int r0 = std::max(0, static_cast<int>(std::floor(cy - rho - 0.5)));
+  const int r1 = std::min(cov.height - 1, static_cast<int>(std::ceil(cy + rho + 0.5)));
+  const double r2 = rho * rho;
+  const double weight = 1.0 / (s * s);
+  for (int r = r0; r <= r1; ++r)
+    for (int c = c0; c <= c1; ++c) {
+      std::uint64_t bits = 0;
+      for (int b = 0; b < s; ++b) {
+        const double dy = r - 0.5 + (b + 0.5) / s - cy;
+        for (int a = 0; a < s; ++a) {
+          const double dx = c - 0.5 + (a + 0.5) / s - cx;
+          if (dx * dx + dy * dy < r2) bits |= std::uint64_t{1} << (b * s + a);
+        }
+      }
+      const auto p = static_cast<std::size_t>(r * cov.width + c);
+      const std::uint64_t fresh = bits & ~cov.mask[p];
+      if (!fresh) continue;
+      cov.mask[p] |= fresh;
+      const double a = std::popcount(fresh) * weight;
+      cov.c[p] += a;
+      cov.cu[p] += a * u;
+    }
+}
+
+// Coverage of frame k of a burst.
+void cover_frame(const Experiment& e, const RenderOptions& o, const Scene& scene, double t, Coverage& cov,
+                 int* in_sheet) {
+  cov.width = o.width_px;
+  cov.height = o.height_px;
+  const auto n = static_cast<std::size_t>(o.width_px) * static_cast<std::size_t>(o.height_px);
+  cov.c.assign(n, 0.0);
+  cov.cu.assign(n, 0.0);
+  if (o.supersample > 0) cov.mask.assign(n, 0);
+  const double p = e.pixel_m();
+  const double frame_x_lo = -0.5 * p, frame_x_hi = (o.width_px - 0.5) * p;
+  std::vector<Corner> cols, rows;
+  std::vector<double> table;
+  int count = 0;
+  for (const Bead& b : scene.beads) {
+    double z = b.z + b.w * t;
+    if (scene.period_z > 0) z = wrap_into(z, scene.z_lo, scene.period_z);
+    if (!(std::abs(z) < b.r)) continue;
+    ++count;
+    const double rho = std::sqrt(b.r * b.r - z * z) / p;
+    const double x = wrap_into(b.x + b.u * t, scene.x_lo, scene.period_x);
+    const double cy = e.row_of_y(b.y + b.v * t);
+    // Every periodic image of the bead that reaches the frame.
+    const double reach = b.r;
+    const auto m_lo = static_cast<long>(std::ceil((frame_x_lo - reach - x) / scene.period_x));
+    const auto m_hi = static_cast<long>(std::floor((frame_x_hi + reach - x) / scene.period_x));
+    for (long m = m_lo; m <= m_hi; ++m) {
+      const double cx = (x + static_cast<double>(m) * scene.period_x) / p;
+      if (o.supersample > 0)
+        add_disc_supersampled(cov, cx, cy, rho, b.u, o.supersample);
+      else
+        add_disc_exact(cov, cx, cy, rho, b.u, cols, rows, table);
+    }
+  }
+  if (in_sheet) *in_sheet = count;
+}
+
+struct RowSums {
+  std::vector<double> phi, c, cu;
+  explicit RowSums(int h)
+      : phi(static_cast<std::size_t>(h), 0.0),
+        c(static_cast<std::size_t>(h), 0.0),
+        cu(static_cast<std::size_t>(h), 0.0) {}
+};
+
+// Noise-free intensity, blur, noise, quantisation.
+cv::Mat expose(const Experiment& e, const RenderOptions& o, const Coverage& cov, double P0l, double y0,
+               std::uint64_t noise_seed) {
+  const int W = o.width_px, H = o.height_px;
+  cv::Mat img(H, W, CV_64F);
+  for (int r = 0; r < H; ++r) {
+    const double y = e.y_of_row(r);
+    double* row = img.ptr<double>(r);
+    const bool channel = y > 0 && y < e.channel_height_m;
+    const double fluid = P0l * (1 - y / y0);
+    for (int c = 0; c < W; ++c) {
+      const double cv_ = std::min(1.0, cov.c[static_cast<std::size_t>(r * W + c)]);
+      row[c] = channel ? fluid * ((1 - cv_) + cv_ * o.bead_level) : o.wall_level;
+    }
+  }
+  if (o.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), o.blur_px, o.blur_px, cv::BORDER_REFLECT);
+  Random rng(noise_seed);
+  const double top = o.bit_depth == 8 ? 255.0 : 65535.0;
+  const double read2 = o.read_noise * o.read_noise;
+  cv::Mat out(H, W, o.bit_depth == 8 ? CV_8U : CV_16U);
+  for (int r = 0; r < H; ++r) {
+    const double* in = img.ptr<double>(r);
+    for (int c = 0; c < W; ++c) {
+      double v = in[c];
+      // Shot and read noise, both Gaussian and independent: one variate of the summed variance.
+      const double var = (o.gain > 0 ? std::max(0.0, v) / o.gain : 0.0) + read2;
+      if (var > 0) v += std::sqrt(var) * rng.normal();
+      v = std::clamp(std::floor(v + 0.5), 0.0, top);
+      if (o.bit_depth == 8)
+        out.ptr<std::uint8_t>(r)[c] = static_cast<std::uint8_t>(v);
+      else
+        out.ptr<std::uint16_t>(r)[c] = static_cast<std::uint16_t>(v);
+    }
+  }
+  return out;
+}
+
+// Renders one burst of `scene` into run.frames and the row sums.
+void render_burst(const Experiment& e, const RenderOptions& o, const Scene& scene, int burst, double P0l,
+                  double y0, RowSums& sums, RenderedRun& run, int* in_sheet) {
+  const int W = o.width_px, H = o.height_px;
+  std::vector<cv::Mat> frames(static_cast<std::size_t>(o.frames_per_burst));
+  std::vector<RowSums> part(static_cast<std::size_t>(o.frames_per_burst), RowSums(H));
+  std::vector<int> sheet(static_cast<std::size_t>(o.frames_per_burst), 0);
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(o.frames_per_burst));
+#pragma omp parallel for schedule(dynamic)
+  for (int k = 0; k < o.frames_per_burst; ++k) try {
+      Coverage cov;
+      cover_frame(e, o, scene, k * e.frame_interval_s, cov, &sheet[k]);
+      RowSums& s = part[k];
+      for (int r = 0; r < H; ++r)
+        for (int c = 0; c < W; ++c) {
+          const auto p = static_cast<std::size_t>(r * W + c);
+          s.phi[r] += std::min(1.0, cov.c[p]);
+          s.c[r] += cov.c[p];
+          s.cu[r] += cov.cu[p];
+        }
+      frames[k] = expose(e, o, cov, P0l, y0, stream_seed(o.seed, burst, k, kNoiseStream));
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
+  for (const auto& x : errors)
+    if (x) std::rethrow_exception(x);
+  for (int k = 0; k < o.frames_per_burst; ++k) {
+    for (int r = 0; r < H; ++r) {
+      sums.phi[r] += part[k].phi[r];
+      sums.c[r] += part[k].c[r];
+      sums.cu[r] += part[k].cu[r];
+    }
+    run.frames.push_back(frames[k]);
+  }
+  if (in_sheet) *in_sheet = sheet[0];
+}
+
+void finish_truth(const Experiment& e, const RenderOptions& o, const RowSums& sums, Truth& truth) {
+  const int H = o.height_px;
+  const double n = static_cast<double>(o.width_px) * o.bursts * o.frames_per_burst;
+  truth.y_m.resize(static_cast<std::size_t>(H));
+  truth.phi.resize(static_cast<std::size_t>(H));
+  truth.u_p_m_s.resize(static_cast<std::size_t>(H));
+  for (int r = 0; r < H; ++r) {
+    const double y = e.y_of_row(r);
+    truth.y_m[r] = y;
+    const bool channel = y > 0 && y < e.channel_height_m;
+    truth.phi[r] = channel ? sums.phi[r] / n : kNaN;
+    truth.u_p_m_s[r] = channel && sums.c[r] > 0 ? sums.cu[r] / sums.c[r] : kNaN;
+  }
+  // The interface as an image can see it: going down from the top of the channel, the first height where
+  // the noise-free row coverage reaches kVisibleCoverage (linear between rows). The sheet cuts the top
+  // beads off their equators, so this lies 0.05-0.2 d_p below the top of the highest beads (h_p_beads_m);
+  // a sparse top layer puts it lower still.
+  truth.h_p_beads_m = truth.h_p_m;
+  for (int r = 1; r < H; ++r) {
+    const double f0 = truth.phi[r - 1], f1 = truth.phi[r];
+    if (!std::isfinite(f1) || f1 < kVisibleCoverage) continue;
+    const double f = std::isfinite(f0) && f0 < kVisibleCoverage ? (kVisibleCoverage - f0) / (f1 - f0) : 0.0;
+    truth.h_p_m = truth.y_m[r - 1] + f * (truth.y_m[r] - truth.y_m[r - 1]);
+    break;
+  }
+}
+
+// P0l and y0 of a burst after the laser drift.
+std::pair<double, double> drifted(const RenderOptions& o, int burst) {
+  if (o.drift == 0) return {o.P0l, o.y0_m};
+  Random rng(stream_seed(o.seed, burst, 0, kDriftStream));
+  const double a = 1 + o.drift * rng.normal();
+  const double b = 1 + o.drift * rng.normal();
+  return {o.P0l * a, o.y0_m * b};
+}
+
+// ---------------------------------------------------------------------------------------------------
+// HDF5 (C API) helpers for the snapshot reader.
+
+class H5Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  H5Handle(hid_t id, Closer close) : id_(id), close_(close) {}
+  ~H5Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  H5Handle(const H5Handle&) = delete;
+  H5Handle& operator=(const H5Handle&) = delete;
+  operator hid_t() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  Closer close_;
+};
+
+class QuietHdf5 {
+ public:
+  QuietHdf5() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+  QuietHdf5(const QuietHdf5&) = delete;
+  QuietHdf5& operator=(const QuietHdf5&) = delete;
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+std::vector<double> read_doubles(hid_t file, const std::string& name, const std::string& where,
+                                 std::vector<hsize_t>& dims) {
+  if (H5Lexists(file, "particles", H5P_DEFAULT) <= 0 || H5Lexists(file, name.c_str(), H5P_DEFAULT) <= 0)
+    throw std::invalid_argument(where + ": missing dataset " + name);
+  H5Handle set(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!set.valid()) throw std::invalid_argument(where + ": cannot open dataset " + name);
+  H5Handle space(H5Dget_space(set), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  if (rank < 1 || rank > 2) throw std::invalid_argument(where + ": " + name + " must be 1- or 2-dimensional");
+  dims.assign(static_cast<std::size_t>(rank), 0);
+  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  hsize_t count = 1;
+  for (hsize_t d : dims) count *= d;
+  std::vector<double> v(static_cast<std::size_t>(count));
+  if (count > 0 && H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    throw std::invalid_argument(where + ": cannot read " + name + " as float64");
+  for (double x : v)
+    if (!std::isfinite(x)) throw std::invalid_argument(where + ": " + name + " has non-finite values");
+  return v;
+}
+
+std::vector<std::array<double, 3>> as_rows(const std::vector<double>& v, const std::vector<hsize_t>& dims,
+                                           const std::string& name, const std::string& where) {
+  if (dims.size() != 2 || dims[1] != 3) throw std::invalid_argument(where + ": " + name + " must be N x 3");
+  std::vector<std::array<double, 3>> out(static_cast<std::size_t>(dims[0]));
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Output.
+
+nlohmann::ordered_json num(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+nlohmann::ordered_json options_json(const RenderOptions& o) {
+  return {{"width_px", o.width_px},
+          {"height_px", o.height_px},
+          {"bursts", o.bursts},
+          {"frames_per_burst", o.frames_per_burst},
+          {"seed", o.seed},
+          {"supersample", o.supersample},
+          {"P0l", num(o.P0l)},
+          {"y0_m", num(o.y0_m)},
+          {"bead_level", o.bead_level},
+          {"wall_level", o.wall_level},
+          {"drift", o.drift},
+          {"blur_px", o.blur_px},
+          {"gain", o.gain},
+          {"read_noise", o.read_noise},
+          {"bit_depth", o.bit_depth}};
+}
+
+nlohmann::ordered_json table_json(const std::vector<std::pair<double, double>>& t) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (const auto& [y, v] : t) a.push_back({y, v});
+  return a;
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.flush();
+  if (!out) throw std::runtime_error(path.string() + ": write failed");
+}
+
+std::string digits_name(int value, int width) {
+  std::string s = std::to_string(value);
+  if (static_cast<int>(s.size()) < width) s.insert(0, static_cast<std::size_t>(width) - s.size(), '0');
+  return s;
+}
+
+int digits(int n) {
+  int d = 1;
+  while (n >= 10) {
+    n /= 10;
+    ++d;
+  }
+  return d;
+}
+
+}  // namespace
+
+// -----------------------------------------------------------------------------------------------------
+
+double BedModel::phi_target(double y_c, double phi_c, double d_p) const {
+  if (!phi_table.empty()) return interpolate(phi_table, y_c);
+  const double depth = h_p_m - y_c;
+  const double span = transition_d_p * d_p;
+  if (depth <= 0) return phi_top_fraction * phi_c;
+  if (depth >= span) return phi_c;
+  return phi_c * (phi_top_fraction + (1 - phi_top_fraction) * depth / span);
+}
+
+double BedModel::u_p(double y_c, double d_p) const {
+  if (!u_p_table.empty()) return interpolate(u_p_table, y_c);
+  return u_p_in_m_s * std::exp((y_c - h_p_m) / (decay_d_p * d_p));
+}
+
+void validate(const RenderOptions& o) {
+  auto bad = [](const std::string& field, const std::string& what) {
+    throw std::invalid_argument(field + ": " + what);
+  };
+  if (o.width_px < 1 || o.width_px > 100000) bad("width_px", "expected an integer in [1, 100000]");
+  if (o.height_px < 1 || o.height_px > 100000) bad("height_px", "expected an integer in [1, 100000]");
+  if (o.bursts < 1) bad("bursts", "expected an integer >= 1");
+  if (o.frames_per_burst < 1) bad("frames_per_burst", "expected an integer >= 1");
+  if (o.supersample != 0 && (o.supersample < 4 || o.supersample > 8))
+    bad("supersample", "expected 0 (exact coverage) or 4..8 samples per axis");
+  if (!(o.P0l > 0) || !std::isfinite(o.P0l)) bad("P0l", "expected a finite grey level > 0");
+  if (!(o.y0_m > 0)) bad("y0_m", "expected a length > 0 (inf: no decay)");
+  if (!(o.bead_level >= 0 && o.bead_level <= 1)) bad("bead_level", "expected 0 <= bead_level <= 1");
+  if (!(o.wall_level >= 0) || !std::isfinite(o.wall_level)) bad("wall_level", "expected a grey level >= 0");
+  if (!(o.drift >= 0 && o.drift <= 0.2)) bad("drift", "expected 0 <= drift <= 0.2");
+  if (!(o.blur_px >= 0 && o.blur_px <= 100)) bad("blur_px", "expected 0 <= sigma <= 100 px");
+  if (!(o.gain >= 0) || !std::isfinite(o.gain)) bad("gain", "expected electrons per grey level >= 0");
+  if (!(o.read_noise >= 0) || !std::isfinite(o.read_noise)) bad("read_noise", "expected a sigma >= 0");
+  if (o.bit_depth != 8 && o.bit_depth != 16)
+    bad("bit_depth", "expected 8 or 16, got " + std::to_string(o.bit_depth));
+}
+
+void validate(const BedModel& m, const Experiment& e) {
+  auto bad = [](const std::string& field, const std::string& what) {
+    throw std::invalid_argument("model." + field + ": " + what);
+  };
+  if (!(m.h_p_m > 0 && m.h_p_m < e.channel_height_m)) bad("h_p_m", "expected 0 < h_p < channel height");
+  if (!(e.particle_diameter_m > 0)) bad("h_p_m", "the experiment has no particle diameter");
+  if (!(e.phi_c > 0 && e.phi_c < 0.64))
+    bad("h_p_m", "experiment phi_c must be in (0, 0.64) for a random packing");
+  check_table(m.phi_table, "model.phi_table");
+  check_table(m.u_p_table, "model.u_p_table");
+  if (m.phi_table.empty()) {
+    if (!(m.phi_top_fraction >= 0 && m.phi_top_fraction <= 1))
+      bad("phi_top_fraction", "expected a fraction in [0, 1]");
+    if (!(m.transition_d_p >= 0) || !std::isfinite(m.transition_d_p))
+      bad("transition_d_p", "expected a depth >= 0");
+  } else {
+    for (const auto& [y, v] : m.phi_table)
+      if (!(v >= 0 && v <= e.phi_c * (1 + 1e-12))) bad("phi_table", "expected values in [0, phi_c]");
+  }
+  if (m.u_p_table.empty()) {
+    if (!std::isfinite(m.u_p_in_m_s)) bad("u_p_in_m_s", "expected a finite velocity");
+    if (!(m.decay_d_p > 0) || !std::isfinite(m.decay_d_p)) bad("decay_d_p", "expected a length > 0");
+  }
+}
+
+RenderedRun render(const Experiment& e, const RenderOptions& o, const BedModel& model) {
+  validate(o);
+  validate(model, e);
+  const double d = e.particle_diameter_m, R = 0.5 * d, p = e.pixel_m();
+  RenderedRun run;
+  run.options = o;
+  run.model = model;
+  run.truth.h_p_m = model.h_p_m;
+  run.truth.u_p_in_m_s = model.u_p(model.h_p_m, d);
+  run.truth.phi_c = e.phi_c;
+  run.truth.seed = o.seed;
+  RowSums sums(o.height_px);
+
+  // The packing box (see render.hpp).
+  const double x_lo = -0.5 * p - 2 * d;
+  const double Lx = o.width_px * p + 4 * d;
+  const double y_bottom = e.y_of_row(o.height_px - 0.5);
+  // At least 3 d_p tall (>= 2 d_p after rounding N); no beads at all when the bed is below the frame.
+  const double Ly = std::max(model.h_p_m - (y_bottom - d), 3 * d);
+  const bool bed_visible = model.h_p_m > y_bottom;
+  for (int b = 0; b < o.bursts; ++b) {
+    PackingOptions po;
+    po.diameter = d;
+    po.phi = e.phi_c;
+    po.lo = {x_lo, model.h_p_m - Ly, -2 * d};
+    po.length = {Lx, Ly, 4 * d};
+    po.adjust_axis = 1;
+    po.seed = stream_seed(o.seed, b, 0, kPackingStream);
+    const Packing packing = bed_visible ? pack_spheres(po) : Packing{};
+    const double shift_y = model.h_p_m - (packing.lo[1] + packing.length[1]);  // box top at h_p
+
+    Scene scene;
+    scene.x_lo = x_lo;
+    scene.period_x = Lx;
+    Random thin(stream_seed(o.seed, b, 0, kThinningStream));
+    for (const auto& c : packing.centres) {
+      const double y = c[1] + shift_y;
+      const double accept = thin.uniform();  // one draw per packed bead, kept or not
+      if (y > model.h_p_m - R) continue;
+      if (!(accept < model.phi_target(y, e.phi_c, d) / e.phi_c)) continue;
+      scene.beads.push_back({c[0], y, c[2], R, model.u_p(y, d), 0, 0});
+    }
+    const auto [P0l, y0] = drifted(o, b);
+    BurstTruth bt;
+    bt.P0l = P0l;
+    bt.y0_m = y0;
+    bt.h_p_m = model.h_p_m;
+    bt.packing_seed = po.seed;
+    bt.beads = static_cast<int>(scene.beads.size());
+    render_burst(e, o, scene, b, P0l, y0, sums, run, &bt.beads_in_sheet);
+    run.truth.bursts.push_back(bt);
+  }
+  finish_truth(e, o, sums, run.truth);
+  return run;
+}
+
+Snapshot read_snapshot(const fs::path& path) {
+  const std::string where = path.string();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw std::invalid_argument(where + ": no such snapshot file");
+  QuietHdf5 quiet;
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw std::invalid_argument(where + ": not an HDF5 file");
+  H5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid()) throw std::invalid_argument(where + ": cannot open the HDF5 file");
+  Snapshot s;
+  {
+    if (H5Aexists(file, "domain_m") <= 0)
+      throw std::invalid_argument(where + ": missing root attribute domain_m");
+    H5Handle attr(H5Aopen(file, "domain_m", H5P_DEFAULT), H5Aclose);
+    H5Handle space(H5Aget_space(attr), H5Sclose);
+    if (!attr.valid() || H5Sget_simple_extent_npoints(space) != 3)
+      throw std::invalid_argument(where + ": domain_m must hold 3 numbers");
+    if (H5Aread(attr, H5T_NATIVE_DOUBLE, s.domain_m.data()) < 0)
+      throw std::invalid_argument(where + ": cannot read domain_m as float64");
+    for (double L : s.domain_m)
+      if (!(L > 0) || !std::isfinite(L)) throw std::invalid_argument(where + ": domain_m must be > 0");
+  }
+  std::vector<hsize_t> dims;
+  s.x = as_rows(read_doubles(file, "/particles/x", where, dims), dims, "/particles/x", where);
+  s.u = as_rows(read_doubles(file, "/particles/u", where, dims), dims, "/particles/u", where);
+  s.radius = read_doubles(file, "/particles/radius", where, dims);
+  if (!(dims.size() == 1 || (dims.size() == 2 && dims[1] == 1)))
+    throw std::invalid_argument(where + ": /particles/radius must be N or N x 1");
+  if (s.u.size() != s.x.size() || s.radius.size() != s.x.size())
+    throw std::invalid_argument(where + ": /particles/x, u and radius have different lengths");
+  for (double r : s.radius)
+    if (!(r > 0)) throw std::invalid_argument(where + ": /particles/radius must be > 0");
+  return s;
+}
+
+RenderedRun render_snapshots(const Experiment& e, const RenderOptions& o,
+                             const std::vector<fs::path>& snapshots) {
+  validate(o);
+  if (snapshots.empty()) throw std::invalid_argument("snapshots: expected at least one file");
+  RenderedRun run;
+  run.options = o;
+  run.snapshots = snapshots;
+  run.truth.u_p_in_m_s = kNaN;
+  run.truth.phi_c = e.phi_c;
+  run.truth.seed = o.seed;
+  RowSums sums(o.height_px);
+  double h_sum = 0;
+  for (int b = 0; b < o.bursts; ++b) {
+    const fs::path& file = snapshots[static_cast<std::size_t>(b) % snapshots.size()];
+    const Snapshot snap = read_snapshot(file);
+    Scene scene;
+    scene.x_lo = 0;
+    scene.period_x = snap.domain_m[0];
+    scene.z_lo = -0.5 * snap.domain_m[2];
+    scene.period_z = snap.domain_m[2];
+    double top = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < snap.x.size(); ++i) {
+      const auto& x = snap.x[i];
+      const auto& u = snap.u[i];
+      scene.beads.push_back({x[0], x[1], x[2] - 0.5 * snap.domain_m[2], snap.radius[i], u[0], u[1], u[2]});
+      top = std::max(top, x[1] + snap.radius[i]);
+    }
+    const auto [P0l, y0] = drifted(o, b);
+    BurstTruth bt;
+    bt.P0l = P0l;
+    bt.y0_m = y0;
+    bt.h_p_m = snap.x.empty() ? kNaN : top;
+    bt.snapshot = file.string();
+    bt.beads = static_cast<int>(scene.beads.size());
+    render_burst(e, o, scene, b, P0l, y0, sums, run, &bt.beads_in_sheet);
+    run.truth.bursts.push_back(bt);
+    h_sum += bt.h_p_m;
+  }
+  run.truth.h_p_m = h_sum / o.bursts;
+  finish_truth(e, o, sums, run.truth);
+  return run;
+}
+
+ImageFormat parse_image_format(const std::string& name) {
+  if (name == "tiff" || name == "tif") return ImageFormat::kTiff;
+  if (name == "png") return ImageFormat::kPng;
+  throw std::invalid_argument("format: expected tiff or png, got '" + name + "'");
+}
+
+void write_run(const RenderedRun& run, const Experiment& experiment, const fs::path& dir, ImageFormat format,
+               bool overwrite) {
+  const RenderOptions& o = run.options;
+  validate(o);
+  if (run.frames.size() != static_cast<std::size_t>(o.bursts) * static_cast<std::size_t>(o.frames_per_burst))
+    throw std::invalid_argument("write_run: expected bursts x frames_per_burst frames");
+  if (o.frames_per_burst < 2)
+    throw std::invalid_argument("frames_per_burst: experiment.toml needs >= 2 frames per burst (PIV pairs)");
+  fs::path target = fs::absolute(dir).lexically_normal();
+  if (target.filename().empty()) target = target.parent_path();
+  std::error_code ec;
+  const bool exists = fs::exists(fs::symlink_status(target, ec));
+  if (exists) {
+    if (!fs::is_directory(target, ec))
+      throw std::invalid_argument(dir.string() + ": exists and is not a directory");
+    if (!fs::is_empty(target, ec) && !overwrite)
+      throw std::invalid_argument(dir.string() +
+                                  ": exists and is not empty (not replaced without overwrite)");
+  }
+  fs::create_directories(target.parent_path());
+
+  Experiment e = experiment;
+  e.processing.frames_per_average = o.frames_per_burst;
+  const std::string toml = to_toml(e);
+  parse_experiment(toml, (target / "experiment.toml").string());  // what we write must read back
+
+  // The temporary sibling.
+  std::random_device device;
+  fs::path tmp;
+  for (int attempt = 0;; ++attempt) {
+    std::ostringstream name;
+    name << '.' << target.filename().string() << ".tmp-" << std::hex << device();
+    tmp = target.parent_path() / name.str();
+    if (fs::create_directory(tmp, ec)) break;
+    if (attempt > 100) throw std::runtime_error(tmp.string() + ": cannot create a temporary directory");
+  }
+  try {
+    const int bw = std::max(3, digits(o.bursts - 1)), fw = std::max(2, digits(o.frames_per_burst - 1));
+    const std::string ext = format == ImageFormat::kTiff ? ".tif" : ".png";
+    const std::vector<int> params = format == ImageFormat::kTiff
+                                        ? std::vector<int>{cv::IMWRITE_TIFF_COMPRESSION, 8}  // Adobe deflate
+                                        : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 6};
+    std::vector<std::string> names;
+    for (int b = 0; b < o.bursts; ++b)
+      for (int k = 0; k < o.frames_per_burst; ++k) {
+        const std::string name = "frame_" + digits_name(b, bw) + "_" + digits_name(k, fw) + ext;
+        const cv::Mat& f = run.frames[static_cast<std::size_t>(b * o.frames_per_burst + k)];
+        bool ok = false;
+        try {
+          ok = cv::imwrite((tmp / name).string(), f, params);
+        } catch (const cv::Exception& x) {
+          throw std::runtime_error((tmp / name).string() + ": " + x.what());
+        }
+        if (!ok) throw std::runtime_error((tmp / name).string() + ": image write failed");
+        names.push_back(name);
+      }
+    write_text(tmp / "experiment.toml", toml);
+
+    std::ostringstream csv;
+    csv << "row,y_m,phi,u_p_m_s\n";
+    for (std::size_t r = 0; r < run.truth.y_m.size(); ++r)
+      csv << r << ',' << rheology::format_double(run.truth.y_m[r]) << ','
+          << rheology::format_double(run.truth.phi[r]) << ',' << rheology::format_double(run.truth.u_p_m_s[r])
+          << '\n';
+    write_text(tmp / "truth.csv", csv.str());
+
+    nlohmann::ordered_json j;
+    j["schema_version"] = 1;
+    j["source"] = run.model ? "model" : "snapshots";
+    j["h_p_m"] = num(run.truth.h_p_m);
+    j["h_p_beads_m"] = num(run.truth.h_p_beads_m);
+    j["h_p_definition"] = "highest height where the noise-free row coverage reaches 0.01";
+    j["u_p_in_m_s"] = num(run.truth.u_p_in_m_s);
+    j["phi_c"] = num(run.truth.phi_c);
+    j["seed"] = run.truth.seed;
+    j["d_p_m"] = num(experiment.particle_diameter_m);
+    j["format"] = format == ImageFormat::kTiff ? "tiff" : "png";
+    j["frames"] = names;
+    nlohmann::ordered_json bursts = nlohmann::ordered_json::array();
+    for (const BurstTruth& b : run.truth.bursts) {
+      nlohmann::ordered_json x = {{"P0l", num(b.P0l)},
+                                  {"y0_m", num(b.y0_m)},
+                                  {"h_p_m", num(b.h_p_m)},
+                                  {"beads", b.beads},
+                                  {"beads_in_sheet", b.beads_in_sheet}};
+      if (run.model) x["packing_seed"] = b.packing_seed;
+      if (!b.snapshot.empty()) x["snapshot"] = b.snapshot;
+      bursts.push_back(x);
+    }
+    j["bursts"] = bursts;
+    j["options"] = options_json(o);
+    if (run.model) {
+      const BedModel& m = *run.model;
+      j["model"] = {{"h_p_m", m.h_p_m},
+                    {"phi_top_fraction", m.phi_top_fraction},
+                    {"transition_d_p", m.transition_d_p},
+                    {"u_p_in_m_s", m.u_p_in_m_s},
+                    {"decay_d_p", m.decay_d_p},
+                    {"phi_table", table_json(m.phi_table)},
+                    {"u_p_table", table_json(m.u_p_table)}};
+    } else {
+      nlohmann::ordered_json files = nlohmann::ordered_json::array();
+      for (const auto& s : run.snapshots) files.push_back(s.string());
+      j["snapshots"] = files;
+    }
+    write_text(tmp / "truth.json", j.dump(2) + "\n");
+
+    // Into place.
+    if (fs::exists(fs::symlink_status(target, ec))) {
+      if (fs::is_empty(target, ec)) {
+        fs::remove(target);
+        fs::rename(tmp, target);
+      } else {
+        const fs::path old = tmp.string() + ".old";
+        fs::rename(target, old);
+        fs::rename(tmp, target);
+        fs::remove_all(old, ec);
+      }
+    } else {
+      fs::rename(tmp, target);
+    }
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+// -----------------------------------------------------------------------------------------------------
+// Presets. Synthetic stand-ins for the paper's runs 1 and 12: the values the paper states are used as
+// stated; every other value is an assumption, marked "assumed" with its reason.
+
+RenderPreset render_preset(const std::string& name) {
+  RenderPreset p;
+  Experiment& e = p.experiment;
+  RenderOptions& o = p.options;
+  BedModel& m = p.model;
+  // Shared by both runs: the channel (L_y = 65 mm, L_z = 35 mm), Q_f = 2.7e-6 m^3/s, a 0.05 s frame
+  // interval (the paper's 10 frames over 0.5 s), 320 px wide frames, 3 bursts of 10 frames, the top wall
+  // filling the top 15 rows exactly (y_zero_row = 14.5 + L_y / pixel: rows 0..14 have y >= L_y), exact
+  // coverage, laser drift 2 % per burst (assumed), beads at 20 % of the fluid's level (assumed: index
+  // matching leaves the beads undyed), the fluid dimming by 25 % from the frame's bottom row to its top
+  // channel row (assumed): (1 - y_top / y0) = 0.75 (1 - y_bottom / y0).
+  e.channel_height_m = 0.065;
+  e.channel_width_m = 0.035;
+  e.flow_rate_m3_s = 2.7e-6;
+  e.frame_interval_s = 0.05;
+  o.width_px = 320;
+  o.bursts = 3;
+  o.frames_per_burst = 10;
+  o.seed = 1;
+  o.supersample = 0;
+  o.bead_level = 0.2;
+  o.drift = 0.02;
+  double h_f = 0, px_per_frame = 0;
+  if (name == "run1") {
+    // Run 1: borosilicate beads d_p = 1.1 mm, rho_p = 2310, in a fluid of rho_f = 1100, eta_f = 0.39 Pa s;
+    // 0.029 mm/pixel; clear-fluid depth h_f = 6.3 mm; phi_c = 0.585.
+    e.mm_per_pixel = 0.029;
+    e.fluid_viscosity_pa_s = 0.39;
+    e.fluid_density_kg_m3 = 1100;
+    e.particle_diameter_m = 1.1e-3;
+    e.particle_density_kg_m3 = 2310;
+    e.phi_c = 0.585;
+    h_f = 6.3e-3;
+    o.height_px = 600;
+    // Camera (assumed): a 12-bit sensor in a 16-bit TIFF, P0l = 3000 at y = 0, walls at 300, blur
+    // sigma 1 px, 4 electrons per level, read noise 8 levels.
+    o.P0l = 3000;
+    o.wall_level = 300;
+    o.blur_px = 1.0;
+    o.gain = 4;
+    o.read_noise = 8;
+    o.bit_depth = 16;
+    p.format = ImageFormat::kTiff;
+    // Bed (assumed): u_p,in = 3.5 px per frame, e-folding depth 0.8 d_p, the top layer at half of phi_c
+    // rising to phi_c over 1.5 d_p.
+    px_per_frame = 3.5;
+    m.decay_d_p = 0.8;
+  } else if (name == "run12") {
+    // Run 12: PMMA beads d_p = 2.04 mm, rho_p = 1188, rho_f = 1080; eta_f = 1.9 Pa s (assumed);
+    // 0.046 mm/pixel; h_f = 15.3 mm; phi_c = 0.6.
+    e.mm_per_pixel = 0.046;
+    e.fluid_viscosity_pa_s = 1.9;
+    e.fluid_density_kg_m3 = 1080;
+    e.particle_diameter_m = 2.04e-3;
+    e.particle_density_kg_m3 = 1188;
+    e.phi_c = 0.6;
+    h_f = 15.3e-3;
+    o.height_px = 720;
+    // Camera (assumed): 8-bit PNG, P0l = 200 at y = 0, walls at 20, blur sigma 1.2 px, 20 electrons per
+    // level, read noise 2 levels.
+    o.P0l = 200;
+    o.wall_level = 20;
+    o.blur_px = 1.2;
+    o.gain = 20;
+    o.read_noise = 2;
+    o.bit_depth = 8;
+    p.format = ImageFormat::kPng;
+    // Bed (assumed): u_p,in = 3 px per frame, e-folding depth 0.7 d_p.
+    px_per_frame = 3.0;
+    m.decay_d_p = 0.7;
+  } else {
+    throw std::invalid_argument("preset: expected run1 or run12, got '" + name + "'");
+  }
+  e.y_zero_row = 14.5 + e.channel_height_m / e.pixel_m();
+  m.h_p_m = e.channel_height_m - h_f;
+  m.phi_top_fraction = 0.5;
+  m.transition_d_p = 1.5;
+  m.u_p_in_m_s = px_per_frame * e.pixel_m() / e.frame_interval_s;
+  const double y_top = e.y_of_row(15), y_bottom = e.y_of_row(o.height_px - 1);
+  o.y0_m = (y_top - 0.75 * y_bottom) / 0.25;
+  e.processing.frames_per_average = o.frames_per_burst;
+  return p;
+}
+
+}  // namespace rheobed::reconstruct
