@@ -91,6 +91,8 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
   o.passes = p.piv_passes;
   o.outlier_threshold = p.outlier_threshold;
   o.outlier_epsilon = p.outlier_epsilon_px;
+  o.unbias = true;  // bead images: see PivOptions
+  o.subpixel_offset = true;
   const Piv piv(o);
   // The bin centred on h_p has beads only in its lower half: its windows cover just [h_p - bin/2, h_p]
   // (half the height, centred a quarter bin below h_p), so that clear fluid does not dilute the sparse

@@ -242,7 +242,7 @@ Experiment parse_experiment(const std::string& text, const std::string& source) 
     p.piv_overlap = *v;
   }
   if (auto v = r.integer(t, "piv_passes")) {
-    if (*v < 1 || *v > 4) r.fail("processing.piv_passes", "expected 1, 2, 3 or 4");
+    if (*v < 1 || *v > 8) r.fail("processing.piv_passes", "expected an integer in [1, 8]");
     p.piv_passes = static_cast<int>(*v);
   }
   if (auto v = r.string(t, "piv_mode")) {

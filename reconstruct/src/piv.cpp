@@ -380,7 +380,7 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
     for (std::size_t k = 0; k < n; ++k) {
       auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
       im.cross(spec_prev + k * ns, spec_cur + k * ns, ws.prod, false);
-      const Peak p = im.peak(ws, std::sqrt(energy_prev[k] * energy_cur[k]), false);
+      const Peak p = im.peak(ws, std::sqrt(energy_prev[k] * energy_cur[k]), false, o.unbias);
       field.u[k] = p.dx, field.v[k] = p.dy, field.peak[k] = p.value;
       field.valid[k] = std::isfinite(p.dx) ? 1 : 0;
     }
@@ -395,6 +395,18 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
         if (!std::isfinite(predictor.u[k])) continue;
         auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
         const int i = static_cast<int>(k) % grid.nx, j = static_cast<int>(k) / grid.nx;
+        if (o.subpixel_offset) {
+          const double ox = predictor.u[k], oy = predictor.v[k];
+          const double ax = i * sx - 0.5 * ox, ay = j * sy - 0.5 * oy, bx = i * sx + 0.5 * ox, by = j * sy + 0.5 * oy;
+          if (!im.inside_at(a, ax, ay) || !im.inside_at(b, bx, by)) continue;  // keep the previous pass
+          const double ea = im.spectrum_at(ws, a, ax, ay, ws.spec_a);
+          const double eb = im.spectrum_at(ws, b, bx, by, ws.spec_b);
+          im.cross(ws.spec_a, ws.spec_b, ws.prod, false);
+          const Peak p = im.peak(ws, std::sqrt(ea * eb), false, o.unbias);
+          if (!std::isfinite(p.dx)) continue;
+          field.u[k] = ox + p.dx, field.v[k] = oy + p.dy, field.peak[k] = p.value, field.valid[k] = 1;
+          continue;
+        }
         const int nu = static_cast<int>(std::lround(predictor.u[k])),
                   nv = static_cast<int>(std::lround(predictor.v[k]));
         const int ha = nu / 2, hb = nu - ha, va = nv / 2, vb = nv - va;
@@ -403,7 +415,7 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
         const double ea = im.spectrum(ws, a, ax, ay, ws.spec_a);
         const double eb = im.spectrum(ws, b, bx, by, ws.spec_b);
         im.cross(ws.spec_a, ws.spec_b, ws.prod, false);
-        const Peak p = im.peak(ws, std::sqrt(ea * eb), false);
+        const Peak p = im.peak(ws, std::sqrt(ea * eb), false, o.unbias);
         if (!std::isfinite(p.dx)) continue;
         field.u[k] = nu + p.dx, field.v[k] = nv + p.dy, field.peak[k] = p.value, field.valid[k] = 1;
       }

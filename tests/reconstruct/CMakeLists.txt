@@ -1,5 +1,5 @@
 rheobed_add_test(test_reconstruct
-  SOURCES test_experiment.cpp test_piv.cpp
+  SOURCES test_experiment.cpp test_piv.cpp test_image_method.cpp
   LIBS rheobed::reconstruct)
 rheobed_add_test(test_render
   SOURCES test_render.cpp

@@ -137,6 +137,8 @@ TEST(Piv, LargeParticleImagesNeedTheUnbiasedSubpixelOffsetEnsemble) {
   o.window_width = 64;
   o.window_height = 20;
   o.passes = 3;
+  o.unbias = true;
+  o.subpixel_offset = true;
   const auto good = rc::Piv(o).ensemble_rows(a, b, rows, 0, 256);
   o.unbias = false;
   o.subpixel_offset = false;

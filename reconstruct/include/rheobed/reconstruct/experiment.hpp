@@ -56,7 +56,7 @@ struct Processing {
   int piv_window_px = 64;
   int piv_window_height_px = 0;
   double piv_overlap = 0.5;
-  int piv_passes = 3;
+  int piv_passes = 4;
   PivMode piv_mode = PivMode::kEnsemble;
   // Normalised median test (Westerweel & Scarano 2005): threshold and noise level [px].
   double outlier_threshold = 2.0;

@@ -30,13 +30,15 @@ struct PivOptions {
   double outlier_threshold = 2.0;
   double outlier_epsilon = 0.1;  // [px]
   int threads = 0;               // 0: all (OpenMP)
-  // Ensemble rows: divide the correlation plane by the fraction of pixel pairs at each lag before the
-  // peak search, which removes the bias towards zero displacement of circular correlation.
-  bool unbias = true;
-  // Ensemble rows: offset the windows of later passes by the exact (fractional, bilinear-interpolated)
-  // displacement rather than whole pixels, so the final peak sits at zero residual where the symmetric
-  // three-point fit is unbiased whatever the peak's shape (broad, elongated bead-edge peaks).
-  bool subpixel_offset = true;
+  // Divide the correlation plane by the fraction of pixel pairs at each lag before the peak search
+  // (searching |d| <= a quarter window), which removes the bias towards zero displacement of circular
+  // correlation; large for particle images comparable to the window (beads), negligible for small dots.
+  bool unbias = false;
+  // Offset the windows of later passes by the exact (fractional, bilinear-interpolated) displacement
+  // rather than whole pixels, so the final peak sits at zero residual where the symmetric three-point fit
+  // is unbiased whatever the peak's shape (broad, elongated bead-edge peaks). Off: the classic integer
+  // window offset (Westerweel et al. 1997), OpenPIV's practice.
+  bool subpixel_offset = false;
 };
 
 struct VectorField {
