@@ -2,8 +2,10 @@
 # The README's main job: installs, builds, and runs the end-to-end demo on the bundled datasets, writing
 # tables and the paper's figures to out/ (or the directory given as $1).
 # Stages: (1) the Boyer 2011, Morris & Boulay 1999 and Einstein correlations, tabulated and plotted;
-# (2) fit-rheology on the synthetic profiles of datasets/rheology (certified parameters in truth.json);
-# (3) run-dns on a bundled scene.
+# (2) reconstruct-images on the two bundled frame sets (synthetic counterparts of the paper's runs 1 and
+# 12, datasets/frames) with the paper's figure exp for each, then fit-rheology on the two profiles;
+# (3) fit-rheology on the synthetic profiles of datasets/rheology (certified parameters in truth.json);
+# (4) run-dns on a bundled scene.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}
@@ -16,6 +18,16 @@ mkdir -p "$out/correlations"
 # Debian's matplotlib is installed for the system interpreter (not a pyenv one that may come first on PATH).
 /usr/bin/python3 scripts/plot_correlations.py "$out/correlations"
 
+# (2) the image method: frames -> h_p, phi(y), u_p(y) -> Couette-Poiseuille -> rheology profiles -> fits.
+for run in run1 run12; do
+  frames=datasets/frames/$run
+  "$bin/reconstruct/reconstruct-images" --frames "$frames" --meta "$frames/experiment.toml" \
+    --out "$out/experiments/$run.h5" --csv "$out/experiments/$run.csv" --summary "$out/experiments/$run.json" \
+    --plots "$out/experiments/$run"
+done
+"$bin/fits/fit-rheology" "$out/experiments/run1.h5" "$out/experiments/run12.h5" \
+  --out "$out/fits/experiments.json" --plots "$out/fits/experiments"
+
 data=datasets/rheology
 "$bin/fits/fit-rheology" "$data/boyer_bed_a.h5" "$data/boyer_bed_b.h5" --out "$out/fits/boyer_beds.json" \
   --plots "$out/fits/boyer_beds"
@@ -24,4 +36,5 @@ data=datasets/rheology
 
 # (3) the DNS fluid core: a laminar Poiseuille channel relaxing to its discrete steady state.
 "$bin/dns/run-dns" datasets/scenes/poiseuille.toml --out "$out/dns/poiseuille" 2>/dev/null
-echo "demo: results in $out/ (correlations/, fits/, dns/); certified values in $data/truth.json"
+echo "demo: results in $out/ (correlations/, experiments/, fits/, dns/); certified values in $data/truth.json," \
+  "frame truths in datasets/frames/*/truth.json"

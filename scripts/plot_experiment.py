@@ -258,7 +258,7 @@ def main(directory, run):
     if has_err:
         ax_b.errorbar(Phi[ok], eta[ok], xerr=np.where(np.isfinite(Phi_err[ok]), Phi_err[ok], 0.0), fmt="s",
                       color="blue", ms=4, mfc="none", elinewidth=0.7, capsize=2,
-                      label=r"$\phi/\phi_c$ ($\pm$ std)")
+                      label=r"$\phi/\phi_c$ ($\pm$ s.e. between bursts)")
     else:
         ax_b.plot(Phi[ok], eta[ok], "s", color="blue", ms=4, mfc="none", label=r"$\phi/\phi_c$")
     if np.isfinite(Uf).sum() >= 1:

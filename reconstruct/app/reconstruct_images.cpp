@@ -94,6 +94,8 @@ int main(int argc, char** argv) {
     profile.provenance = rr::make_provenance("reconstruct-images", rc::to_toml(e), inputs);
     profile.scalars["seconds_io"] = a.seconds_io;
     profile.scalars["seconds_compute"] = a.seconds_compute;
+    for (const fs::path& f : {out, csv, summary})  // parent directories of the outputs are created
+      if (!f.empty() && f.has_parent_path()) fs::create_directories(f.parent_path());
     rr::write_profile_hdf5(profile, out);
     if (!csv.empty()) rr::write_profile_csv(profile, csv);
     if (!summary.empty()) rr::write_profile_summary_json(profile, summary);

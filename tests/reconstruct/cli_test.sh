@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# Command-line contract of reconstruct-images and render-frames (DESIGN.md §3): exit codes, one-line
+# errors naming file and field, nothing written on failure, every output on success; and that the bundled
+# frame sets are reproduced byte for byte by the commands in datasets/frames/README.md.
+# usage: cli_test.sh BUILD_DIR SOURCE_DIR
+set -u
+build=$1 src=$2
+rec=$build/reconstruct/reconstruct-images ren=$build/reconstruct/render-frames
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0 passes=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi
+}
+run() { "$@" >"$tmp/out" 2>"$tmp/err"; echo $? >"$tmp/rc"; }
+rc() { [ "$(cat "$tmp/rc")" = "$1" ]; }
+one_line_err() { [ "$(wc -l <"$tmp/err")" = 1 ]; }
+err_has() { grep -q -- "$1" "$tmp/err"; }
+nothing() { [ ! -e "$tmp/o.h5" ] && [ ! -e "$tmp/o.csv" ] && [ ! -e "$tmp/o.json" ]; }
+
+run "$rec" --help;                       check "help exits 0" rc 0
+run "$rec" --frames "$tmp" --out "$tmp/o.h5"; check "missing --meta: usage error 2" rc 2
+check "usage error: one line" one_line_err
+
+# A full run on the bundled run 1 frames, with the figure.
+d=$src/datasets/frames/run1
+run "$rec" --frames "$d" --meta "$d/experiment.toml" --out "$tmp/r1.h5" --csv "$tmp/r1.csv" --summary "$tmp/r1.json" --plots "$tmp/plots"
+check "bundled run 1 exits 0" rc 0
+for f in r1.h5 r1.csv r1.json plots/fig_exp.png plots/fig_exp.pdf plots/fig_exp_data.csv plots/mean_image.png plots/grey_profile.csv; do
+  check "writes $f" test -s "$tmp/$f"
+done
+check "no temporary files left" bash -c "[ -z \"\$(find '$tmp' -name '.*tmp*' -o -name '*.tmp*')\" ]"
+for s in h_p_m h_c_m u_p_in_m_s phi_in q_f_m2_s dpdx_pa_m tau_f_hp_pa P0l y0_m A_c h_p_stderr_m dpdx_stderr_pa_m; do
+  check "summary has $s" grep -q "\"$s\"" "$tmp/r1.json"
+done
+check "csv has the profile columns" grep -q '^y_m,phi,u_p_m_s,u_f_m_s,gamma_dot_1_s,tau_pa,p_p_pa,J,mu,eta_s,eta_n' "$tmp/r1.csv"
+check "h_p within 0.3 d_p of the truth" /usr/bin/python3 -c "
+import json,sys; s=json.load(open('$tmp/r1.json')); t=json.load(open('$d/truth.json'))
+sys.exit(0 if abs(s['h_p_m']-t['h_p_m']) < 0.3*t['d_p_m'] else 1)"
+# The profile feeds fit-rheology.
+run "$build/fits/fit-rheology" "$tmp/r1.h5" --out "$tmp/fit.json" --bootstrap 50
+check "fit-rheology reads the profile" rc 0
+
+# Bad experiment.toml: exit 2, one line naming the file and the field, nothing written.
+bad() {  # bad NAME SED-EXPRESSION FIELD
+  sed "$2" "$d/experiment.toml" >"$tmp/bad.toml"
+  run "$rec" --frames "$d" --meta "$tmp/bad.toml" --out "$tmp/o.h5" --csv "$tmp/o.csv" --summary "$tmp/o.json"
+  check "$1: exit 2" rc 2
+  check "$1: one line" one_line_err
+  check "$1: names the file" err_has "bad.toml"
+  check "$1: names $3" err_has "$3"
+  check "$1: nothing written" nothing
+}
+bad "negative viscosity" 's/^viscosity_pa_s = .*/viscosity_pa_s = -0.39/' fluid.viscosity_pa_s
+bad "phi_c = 1" 's/^phi_c = .*/phi_c = 1.0/' particles.phi_c
+bad "unknown key" 's/^mm_per_pixel/mm_per_pixl/' camera.mm_per_pixl
+bad "missing key" '/^frame_interval_s/d' camera.frame_interval_s
+bad "unknown table" 's/^\[processing\]/[procesing]/' procesing
+run "$rec" --frames "$d" --meta "$tmp/none.toml" --out "$tmp/o.h5"
+check "missing toml: exit 2" rc 2
+check "missing toml: names it" err_has "none.toml"
+
+# Bad frames: exit 2, one line naming the frame file and the field, nothing written.
+mkdir -p "$tmp/fr"
+cp "$d"/frame_000_0[0-4].tif "$tmp/fr/"
+run "$rec" --frames "$tmp/fr" --meta "$d/experiment.toml" --out "$tmp/o.h5"
+check "fewer frames than one average: exit 2" rc 2
+check "fewer frames: names frames" err_has "frames_per_average"
+check "fewer frames: nothing written" nothing
+cp "$d"/frame_000_0[5-9].tif "$tmp/fr/"
+printf 'garbage' >"$tmp/fr/frame_000_05.tif"
+run "$rec" --frames "$tmp/fr" --meta "$d/experiment.toml" --out "$tmp/o.h5"
+check "unreadable frame: exit 2" rc 2
+check "unreadable frame: names it" err_has "frame_000_05.tif"
+check "unreadable frame: one line" one_line_err
+check "unreadable frame: nothing written" nothing
+run "$rec" --frames "$tmp/missing" --meta "$d/experiment.toml" --out "$tmp/o.h5"
+check "missing frame directory: exit 2" rc 2
+
+# render-frames: bad options exit 2 with one line; the bundled sets are reproduced byte for byte.
+run "$ren" --preset run3 --out "$tmp/x";         check "unknown preset: exit 2" rc 2
+check "unknown preset: one line" one_line_err
+run "$ren" --bit-depth 12 --out "$tmp/x";        check "bit depth 12: exit 2" rc 2
+run "$ren" --preset run12 --width 480 --bursts 4 --seed 12 --out "$tmp/run12"
+check "render run12 exits 0" rc 0
+check "run12 frames reproduce datasets/frames/run12" diff -r -q "$tmp/run12" "$src/datasets/frames/run12"
+run "$ren" --preset run1 --bursts 4 --seed 1 --out "$tmp/run1"
+check "run1 frames reproduce datasets/frames/run1" diff -r -q "$tmp/run1" "$src/datasets/frames/run1"
+run "$ren" --preset run1 --out "$tmp/run1"
+check "existing output refused without --overwrite" rc 2
+
+echo "reconstruct cli: $passes passed, $fails failed"
+[ "$fails" = 0 ]
