@@ -30,6 +30,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(Threads REQUIRED)
 find_package(Ceres 2.0 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_subdirectory(rheology)
 add_subdirectory(fits)

@@ -14,3 +14,11 @@ rheobed_warnings(bench-fluid-step)
 add_executable(dem-settled-bed dem_settled_bed.cpp)
 target_link_libraries(dem-settled-bed PRIVATE rheobed::dns)
 rheobed_warnings(dem-settled-bed)
+
+add_executable(bench-piv bench_piv.cpp)
+target_link_libraries(bench-piv PRIVATE rheobed::reconstruct CLI11::CLI11 OpenMP::OpenMP_CXX)
+rheobed_warnings(bench-piv)
+
+add_executable(reconstruct-study reconstruct_study.cpp)
+target_link_libraries(reconstruct-study PRIVATE rheobed::reconstruct CLI11::CLI11)
+rheobed_warnings(reconstruct-study)

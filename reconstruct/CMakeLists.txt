@@ -3,7 +3,6 @@
 # render-frames.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_library(rheobed_reconstruct
   src/experiment.cpp

@@ -397,7 +397,8 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
         const int i = static_cast<int>(k) % grid.nx, j = static_cast<int>(k) / grid.nx;
         if (o.subpixel_offset) {
           const double ox = predictor.u[k], oy = predictor.v[k];
-          const double ax = i * sx - 0.5 * ox, ay = j * sy - 0.5 * oy, bx = i * sx + 0.5 * ox, by = j * sy + 0.5 * oy;
+          const double ax = i * sx - 0.5 * ox, ay = j * sy - 0.5 * oy, bx = i * sx + 0.5 * ox,
+                       by = j * sy + 0.5 * oy;
           if (!im.inside_at(a, ax, ay) || !im.inside_at(b, bx, by)) continue;  // keep the previous pass
           const double ea = im.spectrum_at(ws, a, ax, ay, ws.spec_a);
           const double eb = im.spectrum_at(ws, b, bx, by, ws.spec_b);

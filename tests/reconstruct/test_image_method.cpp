@@ -48,10 +48,12 @@ Accuracy run_and_compare(rc::RenderPreset p, const char* name) {
     (given ? acc.given : acc.estimated) = rc::compare_with_truth(e, a, profile, run.truth);
   }
   const auto& c = acc.estimated;
-  std::printf("%s: h_p error %+.3f d_p, phi RMS %.4f (%d bins), u_p RMS %.2f %% of u_p,in (%d bins), G error %+.2f %% "
-              "(reported stderr %.2f %%), with the true h_p: G %+.2f %%, u_p %.2f %%\n",
-              name, c.h_p_error_d_p, c.phi_rms, c.phi_bins, 100 * c.u_p_rms_rel, c.u_p_bins, 100 * c.G_rel_error,
-              100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel);
+  std::printf(
+      "%s: h_p error %+.3f d_p, phi RMS %.4f (%d bins), u_p RMS %.2f %% of u_p,in (%d bins), G error %+.2f "
+      "%% "
+      "(reported stderr %.2f %%), with the true h_p: G %+.2f %%, u_p %.2f %%\n",
+      name, c.h_p_error_d_p, c.phi_rms, c.phi_bins, 100 * c.u_p_rms_rel, c.u_p_bins, 100 * c.G_rel_error,
+      100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel);
   return acc;
 }
 
@@ -109,12 +111,13 @@ TEST(ImageMethod, EnsembleBeatsInstantaneousVectorsOnBeadImages) {
   e.processing.piv_mode = rc::PivMode::kInstantaneous;
   const auto inst = rc::analyse_frames(e, frames, set, "instantaneous");
   const auto c_inst = rc::compare_with_truth(e, inst, rc::build_profile(e, inst), run.truth);
-  std::printf("u_p RMS error, seed 103: ensemble %.2f %%, instantaneous %.2f %% of u_p,in\n", 100 * c_ens.u_p_rms_rel,
-              100 * c_inst.u_p_rms_rel);
+  std::printf("u_p RMS error, seed 103: ensemble %.2f %%, instantaneous %.2f %% of u_p,in\n",
+              100 * c_ens.u_p_rms_rel, 100 * c_inst.u_p_rms_rel);
   EXPECT_LT(c_ens.u_p_rms_rel, 0.05);
   EXPECT_LT(3 * c_ens.u_p_rms_rel, c_inst.u_p_rms_rel);
   int valid = 0, rejected = 0;
-  for (std::size_t k = 0; k <= inst.bins.interface; ++k) valid += inst.u_p_valid[k], rejected += inst.u_p_rejected[k];
+  for (std::size_t k = 0; k <= inst.bins.interface; ++k)
+    valid += inst.u_p_valid[k], rejected += inst.u_p_rejected[k];
   EXPECT_GT(valid, 0);
   EXPECT_GT(10 * rejected, valid);  // the median test throws out a quarter of the single-pair vectors
 }
@@ -139,7 +142,9 @@ cv::Mat textured(int rows, int cols, int type, int seed) {
   return m;
 }
 
-void write(const fs::path& p, const cv::Mat& m) { ASSERT_TRUE(cv::imwrite(p.string(), m)) << p; }
+void write(const fs::path& p, const cv::Mat& m) {
+  ASSERT_TRUE(cv::imwrite(p.string(), m)) << p;
+}
 
 std::string read_error(const fs::path& dir, int per_burst, std::string* field = nullptr) {
   try {
@@ -165,7 +170,8 @@ TEST(Frames, BadFrameSetsAreRefusedNamingTheFileAndField) {
   EXPECT_EQ(read_error("/nonexistent/rheobed/frames", 2, &field), "/nonexistent/rheobed/frames");
   {
     TempDir d("few");
-    for (int i = 0; i < 3; ++i) write(d.path / ("f" + std::to_string(i) + ".png"), textured(40, 50, CV_8U, i));
+    for (int i = 0; i < 3; ++i)
+      write(d.path / ("f" + std::to_string(i) + ".png"), textured(40, 50, CV_8U, i));
     EXPECT_EQ(read_error(d.path, 4, &field), d.path.string());
     EXPECT_EQ(field, "frames");
     EXPECT_EQ(read_error(d.path, 2, &field), "");  // 3 frames = one burst of 2 and one unused

@@ -129,7 +129,8 @@ TEST(Piv, EnsembleRowsFollowAShearFlowOnSparseImages) {
 TEST(Piv, LargeParticleImagesNeedTheUnbiasedSubpixelOffsetEnsemble) {
   const double shift = 1.37;
   std::vector<rc::DotImages> pairs;
-  for (int s = 0; s < 6; ++s) pairs.push_back(rc::gaussian_dots(256, 96, shift, 0.0, 0.004, 16.0, 1000, 70 + s));
+  for (int s = 0; s < 6; ++s)
+    pairs.push_back(rc::gaussian_dots(256, 96, shift, 0.0, 0.004, 16.0, 1000, 70 + s));
   std::vector<const cv::Mat*> a, b;
   for (const auto& p : pairs) a.push_back(&p.a), b.push_back(&p.b);
   const double rows[] = {30.0, 48.0, 66.0};
@@ -150,8 +151,9 @@ TEST(Piv, LargeParticleImagesNeedTheUnbiasedSubpixelOffsetEnsemble) {
   }
   EXPECT_LT(e_good, 0.03);
   EXPECT_GT(e_classic, 2 * e_good);
-  std::printf("16-px particle images, 1.37 px shift: max error %.3f px unbiased sub-pixel offset, %.3f px classic\n",
-              e_good, e_classic);
+  std::printf(
+      "16-px particle images, 1.37 px shift: max error %.3f px unbiased sub-pixel offset, %.3f px classic\n",
+      e_good, e_classic);
 }
 
 TEST(Piv, FeaturelessWindowsGiveNoVectorAndRowsOutsideTheImageNaN) {

@@ -1,0 +1,113 @@
+// reconstruct-study: error of the image method against its accuracy knobs, with run times (the issue's
+// "error against run time" study). Renders run-1-like frames (render-frames' preset, new seeds) and
+// reports, per configuration, the mean over seeds of |h_p error| [d_p], phi RMS, u_p RMS [% of u_p,in],
+// |G error| [%] (estimated h_p) and the analysis time (frames in memory: decoding excluded).
+//   reconstruct-study [--preset run1|run12] [--seeds N] [--markdown]
+// Knobs: bursts (frames averaged, 10 frames a burst), PIV window width, PIV passes, read noise.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "rheobed/reconstruct/analysis.hpp"
+#include "rheobed/reconstruct/render.hpp"
+#include "rheobed/reconstruct/truth.hpp"
+
+namespace rc = rheobed::reconstruct;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Row {
+  std::string knob, value;
+  double h = 0, phi = 0, u = 0, G = 0, seconds = 0;
+  int failed = 0;
+};
+
+Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset p, int seeds) {
+  Row row{knob, value};
+  int ok = 0;
+  for (int s = 0; s < seeds; ++s) {
+    p.options.seed = 1000 + static_cast<std::uint64_t>(s);
+    const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+    std::vector<cv::Mat> frames;
+    for (const auto& f : run.frames) {
+      cv::Mat g;
+      f.convertTo(g, CV_32F);
+      frames.push_back(g);
+    }
+    rc::FrameSet set;
+    set.frames_per_burst = p.options.frames_per_burst;
+    rc::Experiment e = p.experiment;
+    e.processing.frames_per_average = p.options.frames_per_burst;
+    try {
+      const auto t0 = Clock::now();
+      const auto a = rc::analyse_frames(e, frames, set, "study");
+      const auto prof = rc::build_profile(e, a);
+      row.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+      const auto c = rc::compare_with_truth(e, a, prof, run.truth);
+      row.h += std::abs(c.h_p_error_d_p), row.phi += c.phi_rms, row.u += 100 * c.u_p_rms_rel;
+      row.G += 100 * std::abs(c.G_rel_error);
+      ++ok;
+    } catch (const std::exception&) {
+      ++row.failed;
+    }
+  }
+  if (ok) row.h /= ok, row.phi /= ok, row.u /= ok, row.G /= ok, row.seconds /= ok;
+  return row;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"reconstruct-study: image-method error against frames averaged, PIV window, passes and noise"};
+  std::string preset = "run1";
+  int seeds = 3;
+  bool markdown = false;
+  app.add_option("--preset", preset, "run1 or run12");
+  app.add_option("--seeds", seeds, "renderings per configuration")->check(CLI::PositiveNumber);
+  app.add_flag("--markdown", markdown, "print a Markdown table");
+  CLI11_PARSE(app, argc, argv);
+  const rc::RenderPreset base = rc::render_preset(preset);
+  std::vector<Row> rows;
+  for (int bursts : {1, 2, 4, 8}) {
+    rc::RenderPreset p = base;
+    p.options.bursts = bursts;
+    rows.push_back(evaluate("bursts x 10 frames", std::to_string(bursts), p, seeds));
+  }
+  for (int w : {32, 64, 128}) {
+    rc::RenderPreset p = base;
+    p.experiment.processing.piv_window_px = w;
+    rows.push_back(evaluate("PIV window width [px]", std::to_string(w), p, seeds));
+  }
+  for (int passes : {1, 2, 4}) {
+    rc::RenderPreset p = base;
+    p.experiment.processing.piv_passes = passes;
+    rows.push_back(evaluate("PIV passes", std::to_string(passes), p, seeds));
+  }
+  for (double f : {0.0, 1.0, 4.0, 16.0}) {
+    rc::RenderPreset p = base;
+    p.options.read_noise *= f;
+    if (f == 0.0) p.options.gain = 0;  // no noise at all
+    char v[32];
+    std::snprintf(v, sizeof v, "%g", p.options.read_noise);
+    rows.push_back(evaluate("read noise [levels]", v, p, seeds));
+  }
+  if (markdown) {
+    std::printf(
+        "| knob | value | \\|h_p error\\| [d_p] | phi RMS | u_p RMS [%% u_p,in] | \\|G error\\| [%%] | "
+        "analysis [s] | failed |\n");
+    std::printf("|---|---|---|---|---|---|---|---|\n");
+  } else {
+    std::printf("%-22s %6s %10s %8s %8s %8s %10s %6s\n", "knob", "value", "h_p[d_p]", "phi_rms", "u_p[%]",
+                "G[%]", "seconds", "failed");
+  }
+  for (const auto& r : rows)
+    std::printf(markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %.3f | %d |\n"
+                         : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %10.3f %6d\n",
+                r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.seconds, r.failed);
+  return 0;
+}
