@@ -8,6 +8,9 @@
 namespace rheobed::reconstruct {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The departure below the clear-fluid line that marks the bed: 1 % (beads covering ~1.2 % of a row, where
+// the truth of rendered frames puts the visible interface), or 6 sigma of the profile noise if larger.
+constexpr double kInterfaceDarkening = 0.01;
 
 // Row means of `image` over the usable pixels.
 std::vector<double> row_means(const cv::Mat& image, const cv::Mat& mask) {
@@ -155,7 +158,7 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
     throw ExperimentError(source, "interface",
                           "clear fluid below the top wall (the top " + std::to_string(top_len) +
                               " usable rows are not a smooth bright profile: the bed fills the frame?)");
-  const double threshold = std::max(6 * est.clear_fluid_noise, 0.03);
+  const double threshold = std::max(6 * est.clear_fluid_noise, kInterfaceDarkening);
   const int run = static_cast<int>(std::max(3.0, std::round(0.1 * d)));
   int count = 0, departure = -1;
   for (int i = top_len; i < n; ++i) {

@@ -13,6 +13,7 @@
 #include "rheobed/reconstruct/frames.hpp"
 #include "rheobed/reconstruct/render.hpp"
 #include "rheobed/reconstruct/truth.hpp"
+#include "rheobed/rheology/two_phase.hpp"
 
 namespace rc = rheobed::reconstruct;
 namespace fs = std::filesystem;
@@ -257,4 +258,105 @@ TEST(ImageMethod, GivenBedHeightOutsideTheFrameIsRefused) {
   rc::RenderPreset p = rc::render_preset("run1");
   p.experiment.processing.bed_height_m = 0.01;
   EXPECT_EQ(analysis_error_field(p), "processing.bed_height_m");
+}
+
+// ---- the reconstruction options ---------------------------------------------------------------------
+
+namespace {
+
+struct Analysed {
+  rc::Experiment e;
+  rc::ImageAnalysis a;
+};
+
+Analysed analysed_run1(unsigned seed) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = seed;
+  p.options.bursts = 2;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  return {p.experiment, rc::analyse_frames(p.experiment, as_float(run.frames), set, "frames")};
+}
+
+}  // namespace
+
+// A measured clear-fluid profile replaces the reconstruction: G and tau_f(h_p) come from the parabola
+// through it, exactly for a Couette-Poiseuille profile, whatever Q_f says.
+TEST(Reconstruction, MeasuredFluidProfileGivesGAndTheInterfaceStress) {
+  Analysed r = analysed_run1(201);
+  const double h_p = r.a.h_p, L = r.e.channel_height_m, eta = r.e.fluid_viscosity_pa_s;
+  const double G = -2345.0, u_in = 1.5e-3;
+  auto u_f = [&](double y) {
+    return G / (2 * eta) * (y * y - L * L) - (u_in / (L - h_p) + G / (2 * eta) * (h_p + L)) * (y - L);
+  };
+  TempDir d("fluid");
+  {
+    std::ofstream csv(d.path / "fluid.csv");
+    csv.precision(17);
+    csv << "y_m,u_f_m_s\n";
+    for (double y = h_p - 1e-3; y <= L; y += 0.25e-3)
+      csv << y << ',' << u_f(y) << '\n';  // rows below h_p are ignored
+  }
+  r.e.velocity_profile = d.path / "fluid.csv";
+  const auto prof = rc::build_profile(r.e, r.a);
+  EXPECT_NEAR(prof.scalars.at("dpdx_pa_m"), G, 1e-6 * std::abs(G));
+  const double tau_exact = -G * (L - h_p) / 2 - eta * u_in / (L - h_p);
+  EXPECT_NEAR(prof.scalars.at("tau_f_hp_pa"), tau_exact, 1e-6 * std::abs(tau_exact));
+  EXPECT_EQ(prof.scalars.at("measured_fluid_profile"), 1.0);
+  const auto y = prof.column("y_m"), uf = prof.column("u_f_m_s");
+  for (std::size_t k = r.a.bins.interface + 1; k < y.size(); ++k) EXPECT_NEAR(uf[k], u_f(y[k]), 1e-9);
+  // Too few measured points above h_p: an error naming the file.
+  {
+    std::ofstream csv(d.path / "short.csv");
+    csv << "y_m,u_f_m_s\n" << h_p + 1e-3 << ",0.001\n" << h_p + 2e-3 << ",0.002\n";
+  }
+  r.e.velocity_profile = d.path / "short.csv";
+  EXPECT_THROW(rc::build_profile(r.e, r.a), rc::ExperimentError);
+}
+
+// The side-wall correction divides the clear-fluid flux by the duct factor (DESIGN.md §4) and keeps the
+// 2-D value beside it; off by default.
+TEST(Reconstruction, SideWallCorrectionDividesTheClearFluidFlux) {
+  Analysed r = analysed_run1(202);
+  const auto plain = rc::build_profile(r.e, r.a);
+  EXPECT_EQ(plain.scalars.at("side_wall_factor"), 1.0);
+  EXPECT_EQ(plain.scalars.at("dpdx_pa_m"), plain.scalars.at("dpdx_2d_pa_m"));
+  r.e.processing.side_wall_correction = true;
+  const auto corrected = rc::build_profile(r.e, r.a);
+  const double f = corrected.scalars.at("side_wall_factor");
+  const double h_f = r.e.channel_height_m - r.a.h_p;
+  EXPECT_NEAR(f, 1 - 0.630 * h_f / r.e.channel_width_m, 0.01);
+  const auto flow = rheobed::rheology::CouettePoiseuille::from_flux(
+      corrected.scalars.at("q_f_m2_s") / f, corrected.scalars.at("u_p_in_m_s"), r.a.h_p, r.e.channel_height_m,
+      r.e.fluid_viscosity_pa_s);
+  EXPECT_NEAR(corrected.scalars.at("dpdx_pa_m"), flow.pressure_gradient,
+              1e-9 * std::abs(flow.pressure_gradient));
+  EXPECT_EQ(corrected.scalars.at("dpdx_2d_pa_m"), plain.scalars.at("dpdx_pa_m"));
+  EXPECT_GT(std::abs(corrected.scalars.at("dpdx_pa_m")), 1.05 * std::abs(plain.scalars.at("dpdx_pa_m")));
+}
+
+TEST(Frames, MaskImageAndRoiLimitTheUsablePixels) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  rc::Experiment& e = p.experiment;
+  e.processing.roi_columns = std::array<int, 2>{10, 300};
+  TempDir d("mask");
+  cv::Mat mask(600, 320, CV_8U, cv::Scalar(255));
+  mask.colRange(100, 120).setTo(0);
+  write(d.path / "mask.png", mask);
+  e.processing.mask_image = d.path / "mask.png";
+  const cv::Mat m = rc::usable_mask(e, 600, 320);
+  EXPECT_EQ(m.at<unsigned char>(300, 5), 0);    // outside the ROI
+  EXPECT_EQ(m.at<unsigned char>(300, 110), 0);  // masked
+  EXPECT_EQ(m.at<unsigned char>(300, 200), 1);
+  EXPECT_EQ(m.at<unsigned char>(5, 200), 0);  // the top wall
+  EXPECT_EQ(cv::countNonZero(m.row(300)), 290 - 20);
+  write(d.path / "small.png", cv::Mat(60, 32, CV_8U, cv::Scalar(255)));
+  e.processing.mask_image = d.path / "small.png";
+  try {
+    rc::usable_mask(e, 600, 320);
+    ADD_FAILURE() << "a mask of the wrong size must be refused";
+  } catch (const rc::ExperimentError& err) {
+    EXPECT_EQ(err.field(), "processing.mask_image");
+  }
 }
