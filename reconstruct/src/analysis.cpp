@@ -77,6 +77,14 @@ int piv_window_height(const Experiment& e) {
   return std::max(8, 2 * static_cast<int>(std::lround(0.5 * bin_px)));
 }
 
+// The median test cannot judge the bin on h_p (one-sided neighbourhood); the flow is driven from above,
+// so u_p grows with y: a top bin slower than the bin below it is a failed estimate (the sparse texture of
+// the top layer), rejected.
+void top_bin_test(const std::vector<double>& x, std::vector<unsigned char>& valid) {
+  const std::size_t n = x.size();
+  if (n >= 2 && valid[n - 1] && valid[n - 2] && x[n - 1] < x[n - 2]) valid[n - 1] = 0;
+}
+
 struct VelocityProfile {
   std::vector<double> u, stderr_, valid, rejected;
 };
@@ -121,6 +129,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
           piv_top.ensemble_rows(fa, fb, std::span<const double>(&top_row, 1), col0, col1);
       d.dx.push_back(t.dx[0]), d.dy.push_back(t.dy[0]), d.peak.push_back(t.peak[0]);
       d.peak_ratio.push_back(t.peak_ratio[0]), d.windows.push_back(t.windows[0]);
+      d.converged.push_back(t.converged[0]);
       return d;
     };
     std::vector<const cv::Mat*> all_a, all_b;
@@ -137,8 +146,9 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       for (std::size_t k = 0; k < nb; ++k)
         // No peak-ratio test: bead images (tens of pixels) give broad peaks whose shoulder is the
         // "secondary" peak (ratio ~1.1-1.4 even when exact); the median test judges instead.
-        ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 ? 1 : 0;
+        ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 && d.converged[k] ? 1 : 0;
       median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
+      top_bin_test(d.dx, ok);
       for (std::size_t k = 0; k < nb; ++k) {
         if (d.windows[k] == 0) continue;  // the window leaves the image: no estimate at all
         if (ok[k])
@@ -149,8 +159,10 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
     }
     const RowDisplacement d = ensemble(all_a, all_b);
     std::vector<unsigned char> ok(nb, 0);
-    for (std::size_t k = 0; k < nb; ++k) ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 ? 1 : 0;
+    for (std::size_t k = 0; k < nb; ++k)
+      ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 && d.converged[k] ? 1 : 0;
     median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
+    top_bin_test(d.dx, ok);
     for (std::size_t k = 0; k < nb; ++k) {
       pooled[k] = ok[k] ? d.dx[k] * to_m_s : kNaN;
       if (set.bursts < 2 && d.windows[k] > 0) (ok[k] ? out.valid[k] : out.rejected[k]) += 1;
@@ -271,9 +283,23 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& fr
   a.u_p_rejected.assign(v.rejected.begin(), v.rejected.end());
   const std::size_t top = a.bins.interface;
   a.u_p_in = a.u_p[top];
+  if (!std::isfinite(a.u_p_in)) {
+    // No valid estimate on h_p: linear extrapolation from the two highest valid bins below (the paper
+    // interpolates the profile linearly to h_p), flagged in the summary.
+    std::vector<std::size_t> below;
+    for (std::size_t k = top; k-- > 0 && below.size() < 2;)
+      if (std::isfinite(a.u_p[k])) below.push_back(k);
+    if (below.size() == 2) {
+      const std::size_t k1 = below[0], k2 = below[1];
+      a.u_p_in = a.u_p[k1] + (a.u_p[k1] - a.u_p[k2]) * (a.h_p - a.bins.y[k1]) / (a.bins.y[k1] - a.bins.y[k2]);
+      a.u_p_in_extrapolated = true;
+    }
+  }
   if (!std::isfinite(a.u_p_in) || !(a.u_p_in > 0))
     throw ExperimentError(source, "u_p",
-                          "a positive particle velocity at the interface from PIV (no valid vectors at h_p)");
+                          "a positive particle velocity at the interface from PIV (no valid estimate on h_p "
+                          "nor two below it to "
+                          "extrapolate from: too little texture at the top of the bed; average more bursts)");
 
   // h_c: where u_p falls below h_c_fraction u_p,in (linear between bins), searching down from h_p.
   a.h_c = a.bins.y.front();
@@ -357,6 +383,7 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   const std::vector<double> y_bed(a.bins.y.begin(), a.bins.y.begin() + static_cast<std::ptrdiff_t>(top + 1));
   std::vector<double> phi_bed(a.phi.begin(), a.phi.begin() + static_cast<std::ptrdiff_t>(top + 1));
   std::vector<double> u_bed(a.u_p.begin(), a.u_p.begin() + static_cast<std::ptrdiff_t>(top + 1));
+  u_bed[top] = a.u_p_in;  // measured, or extrapolated when the bin on h_p has no valid estimate
   // Bins without a valid PIV estimate inside the bed: interpolate linearly from their neighbours (the
   // immobile bed below h_c carries u_p ~ 0 either way); the count is reported.
   int filled = 0;
@@ -488,6 +515,7 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["frames_per_average"] = a.frames.frames_per_burst;
   s["frames_unused"] = a.frames.unused;
   s["u_p_bins_filled"] = filled;
+  s["u_p_in_extrapolated"] = a.u_p_in_extrapolated ? 1.0 : 0.0;
   s["d_p_m"] = e.particle_diameter_m;
   s["phi_c"] = e.phi_c;
   s["fluid_viscosity_pa_s"] = e.fluid_viscosity_pa_s;

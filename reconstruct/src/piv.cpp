@@ -446,6 +446,8 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
   out.dx.assign(nr, kNaN), out.dy.assign(nr, kNaN), out.peak.assign(nr, kNaN),
       out.peak_ratio.assign(nr, kNaN);
   out.windows.assign(nr, 0);
+  out.converged.assign(nr, 1);
+  std::vector<double> last_correction(nr, HUGE_VAL);
   const int sx = step_of(o.window_width, o.overlap);
   std::vector<int> x0s;
   for (int x0 = col0; x0 + im.w <= col1; x0 += sx) x0s.push_back(x0);
@@ -456,7 +458,7 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
 #pragma omp parallel for num_threads(threads) schedule(dynamic)
     for (std::size_t r = 0; r < nr; ++r) {
       auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
-      if (pass > 1 && !std::isfinite(out.dx[r])) continue;
+      if (pass > 1 && (!std::isfinite(out.dx[r]) || !out.converged[r] || last_correction[r] < 0)) continue;
       const int y0 = static_cast<int>(std::lround(row_centres[r] - 0.5 * (im.h - 1)));
       // Pass 1 without offset; later passes shift the windows of a and b by -/+ half the previous
       // displacement, by whole pixels or (subpixel_offset) exactly, by bilinear interpolation.
@@ -482,6 +484,20 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
         continue;
       }
       const Peak p = im.peak(ws, norm, true, o.unbias);
+      // A pass whose offset makes the match collapse (peak below half the previous one) has been led off
+      // by a poor predictor: keep the previous pass and stop iterating this row (flagged).
+      if (pass > 1 && !(p.value >= 0.5 * out.peak[r])) {
+        out.converged[r] = 0;
+        continue;
+      }
+      // A correction larger than the previous one means the iteration diverges (a broad, ambiguous
+      // peak): keep the previous pass and stop iterating this row, which stays valid.
+      const double correction = std::hypot(p.dx, p.dy);
+      if (pass > 2 && !(correction <= last_correction[r])) {
+        last_correction[r] = -1;  // stop
+        continue;
+      }
+      if (pass > 1) last_correction[r] = correction;
       out.windows[r] = count;
       out.peak[r] = p.value;
       out.peak_ratio[r] = p.ratio;

@@ -32,7 +32,8 @@ struct ImageAnalysis {
   std::vector<double> u_p, u_p_stderr;       // per bin [m/s]; NaN above h_p or without valid vectors
   std::vector<int> u_p_valid, u_p_rejected;  // vectors (ensemble: per-burst row estimates) per bin
   double u_p_in = 0, phi_in = 0, h_c = 0, A_c = 0;
-  bool h_c_reached = true;  // false: u_p never fell below the fraction; h_c = the lowest bin
+  bool u_p_in_extrapolated = false;  // the bin on h_p had no valid PIV estimate: u_p,in extrapolated
+  bool h_c_reached = true;           // false: u_p never fell below the fraction; h_c = the lowest bin
   double seconds_io = 0, seconds_compute = 0;
 };
 

@@ -51,10 +51,11 @@ struct VectorField {
 };
 
 struct RowDisplacement {
-  std::vector<double> dx, dy;      // displacement of each row of windows [px]
-  std::vector<double> peak;        // ensemble correlation coefficient at the peak
-  std::vector<double> peak_ratio;  // primary / secondary peak (> 1; NaN without a secondary)
-  std::vector<int> windows;        // window correlations summed into the row
+  std::vector<double> dx, dy;            // displacement of each row of windows [px]
+  std::vector<double> peak;              // ensemble correlation coefficient at the peak
+  std::vector<double> peak_ratio;        // primary / secondary peak (> 1; NaN without a secondary)
+  std::vector<int> windows;              // window correlations summed into the row
+  std::vector<unsigned char> converged;  // 0: a later pass made the peak collapse; the previous pass kept
 };
 
 class Piv {
