@@ -14,6 +14,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "rheobed/dns/dem_run.hpp"
 #include "rheobed/dns/scene.hpp"
 #include "rheobed/dns/simulation.hpp"
 
@@ -71,6 +72,23 @@ int main(int argc, char** argv) {
       return finish(0);
     }
     if (out.empty()) throw SceneError("--out DIR is required to run");
+    if (scene.particles) {  // a dry particle scene: the DEM alone, no fluid is built
+      if (ranks != 1)
+        throw SceneError(
+            scene_path.string() +
+            ": particle scenes run on one MPI rank (the MPI ownership of particles is not built yet)");
+      std::signal(SIGTERM, on_signal);
+      std::signal(SIGINT, on_signal);
+      DemRun run(scene, scene_path.parent_path(), out);
+      if (!restart.empty()) run.restart(restart);
+      const auto outcome = run.run();
+      std::printf(
+          "run-dns: %s at step %lld, t = %.9g s, %zu particles, %zu contacts; outputs in %s\n",
+          outcome == DemRun::Outcome::kStopped ? "stopped by signal (checkpoint written)" : "finished",
+          static_cast<long long>(run.step()), run.time(), run.dem()->particles().size(),
+          run.dem()->contacts(), out.string().c_str());
+      return finish(0);
+    }
     try {
       decompose(scene.domain, MPI_COMM_WORLD);
     } catch (const std::invalid_argument& e) {
@@ -98,6 +116,9 @@ int main(int argc, char** argv) {
     return finish(0);
   } catch (const SceneError& e) {
     error(e.what());
+    return finish(2);
+  } catch (const std::invalid_argument& e) {  // e.g. initially overlapping particles, named
+    error(scene_path.string() + ": " + e.what());
     return finish(2);
   } catch (const std::exception& e) {
     error(std::string("internal error: ") + e.what());

@@ -31,6 +31,10 @@ BedResult generate_bed(const DemOptions& o, const BedOptions& b,
     p.add(next_id++, x, R, b.density, true);
     ++n;
   }
+  if (static_cast<int>(p.size()) < b.fixed)
+    throw std::invalid_argument("bed: only " + std::to_string(p.size()) +
+                                " of bed.fixed = " + std::to_string(b.fixed) +
+                                " fixed spheres fit on the bottom (random placement); lower bed.fixed");
   // Mobile spheres: a loose lattice of spacing 1.2 d_p above the layer, jittered.
   const double a = 1.2 * b.diameter;
   const int nx = std::max(1, static_cast<int>(o.length_x / a)),
@@ -67,6 +71,8 @@ BedResult generate_bed(const DemOptions& o, const BedOptions& b,
   r.particles = dem.particles();
   for (auto& f : r.particles.f_hydro) f = {};
   for (auto& t : r.particles.t_hydro) t = {};
+  r.state = dem.state();
+  r.state.particles = r.particles;  // without the settling drag
   return r;
 }
 

@@ -263,6 +263,41 @@ void Dem::step(double dt) {
   accelerate(0.5 * dt);  // second half kick
 }
 
+DemState Dem::state() const {
+  DemState s;
+  s.particles = p_;
+  s.x_at_build = x_at_build_;
+  s.evaluation = evaluation_;
+  for (const auto& [key, c] : history_)
+    s.contacts.push_back({key.first, key.second, c.normal, c.tangential, c.spring});
+  std::sort(s.contacts.begin(), s.contacts.end(), [](const ContactRecord& a, const ContactRecord& b) {
+    return a.first != b.first ? a.first < b.first : a.second < b.second;
+  });
+  return s;
+}
+
+void Dem::restore(const DemState& s) {
+  if (s.particles.size() != p_.size() || s.x_at_build.size() != p_.size())
+    throw std::invalid_argument("dem: the checkpoint holds " + std::to_string(s.particles.size()) +
+                                " particles, the scene " + std::to_string(p_.size()));
+  // The Verlet list from the positions it was built from, in the same order as before the save.
+  p_ = s.particles;
+  p_.x = s.x_at_build;
+  build_neighbours();
+  p_.x = s.particles.x;
+  x_at_build_ = s.x_at_build;
+  evaluation_ = s.evaluation;
+  history_.clear();
+  for (const auto& r : s.contacts) {
+    Contact c;
+    c.normal = r.normal;
+    c.tangential = r.tangential;
+    c.spring = r.spring;
+    c.seen = evaluation_;
+    history_.emplace(Key{r.first, r.second}, c);
+  }
+}
+
 DemEnergy Dem::energy() const {
   DemEnergy e;
   for (std::size_t i = 0; i < p_.size(); ++i) {

@@ -14,7 +14,17 @@ namespace {
 // The keys each table accepts.
 const std::map<std::string, std::set<std::string>>& known_keys() {
   static const std::map<std::string, std::set<std::string>> keys = {
-      {"", {"name", "domain", "walls", "fluid", "driving", "time", "solver", "initial", "output"}},
+      {"",
+       {"name", "domain", "walls", "fluid", "driving", "time", "solver", "initial", "output", "particles",
+        "dem", "bed"}},
+      {"particles", {"initial"}},
+      {"bed",
+       {"mobile", "fixed", "diameter_m", "density_kg_m3", "drag_rate_1_s", "kinetic_energy_j", "max_time_s",
+        "seed"}},
+      {"dem",
+       {"normal", "restitution", "collision_time_s", "min_impact_speed_m_s", "overlap_fraction",
+        "youngs_modulus_pa", "poisson_ratio", "tangential", "friction", "lubrication_viscosity_pa_s",
+        "lubrication_range_m", "min_gap_fraction", "skin_m", "gravity_m_s2", "fluid_density_kg_m3"}},
       {"solver", {"fft_planning"}},
       {"domain", {"cells", "spacing_m", "boundaries"}},
       {"walls", {"lower_velocity_m_s", "upper_velocity_m_s"}},
@@ -74,6 +84,9 @@ class Reader {
     } else if constexpr (std::is_same_v<T, std::int64_t>) {
       if (n->is_integer()) return n->as_integer()->get();
       fail(full, "expected an integer");
+    } else if constexpr (std::is_same_v<T, bool>) {
+      if (n->is_boolean()) return n->as_boolean()->get();
+      fail(full, "expected true or false");
     } else {
       if (n->is_string()) return n->as_string()->get();
       fail(full, "expected a string");
@@ -152,6 +165,95 @@ std::string fmt(double v) {
   std::string t = s.str();
   if (t.find_first_of(".eEn") == std::string::npos) t += ".0";  // keep TOML floats floats
   return t;
+}
+
+void parse_particles(const Reader& r, const toml::table& root, Scene& sc) {
+  const bool has_particles = root.contains("particles"), has_bed = root.contains("bed");
+  if (!has_particles && !has_bed) {
+    if (root.contains("dem"))
+      r.fail("dem", "contact laws need particles: add [particles] initial = ... or [bed]");
+    return;
+  }
+  if (has_particles && has_bed) r.fail("bed", "give [particles] initial = ... or [bed], not both");
+  sc.has_fluid = root.contains("fluid");
+  if (sc.has_fluid)
+    r.fail("fluid",
+           "particles in a fluid need the IBM coupling, not built yet: remove [fluid] for a dry scene");
+  const Domain& d = sc.domain;
+  if (d.boundary[0] != Boundary::kPeriodic || d.boundary[1] != Boundary::kWall ||
+      d.boundary[2] != Boundary::kPeriodic)
+    r.fail("domain.boundaries", "particle scenes need [\"periodic\", \"wall\", \"periodic\"]");
+  if (!sc.dt) r.fail("time.dt_s", "required for a particle scene: the DEM step [s]");
+  Scene::Particles p;
+  DemOptions& o = p.dem;
+  o.length_x = d.length(0), o.height = d.length(1), o.length_z = d.length(2);
+  auto num = [&](const char* key, double& out, double lo, bool inclusive, const char* what) {
+    if (auto v = r.get<double>("dem", key)) {
+      if (!(inclusive ? *v >= lo : *v > lo) || !std::isfinite(*v)) r.fail(std::string("dem.") + key, what);
+      out = *v;
+    }
+  };
+  if (auto v = r.get<std::string>("dem", "normal")) {
+    if (*v == "adaptive")
+      o.normal = NormalLaw::kAdaptive;
+    else if (*v == "hertz")
+      o.normal = NormalLaw::kMaterialHertz;
+    else
+      r.fail("dem.normal", "expected \"adaptive\" or \"hertz\", got \"" + *v + "\"");
+  }
+  num("restitution", o.restitution, 0, false, "expected 0 < e <= 1");
+  if (o.restitution > 1) r.fail("dem.restitution", "expected 0 < e <= 1");
+  num("collision_time_s", o.collision_time, 0, false, "expected a time > 0");
+  num("min_impact_speed_m_s", o.min_impact_speed, 0, false, "expected a speed > 0");
+  num("overlap_fraction", o.overlap_fraction, 0, false, "expected a number > 0");
+  num("youngs_modulus_pa", o.youngs_modulus, 0, false, "expected a modulus > 0");
+  num("poisson_ratio", o.poisson_ratio, -1, false, "expected -1 < nu < 0.5");
+  if (o.poisson_ratio >= 0.5) r.fail("dem.poisson_ratio", "expected -1 < nu < 0.5");
+  double friction = *o.friction;
+  num("friction", friction, 0, true, "expected mu_f >= 0");
+  o.friction = friction;
+  if (auto v = r.get<bool>("dem", "tangential"); v && !*v) o.friction.reset();
+  double eta = 0;
+  num("lubrication_viscosity_pa_s", eta, 0, true, "expected a viscosity >= 0");
+  if (eta > 0) o.lubrication_viscosity = eta;
+  num("lubrication_range_m", o.lubrication_range, 0, true, "expected a length >= 0");
+  num("min_gap_fraction", o.min_gap_fraction, 0, false, "expected a number > 0");
+  num("skin_m", o.skin, 0, true, "expected a length >= 0");
+  num("fluid_density_kg_m3", o.fluid_density, 0, true, "expected a density >= 0");
+  if (auto g = r.get3<double>("dem", "gravity_m_s2")) o.gravity = {(*g)[0], (*g)[1], (*g)[2]};
+  if (has_particles) {
+    const auto f = r.get<std::string>("particles", "initial");
+    if (!f || f->empty())
+      r.fail("particles.initial", "required: the particles file (a snapshot or bed, .h5)");
+    p.initial = *f;
+  } else {
+    BedOptions b;
+    auto count = [&](const char* key, int& out, int lo) {
+      if (auto v = r.get<std::int64_t>("bed", key)) {
+        if (*v < lo || *v > 10000000)
+          r.fail(std::string("bed.") + key, "expected an integer >= " + std::to_string(lo));
+        out = static_cast<int>(*v);
+      }
+    };
+    count("mobile", b.mobile, 1);
+    count("fixed", b.fixed, 0);
+    auto pos = [&](const char* key, double& out, bool zero_ok) {
+      if (auto v = r.get<double>("bed", key)) {
+        if (!(zero_ok ? *v >= 0 : *v > 0))
+          r.fail(std::string("bed.") + key, zero_ok ? "expected >= 0" : "expected > 0");
+        out = *v;
+      }
+    };
+    pos("diameter_m", b.diameter, false);
+    pos("density_kg_m3", b.density, false);
+    pos("drag_rate_1_s", b.drag_rate, true);
+    pos("kinetic_energy_j", b.kinetic_energy_per_particle, false);
+    pos("max_time_s", b.max_time, false);
+    if (auto v = r.get<std::int64_t>("bed", "seed")) b.seed = static_cast<std::uint64_t>(*v);
+    b.dt = *sc.dt;
+    p.bed = b;
+  }
+  sc.particles = p;
 }
 
 }  // namespace
@@ -245,7 +347,8 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     if (*v < 0) r.fail("time.max_steps", "expected an integer >= 0");
     sc.max_steps = *v;
   }
-  if (!sc.end_time && !sc.max_steps) r.fail("time.end_time_s", "required (or time.max_steps)");
+  const bool bed_scene = root.contains("bed");
+  if (!sc.end_time && !sc.max_steps && !bed_scene) r.fail("time.end_time_s", "required (or time.max_steps)");
 
   if (auto v = r.get<std::string>("solver", "fft_planning")) {
     if (*v == "estimate")
@@ -290,6 +393,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     if (!(*v >= 0)) r.fail("output.checkpoint_wall_s", "expected a number >= 0");
     sc.checkpoint_wall_s = *v;
   }
+  parse_particles(r, root, sc);
   return sc;
 }
 
@@ -305,13 +409,15 @@ std::string to_toml(const Scene& s) {
   if (s.domain.wall(1))
     o << "\n[walls]\nlower_velocity_m_s = " << v3(s.domain.lower_wall_velocity)
       << "\nupper_velocity_m_s = " << v3(s.domain.upper_wall_velocity) << "\n";
-  o << "\n[fluid]\ndensity_kg_m3 = " << fmt(s.fluid.density)
-    << "\nviscosity_pa_s = " << fmt(s.fluid.viscosity) << "\n";
-  o << "\n[driving]\n";
-  if (s.fluid.flow_rate)
-    o << "flow_rate_m2_s = " << fmt(*s.fluid.flow_rate) << "\n";
-  else
-    o << "body_force_n_m3 = " << fmt(s.fluid.body_force) << "\n";
+  if (s.has_fluid) {
+    o << "\n[fluid]\ndensity_kg_m3 = " << fmt(s.fluid.density)
+      << "\nviscosity_pa_s = " << fmt(s.fluid.viscosity) << "\n";
+    o << "\n[driving]\n";
+    if (s.fluid.flow_rate)
+      o << "flow_rate_m2_s = " << fmt(*s.fluid.flow_rate) << "\n";
+    else
+      o << "body_force_n_m3 = " << fmt(s.fluid.body_force) << "\n";
+  }
   o << "\n[time]\ndiffusion = \""
     << (s.fluid.diffusion == Diffusion::kExplicit ? "explicit" : "crank-nicolson")
     << "\"\ncfl = " << fmt(s.cfl) << "\n";
@@ -327,6 +433,31 @@ std::string to_toml(const Scene& s) {
   o << "\n[output]\nseries_every = " << s.series_every << "\nsnapshot_every = " << s.snapshot_every
     << "\ncheckpoint_every = " << s.checkpoint_every << "\ncheckpoint_wall_s = " << fmt(s.checkpoint_wall_s)
     << "\nprogress_every = " << s.progress_every << "\n";
+  if (s.particles) {
+    const auto& p = *s.particles;
+    if (p.initial) o << "\n[particles]\ninitial = \"" << *p.initial << "\"\n";
+    if (p.bed) {
+      const BedOptions& bo = *p.bed;
+      o << "\n[bed]\nmobile = " << bo.mobile << "\nfixed = " << bo.fixed
+        << "\ndiameter_m = " << fmt(bo.diameter) << "\ndensity_kg_m3 = " << fmt(bo.density)
+        << "\ndrag_rate_1_s = " << fmt(bo.drag_rate)
+        << "\nkinetic_energy_j = " << fmt(bo.kinetic_energy_per_particle)
+        << "\nmax_time_s = " << fmt(bo.max_time) << "\nseed = " << bo.seed << "\n";
+    }
+    const DemOptions& d = p.dem;
+    o << "\n[dem]\nnormal = \"" << (d.normal == NormalLaw::kMaterialHertz ? "hertz" : "adaptive")
+      << "\"\nrestitution = " << fmt(d.restitution) << "\ncollision_time_s = " << fmt(d.collision_time)
+      << "\nmin_impact_speed_m_s = " << fmt(d.min_impact_speed)
+      << "\noverlap_fraction = " << fmt(d.overlap_fraction)
+      << "\nyoungs_modulus_pa = " << fmt(d.youngs_modulus) << "\npoisson_ratio = " << fmt(d.poisson_ratio)
+      << "\ntangential = " << (d.friction ? "true" : "false")
+      << "\nfriction = " << fmt(d.friction.value_or(0.15))
+      << "\nlubrication_viscosity_pa_s = " << fmt(d.lubrication_viscosity.value_or(0.0))
+      << "\nlubrication_range_m = " << fmt(d.lubrication_range)
+      << "\nmin_gap_fraction = " << fmt(d.min_gap_fraction) << "\nskin_m = " << fmt(d.skin)
+      << "\ngravity_m_s2 = " << v3({d.gravity.x, d.gravity.y, d.gravity.z})
+      << "\nfluid_density_kg_m3 = " << fmt(d.fluid_density) << "\n";
+  }
   return o.str();
 }
 

@@ -55,6 +55,10 @@ void request_stop() {
   g_stop_requested = 1;
 }
 
+bool stop_requested() {
+  return g_stop_requested != 0;
+}
+
 Simulation::Simulation(const Scene& scene, MPI_Comm comm, std::filesystem::path out_dir, bool quiet)
     : scene_(scene),
       comm_(comm),

@@ -82,5 +82,26 @@ run "$dns" "$tmp/resume.toml" --out "$tmp/resume" --restart "$tmp/kill/checkpoin
 check "restart from the surviving checkpoint" rc 0
 check "restart continued to step+2" grep -q "at step $((step + 2))," "$tmp/out"
 
+# Dry particle scenes: bed generation reproduces the bundled bed bit for bit (same rank count), the bed
+# loads with its contact history and stays at rest, more than one rank is refused for now.
+run "$dns" "$src/datasets/scenes/bed_reduced.toml" --out "$tmp/bed"
+check "bed generation exits 0" rc 0
+check "bed.h5 written" test -s "$tmp/bed/bed.h5"
+check "bed reproduces datasets/scenes/bed_reduced.h5 bit for bit" h5diff "$tmp/bed/bed.h5" "$src/datasets/scenes/bed_reduced.h5" /particles /particles
+check "bed contact history reproduced" h5diff "$tmp/bed/bed.h5" "$src/datasets/scenes/bed_reduced.h5" /dem /dem
+sed 's/max_steps = 10000/max_steps = 2000/' "$src/datasets/scenes/bed_reduced_rest.toml" >"$tmp/rest.toml"
+cp "$src/datasets/scenes/bed_reduced.h5" "$tmp/bed_reduced.h5"  # initial = "bed_reduced.h5", beside the scene
+run "$dns" "$tmp/rest.toml" --out "$tmp/rest"
+check "bed at rest exits 0" rc 0
+check "bed stays at rest (max speed < 1 mm/s, kinetic energy does not grow, contacts kept)" /usr/bin/python3 -c "
+import h5py, sys
+f = h5py.File('$tmp/rest/series.h5'); ke = f['kinetic_energy_j'][:]; c = f['contacts'][:]; v = f['max_speed_m_s'][:]
+sys.exit(0 if v.max() < 1e-3 and ke[-1] <= ke[0] and c.min() >= 0.99 * c[0] else 1)"
+check "particle snapshots + xdmf" test -s "$tmp/rest/particles.xmf"
+check "snapshot has /particles/F_contact_normal" bash -c "h5ls '$tmp/rest/snapshots/snap_00002000.h5/particles' | grep -q F_contact_normal"
+run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$src/datasets/scenes/bed_reduced.toml" --out "$tmp/bed2"
+check "particle scene on 2 ranks: exit 2" rc 2
+check "particle scene on 2 ranks: says why" err_has "one MPI rank"
+
 echo "$passes passed, $fails failed"
 [ "$fails" = 0 ]

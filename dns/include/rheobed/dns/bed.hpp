@@ -26,6 +26,7 @@ struct BedOptions {
 
 struct BedResult {
   ParticleSet particles;
+  DemState state;   // the DEM's final state with its contact history (what a checkpoint holds)
   double time = 0;  // simulated settling time [s]
   std::int64_t steps = 0;
   bool settled = false;

@@ -58,6 +58,26 @@ struct DemOptions {
   double skin = 0;                 // Verlet skin [m] (0: 0.1 R_max)
 };
 
+// One contact's history, for checkpoints: the pair (id, id) or (id, -1 - wall), the coefficients set when
+// it started and the tangential spring.
+struct ContactRecord {
+  std::int64_t first = 0, second = 0;
+  NormalCoefficients normal{};
+  TangentialCoefficients tangential{};
+  TangentialSpring spring{};
+};
+
+// Everything a step depends on, so that a restart continues bit for bit: the particles with their forces
+// (velocity Verlet starts from the last forces), the positions the Verlet list was built from (the list,
+// and so the order of the force sums, is rebuilt identically), the contact history and the evaluation
+// counter.
+struct DemState {
+  ParticleSet particles;
+  std::vector<Vec3> x_at_build;
+  std::vector<ContactRecord> contacts;  // sorted by (first, second)
+  std::uint64_t evaluation = 0;
+};
+
 struct DemEnergy {
   double kinetic = 0, potential = 0;  // [J] translational + rotational kinetic; gravitational
 };
@@ -71,6 +91,10 @@ class Dem {
   ParticleSet& particles() { return p_; }
   DemEnergy energy() const;
   std::size_t contacts() const { return history_.size(); }
+  const DemOptions& options() const { return o_; }
+  DemState state() const;
+  // Replaces the whole state by a checkpointed one (same particle count and options as at the save).
+  void restore(const DemState& state);
   // Throws std::runtime_error naming the particle if one has left the domain through a wall.
   void check_inside() const;
 

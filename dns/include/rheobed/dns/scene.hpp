@@ -38,6 +38,38 @@
 //   checkpoint_every = 0                       # checkpoint every N steps (0: only at the end)
 //   checkpoint_wall_s = 0                      # and/or every S seconds of wall time (0: off)
 //   progress_every = 100                       # progress line every N steps
+//
+// Particle scenes (dry: no [fluid] table, so no fluid is built; one MPI rank until the MPI particle
+// module lands). The box is the domain: L_x = cells[0] spacing, L_y, L_z likewise, boundaries periodic,
+// wall, periodic; time.dt_s is the DEM step (required); outputs: snapshots/snap_NNNNNNNN.h5 (/particles,
+// particle_io.hpp) + particles.xmf, series.h5, checkpoint.h5 with the contact history, scene.toml.
+//   [particles]
+//   initial = "bed.h5"                         # the particles: a snapshot or bed file, relative to the scene
+//   [bed]                                      # ... or generate a bed (bed.hpp) and write DIR/bed.h5
+//   mobile = 400                               # mobile spheres
+//   fixed = 40                                 # spheres of the rough bottom layer
+//   diameter_m = 1e-3
+//   density_kg_m3 = 2100
+//   drag_rate_1_s = 50                         # settling drag (generation only; 0: none)
+//   kinetic_energy_j = 1e-15                   # settled below this mean kinetic energy per sphere
+//   max_time_s = 5                             # give up after this simulated time
+//   seed = 1
+//   [dem]                                      # contact laws (dem.hpp DemOptions; defaults shown)
+//   normal = "adaptive"                        # or "hertz" (material law from E, nu)
+//   restitution = 0.97                         # e_dry
+//   collision_time_s = 1e-3                    # T_c (adaptive law)
+//   min_impact_speed_m_s = 1e-3                # impact-speed floor of dry contacts
+//   overlap_fraction = 1e-3                    # k_n floor: the weight overlaps at most this x R
+//   youngs_modulus_pa = 63e9
+//   poisson_ratio = 0.22
+//   tangential = true                          # false: no tangential law
+//   friction = 0.15                            # mu_f
+//   lubrication_viscosity_pa_s = 0             # > 0: lubrication on, for gaps in (0, lubrication_range_m]
+//   lubrication_range_m = 0
+//   min_gap_fraction = 3e-3                    # zeta_min / R
+//   skin_m = 0                                 # Verlet skin (0: 0.1 R_max)
+//   gravity_m_s2 = [0, -9.81, 0]
+//   fluid_density_kg_m3 = 0                    # buoyancy of a dry scene (0: none)
 #pragma once
 
 #include <cstdint>
@@ -45,6 +77,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "rheobed/dns/bed.hpp"
+#include "rheobed/dns/dem.hpp"
 #include "rheobed/dns/domain.hpp"
 #include "rheobed/dns/fluid.hpp"
 
@@ -71,6 +105,14 @@ struct Scene {
   int periods = 1;
   int series_every = 10, snapshot_every = 0, checkpoint_every = 0, progress_every = 100;
   double checkpoint_wall_s = 0;
+  // Particles (a dry DEM scene when has_fluid is false).
+  bool has_fluid = true;
+  struct Particles {
+    DemOptions dem;                      // box lengths filled from the domain
+    std::optional<std::string> initial;  // particles file, as written in the scene
+    std::optional<BedOptions> bed;       // or generate a bed
+  };
+  std::optional<Particles> particles;
 };
 
 // Parses and validates a scene; `source` names the file in messages ("SOURCE: key 'a.b': ...").

@@ -29,6 +29,8 @@ namespace rheobed::dns {
 
 // Async-signal-safe: makes the running Simulation checkpoint and return at the end of the current step.
 void request_stop();
+// Whether request_stop() was called (the particle run polls it once a step).
+bool stop_requested();
 
 class Simulation {
  public:

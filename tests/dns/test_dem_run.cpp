@@ -1,0 +1,189 @@
+// Dry particle scenes through run-dns's machinery: parsing, bed generation writing a loadable bed with its
+// contact history, snapshots, and checkpoints that restart bit for bit.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "rheobed/dns/bed.hpp"
+#include "rheobed/dns/dem_run.hpp"
+#include "rheobed/dns/particle_io.hpp"
+#include "rheobed/dns/scene.hpp"
+
+using namespace rheobed::dns;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBox = R"(
+[domain]
+cells = [8, 30, 4]
+spacing_m = 1e-3
+boundaries = ["periodic", "wall", "periodic"]
+)";
+
+const std::string kBedScene = kBox + R"(
+[time]
+dt_s = 2e-5
+[bed]
+mobile = 200
+fixed = 25
+seed = 3
+[dem]
+collision_time_s = 4e-4
+[output]
+progress_every = 0
+)";
+
+std::string run_scene(const std::string& initial, int steps) {
+  return kBox + "[time]\ndt_s = 2e-5\nmax_steps = " + std::to_string(steps) + "\n[particles]\ninitial = \"" +
+         initial + "\"\n[dem]\ncollision_time_s = 4e-4\n[output]\nprogress_every = 0\nseries_every = 10\n";
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_scene(text, "p.toml");
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+struct Dir {
+  fs::path path;
+  explicit Dir(const std::string& name) : path(fs::temp_directory_path() / ("rheobed_demrun_" + name)) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~Dir() { fs::remove_all(path); }
+};
+
+// One bed for the tests of this file (generated once: ~1 s).
+const fs::path& bed_file() {
+  static Dir dir("bed");
+  static const fs::path file = [] {
+    const Scene s = parse_scene(kBedScene, "bed.toml");
+    DemRun run(s, dir.path, dir.path / "out", true);
+    run.run();
+    return dir.path / "out" / "bed.h5";
+  }();
+  return file;
+}
+
+}  // namespace
+
+TEST(ParticleScene, ParsesRoundTripsAndRejects) {
+  const Scene s = parse_scene(run_scene("bed.h5", 10), "p.toml");
+  ASSERT_TRUE(s.particles.has_value());
+  EXPECT_FALSE(s.has_fluid);
+  EXPECT_EQ(*s.particles->initial, "bed.h5");
+  EXPECT_DOUBLE_EQ(s.particles->dem.length_x, 8e-3);
+  EXPECT_DOUBLE_EQ(s.particles->dem.height, 30e-3);
+  EXPECT_EQ(to_toml(parse_scene(to_toml(s), "resolved")), to_toml(s));
+  const Scene b = parse_scene(kBedScene, "b.toml");
+  ASSERT_TRUE(b.particles->bed.has_value());
+  EXPECT_EQ(b.particles->bed->mobile, 200);
+  EXPECT_DOUBLE_EQ(b.particles->bed->dt, 2e-5);
+  EXPECT_EQ(to_toml(parse_scene(to_toml(b), "resolved")), to_toml(b));
+
+  EXPECT_NE(error_of(run_scene("bed.h5", 10) + "[fluid]\nviscosity_pa_s = 1e-3\n").find("key 'fluid'"),
+            std::string::npos);
+  std::string no_dt = run_scene("bed.h5", 10);
+  no_dt.replace(no_dt.find("dt_s = 2e-5\n"), 12, "");
+  EXPECT_NE(error_of(no_dt).find("key 'time.dt_s'"), std::string::npos);
+  std::string periodic_y = run_scene("bed.h5", 10);
+  periodic_y.replace(periodic_y.find("\"wall\""), 6, "\"periodic\"");
+  EXPECT_NE(error_of(periodic_y).find("domain.boundaries"), std::string::npos);
+  std::string typo = run_scene("bed.h5", 10);
+  typo.replace(typo.find("collision_time_s"), 16, "colision_time_s");
+  EXPECT_NE(error_of(typo).find("did you mean 'collision_time_s'"), std::string::npos);
+  EXPECT_NE(
+      error_of(kBox + "[time]\ndt_s = 1e-5\nmax_steps = 1\n[dem]\nrestitution = 0.9\n").find("key 'dem'"),
+      std::string::npos);
+  std::string bad_e = run_scene("bed.h5", 10);
+  bad_e.replace(bad_e.find("collision_time_s = 4e-4"), 23, "restitution = 1.5");
+  EXPECT_NE(error_of(bad_e).find("dem.restitution"), std::string::npos);
+}
+
+// The generated bed keeps its contact history: loaded by a later scene it stays at rest (no energy
+// gain, the resting contacts persist); without the history the same overlaps would start as new contacts.
+TEST(ParticleScene, GeneratedBedLoadsWithItsContactsAndStaysAtRest) {
+  const fs::path& bed = bed_file();
+  ASSERT_TRUE(fs::exists(bed));
+  ASSERT_TRUE(has_contact_history(bed));
+  const ParticleSet p = read_particles(bed);
+  EXPECT_EQ(p.size(), 225u);
+  Dir dir("rest");
+  const Scene s = parse_scene(run_scene(bed.string(), 1000), "run.toml");
+  DemRun run(s, dir.path, dir.path / "out", true);
+  const std::size_t contacts0 = run.dem()->contacts();
+  const DemEnergy e0 = run.dem()->energy();
+  EXPECT_GT(contacts0, p.size());  // a packed bed: more contacts than spheres
+  run.run();
+  const DemEnergy e1 = run.dem()->energy();
+  // No energy gain beyond the elastic energy the contacts store and DemEnergy does not count: its scale is
+  // the weight times the resting overlap (1e-3 R) of every sphere.
+  double elastic_scale = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.fixed[i]) elastic_scale += p.mass(i) * 9.81 * 1e-3 * p.radius[i];
+  EXPECT_LE(e1.kinetic + e1.potential, e0.kinetic + e0.potential + 0.1 * elastic_scale);
+  EXPECT_NEAR(static_cast<double>(run.dem()->contacts()), static_cast<double>(contacts0),
+              0.02 * static_cast<double>(contacts0));
+  double vmax = 0;
+  for (const Vec3& v : run.dem()->particles().u) vmax = std::max(vmax, norm(v));
+  EXPECT_LT(vmax, 1e-3);
+  for (const char* f :
+       {"series.h5", "checkpoint.h5", "particles.xmf", "scene.toml", "snapshots/snap_00001000.h5"})
+    EXPECT_TRUE(fs::exists(dir.path / "out" / f)) << f;
+}
+
+TEST(ParticleScene, CheckpointRestartContinuesBitForBit) {
+  const fs::path& bed = bed_file();
+  Dir dir("restart");
+  // Shake the bed (velocities of a few cm/s, a file without contact history) so that contacts open and
+  // close during the run.
+  ParticleSet p = read_particles(bed);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.fixed[i]) {
+      const double a = static_cast<double>(i);
+      p.u[i] = {0.03 * std::sin(a), 0.03 * std::cos(2 * a), 0.02 * std::sin(3 * a)};
+    }
+  SnapshotInfo info;
+  write_particle_snapshot(dir.path / "lifted.h5", p, info);
+  const Scene full = parse_scene(run_scene("lifted.h5", 400), "full.toml");
+  DemRun a(full, dir.path, dir.path / "a", true);
+  a.run();
+  const Scene half = parse_scene(run_scene("lifted.h5", 200), "half.toml");
+  DemRun b(half, dir.path, dir.path / "b", true);
+  b.run();
+  DemRun c(full, dir.path, dir.path / "c", true);
+  c.restart(dir.path / "b" / "checkpoint.h5");
+  EXPECT_EQ(c.step(), 200);
+  c.run();
+  const ParticleSet& pa = a.dem()->particles();
+  const ParticleSet& pc = c.dem()->particles();
+  ASSERT_EQ(pa.size(), pc.size());
+  int differ = 0;
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    differ += !(pa.x[i].x == pc.x[i].x && pa.x[i].y == pc.x[i].y && pa.x[i].z == pc.x[i].z &&
+                pa.u[i].x == pc.u[i].x && pa.u[i].y == pc.u[i].y && pa.omega[i].z == pc.omega[i].z);
+  EXPECT_EQ(differ, 0) << "particles differing after the restart";
+  EXPECT_EQ(a.dem()->contacts(), c.dem()->contacts());
+  EXPECT_EQ(a.time(), c.time());
+}
+
+TEST(ParticleScene, BadParticleFilesAreSceneErrorsNamingThem) {
+  Dir dir("bad");
+  std::ofstream(dir.path / "junk.h5") << "not hdf5";
+  const Scene s = parse_scene(run_scene("junk.h5", 1), "bad.toml");
+  try {
+    DemRun run(s, dir.path, dir.path / "out", true);
+    ADD_FAILURE() << "a junk particles file must be refused";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("junk.h5"), std::string::npos) << e.what();
+  }
+  const Scene missing = parse_scene(run_scene("missing.h5", 1), "bad.toml");
+  EXPECT_THROW(DemRun(missing, dir.path, dir.path / "out2", true), SceneError);
+}
