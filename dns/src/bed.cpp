@@ -42,7 +42,8 @@ BedResult generate_bed(const DemOptions& o, const BedOptions& b,
   const double ax = o.length_x / nx, az = o.length_z / nz;
   for (int n = 0; n < b.mobile; ++n) {
     const int layer = n / (nx * nz), in = n % (nx * nz);
-    const double y = 2.5 * b.diameter + layer * a;
+    // Above the tallest fixed sphere (top at 2 d_p) with room for the jitter.
+    const double y = 2.6 * b.diameter + layer * a;
     if (y + R > o.height)
       throw std::invalid_argument("bed: the box is too low for the mobile spheres' start lattice");
     const double jitter = 0.05 * b.diameter;

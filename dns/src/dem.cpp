@@ -31,7 +31,7 @@ double ParticleSet::inertia(std::size_t i) const {
   return 0.4 * mass(i) * radius[i] * radius[i];
 }
 
-Dem::Dem(ParticleSet particles, const DemOptions& options) : p_(std::move(particles)), o_(options) {
+void Dem::init() {
   if (!(o_.length_x > 0 && o_.height > 0 && o_.length_z > 0))
     throw std::invalid_argument("dem: domain lengths must be > 0");
   if (!(o_.restitution > 0 && o_.restitution <= 1))
@@ -41,6 +41,15 @@ Dem::Dem(ParticleSet particles, const DemOptions& options) : p_(std::move(partic
   if (o_.skin <= 0) o_.skin = 0.1 * r_max;
   reach_ = 2 * r_max + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
   check_inside();
+}
+
+Dem::Dem(const DemState& state, const DemOptions& options) : p_(state.particles), o_(options) {
+  init();
+  restore(state);
+}
+
+Dem::Dem(ParticleSet particles, const DemOptions& options) : p_(std::move(particles)), o_(options) {
+  init();
   build_neighbours();
   for (const auto& [a, b] : pairs_) {  // initially overlapping particles are refused, naming them
     const double gap = norm(minimum_image(p_.x[b] - p_.x[a])) - p_.radius[a] - p_.radius[b];
@@ -62,8 +71,16 @@ void Dem::check_inside() const {
 }
 
 Vec3 Dem::minimum_image(Vec3 d) const {
-  d.x -= o_.length_x * std::round(d.x / o_.length_x);
-  d.z -= o_.length_z * std::round(d.z / o_.length_z);
+  // Positions are wrapped into [0, L) every step, so one period at most (std::round was a libm call in
+  // the hottest loop).
+  if (d.x > 0.5 * o_.length_x)
+    d.x -= o_.length_x;
+  else if (d.x < -0.5 * o_.length_x)
+    d.x += o_.length_x;
+  if (d.z > 0.5 * o_.length_z)
+    d.z -= o_.length_z;
+  else if (d.z < -0.5 * o_.length_z)
+    d.z += o_.length_z;
   return d;
 }
 

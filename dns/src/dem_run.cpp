@@ -62,12 +62,14 @@ DemRun::DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::
       throw SceneError(std::string("particles.initial: ") + e.what());
     }
     if (particles.size() == 0) throw SceneError(file.string() + ": particles.initial holds no particles");
-    dem_ = std::make_unique<Dem>(particles, p.dem);
-    // A bed (or checkpoint) file carries the contact history: keep it, so resting contacts stay as they were.
+    // A bed (or checkpoint) file carries the contact history: keep it, so resting contacts stay as they
+    // were (and their overlaps, deeper at the bottom of a deep bed, are known contacts, not refused).
     if (has_contact_history(file)) {
       std::int64_t ignored_step = 0;
       double ignored_time = 0;
-      dem_->restore(read_dem_checkpoint(file, ignored_step, ignored_time));
+      dem_ = std::make_unique<Dem>(read_dem_checkpoint(file, ignored_step, ignored_time), p.dem);
+    } else {
+      dem_ = std::make_unique<Dem>(particles, p.dem);
     }
   }
 }
@@ -192,8 +194,7 @@ DemRun::Outcome DemRun::generate() {
   time_ = bed.time;
   // The bed with its contact history: the resting contacts of a settled bed must survive the load (a
   // contact starts only while approaching; without its history a resting overlap would pop).
-  dem_ = std::make_unique<Dem>(bed.state.particles, p.dem);
-  dem_->restore(bed.state);
+  dem_ = std::make_unique<Dem>(bed.state, p.dem);
   record_series();
   write_series();
   write_snapshot();

@@ -87,6 +87,9 @@ class Dem {
   Dem(ParticleSet particles, const DemOptions& options);
   // One velocity-Verlet step of dt [s] (forces: contacts, lubrication, gravity; f_hydro held as given).
   void step(double dt);
+  // Continues a saved state exactly (a checkpoint, or a bed with its contact history): its overlaps are
+  // known contacts, so they are not refused as the first constructor refuses unknown ones.
+  Dem(const DemState& state, const DemOptions& options);
   const ParticleSet& particles() const { return p_; }
   ParticleSet& particles() { return p_; }
   DemEnergy energy() const;
@@ -111,6 +114,7 @@ class Dem {
       return std::hash<std::int64_t>()(k.first * 1000003 ^ (k.second + 0x9E3779B97F4A7C15LL));
     }
   };
+  void init();
   Contact* find_or_start(const Key& key, bool start, double m_eff, double r_eff, double speed, double load);
   void compute_forces(double dt);
   void build_neighbours();

@@ -1,0 +1,155 @@
+#!/usr/bin/env bash
+# dem-bed.sh: rheobed's DEM against LIGGGHTS 3.8 on the paper's settled bed (issue 6's benchmark).
+#   bench/dem-bed.sh [--steps N] [--ranks R] [--bed FILE.h5]
+# Builds the paper's bed once (datasets/scenes/bed_paper.toml: 4339 mobile + 200 fixed spheres, d = 1 mm,
+# rho = 2100 kg/m^3, 20 x 30(50) x 10 d_p, cached in build/release/bench-data/), then runs N steps of the
+# settled bed with both codes on the same particles and step: Hertz material law (E = 1e8 Pa, nu = 0.3)
+# with tangential history, mu_f = 0.15, e = 0.97, dt = 2e-6 s, gravity, no lubrication.
+# rheobed runs on one rank (its MPI particles are not built yet); LIGGGHTS on R ranks split in x.
+# Also reported: rheobed with its adaptive collision-time law and with lubrication on (their extra cost).
+# Timing: rheobed's loop time = wall time of N steps minus that of 1 step (start-up and outputs);
+# LIGGGHTS's own "Loop time". Installs liggghts from Debian if missing (idempotent).
+# Last line: dem_bed particles=N ranks=R rheobed_particle_steps_per_s=X liggghts_particle_steps_per_s=Y ratio=X/Y
+set -euo pipefail
+steps=4000 ranks=1 bed=""
+while (($#)); do
+  case $1 in
+    --steps) steps=$2; shift 2 ;;
+    --ranks) ranks=$2; shift 2 ;;
+    --bed) bed=$2; shift 2 ;;
+    *) echo "dem-bed.sh: unknown option $1 (expected --steps N, --ranks R, --bed FILE)" >&2; exit 2 ;;
+  esac
+done
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=$root/build/release
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+if ! command -v liggghts >/dev/null; then
+  sudo_cmd=(); [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends liggghts >/dev/null
+fi
+[[ -x $bin/dns/run-dns ]] || { cmake --preset release >/dev/null && cmake --build --preset release --target run-dns; }
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+if [[ -z $bed ]]; then
+  bed=$bin/bench-data/bed_paper.h5
+  if [[ ! -s $bed ]]; then
+    mkdir -p "$bin/bench-data"
+    echo "# building the paper's bed (once, ~30 s)"
+    "$bin/dns/run-dns" "$root/datasets/scenes/bed_paper.toml" --out "$work/gen" >/dev/null
+    cp "$work/gen/bed.h5" "$bed"
+  fi
+fi
+cp "$bed" "$work/bed.h5"
+# The bed for LIGGGHTS (atom_style granular: id type diameter density x y z; type 2 = fixed) and its box.
+read -r n lx ly lz phi < <(/usr/bin/python3 - "$work/bed.h5" "$work/bed.data" <<'PY'
+import h5py, sys, numpy as np
+f = h5py.File(sys.argv[1]); p = f["particles"]; x = p["x"][:]; r = p["radius"][:]; rho = p["density"][:]
+fixed = p["fixed"][:]; lx, ly, lz = f.attrs["domain_m"]
+top = np.quantile(x[:, 1] + r, 0.99); y0, y1 = 3 * 2 * r.max(), top - 2 * 2 * r.max()
+lo = np.clip(y0 - x[:, 1], -r, r); hi = np.clip(y1 - x[:, 1], -r, r)
+phi = np.sum(np.pi * (r**2 * (hi - lo) - (hi**3 - lo**3) / 3)) / (lx * lz * (y1 - y0))
+with open(sys.argv[2], "w") as o:
+    o.write("rheobed bed\n\n%d atoms\n2 atom types\n\n0 %.17g xlo xhi\n0 %.17g ylo yhi\n0 %.17g zlo zhi\n\nAtoms\n\n" % (len(r), lx, ly, lz))
+    for i in range(len(r)):
+        o.write("%d %d %.17g %.17g %.17g %.17g %.17g\n" % (i + 1, 2 if fixed[i] else 1, 2 * r[i], rho[i], *x[i]))
+print(len(r), lx, ly, lz, phi)
+PY
+)
+cells_x=$(/usr/bin/python3 -c "print(round($lx/1e-3))") cells_y=$(/usr/bin/python3 -c "print(round($ly/1e-3))")
+cells_z=$(/usr/bin/python3 -c "print(round($lz/1e-3))")
+echo "# bed: $n spheres, box $lx x $ly x $lz m, solid fraction $phi away from the walls; $steps steps"
+
+scene() {  # scene NAME STEPS NORMAL LUBRICATION_VISCOSITY
+  cat >"$work/$1.toml" <<TOML
+name = "$1"
+[domain]
+cells = [$cells_x, $cells_y, $cells_z]
+spacing_m = 1e-3
+boundaries = ["periodic", "wall", "periodic"]
+[time]
+dt_s = 2e-6
+max_steps = $2
+[particles]
+initial = "bed.h5"
+[dem]
+normal = "$3"
+restitution = 0.97
+collision_time_s = 4e-4
+youngs_modulus_pa = 1e8
+poisson_ratio = 0.3
+friction = 0.15
+lubrication_viscosity_pa_s = $4
+lubrication_range_m = 1e-4
+[output]
+series_every = 0
+snapshot_every = 0
+checkpoint_every = 0
+progress_every = 0
+TOML
+}
+seconds() {  # seconds SCENE: wall time of one run-dns
+  local t0 t1
+  t0=$(date +%s.%N)
+  "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >/dev/null
+  t1=$(date +%s.%N)
+  /usr/bin/python3 -c "print($t1 - $t0)"
+}
+rate() {  # rate NORMAL LUBRICATION: particle-steps/s of rheobed (median of 3)
+  scene one 1 "$1" "$2"
+  scene many "$steps" "$1" "$2"
+  local r=()
+  for k in 1 2 3; do
+    local t1 tn
+    t1=$(seconds one) tn=$(seconds many)
+    r+=("$(/usr/bin/python3 -c "print($n * ($steps - 1) / max($tn - $t1, 1e-9))")")
+  done
+  printf '%s\n' "${r[@]}" | sort -g | sed -n 2p
+}
+rheobed=$(rate hertz 0)
+adaptive=$(rate adaptive 0)
+lubricated=$(rate hertz 1e-3)
+
+cat >"$work/in.bed" <<LIG
+atom_style granular
+atom_modify map array
+boundary p f p
+newton off
+communicate single vel yes
+units si
+processors $ranks 1 1
+read_data bed.data
+neighbor 1e-4 bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 1e8 1e8
+fix m2 all property/global poissonsRatio peratomtype 0.3 0.3
+fix m3 all property/global coefficientRestitution peratomtypepair 2 0.97 0.97 0.97 0.97
+fix m4 all property/global coefficientFriction peratomtypepair 2 0.15 0.15 0.15 0.15
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 2e-6
+fix wall0 all wall/gran model hertz tangential history primitive type 1 yplane 0.0
+fix wall1 all wall/gran model hertz tangential history primitive type 1 yplane $ly
+group mobile type 1
+fix integr mobile nve/sphere
+fix grav all gravity 9.81 vector 0.0 -1.0 0.0
+thermo $steps
+run $steps
+LIG
+lig=()
+for k in 1 2 3; do
+  if ((ranks > 1)); then
+    (cd "$work" && mpirun --oversubscribe -np "$ranks" liggghts -in in.bed -log log.lammps >"$work/lig.out" 2>&1)
+  else
+    (cd "$work" && liggghts -in in.bed -log log.lammps >"$work/lig.out" 2>&1)
+  fi
+  loop=$(sed -n 's/^Loop time of \([0-9.e+-]*\) on.*/\1/p' "$work/lig.out" | tail -1)
+  [[ -n $loop ]] || { echo "dem-bed.sh: LIGGGHTS failed:" >&2; tail -5 "$work/lig.out" >&2; exit 1; }
+  lig+=("$(/usr/bin/python3 -c "print($n * $steps / $loop)")")
+done
+liggghts_rate=$(printf '%s\n' "${lig[@]}" | sort -g | sed -n 2p)
+ratio=$(/usr/bin/python3 -c "print('%.3f' % ($rheobed / $liggghts_rate))")
+printf '# rheobed (1 rank): Hertz material law %.3g, adaptive law %.3g, Hertz + lubrication %.3g particle-steps/s\n' \
+  "$rheobed" "$adaptive" "$lubricated"
+printf '# LIGGGHTS 3.8 (%d rank(s)): %.3g particle-steps/s (median of 3)\n' "$ranks" "$liggghts_rate"
+printf 'dem_bed particles=%d ranks=%d rheobed_particle_steps_per_s=%.4g liggghts_particle_steps_per_s=%.4g ratio=%s\n' \
+  "$n" "$ranks" "$rheobed" "$liggghts_rate" "$ratio"
