@@ -22,3 +22,7 @@ rheobed_warnings(bench-piv)
 add_executable(reconstruct-study reconstruct_study.cpp)
 target_link_libraries(reconstruct-study PRIVATE rheobed::reconstruct CLI11::CLI11)
 rheobed_warnings(reconstruct-study)
+
+add_executable(dem-scaling dem_scaling.cpp)
+target_link_libraries(dem-scaling PRIVATE rheobed::dns CLI11::CLI11)
+rheobed_warnings(dem-scaling)
