@@ -40,6 +40,7 @@ void Dem::init() {
   for (double r : p_.radius) r_max = std::max(r_max, r);
   if (o_.skin <= 0) o_.skin = 0.1 * r_max;
   reach_ = 2 * r_max + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
+  for (auto& w : wall_contacts_) w.assign(p_.size(), Contact{});
   check_inside();
 }
 
@@ -85,6 +86,11 @@ Vec3 Dem::minimum_image(Vec3 d) const {
 }
 
 void Dem::build_neighbours() {
+  // The live pair contacts by key, to move them onto the new list.
+  std::unordered_map<Key, Contact, KeyHash> old;
+  for (std::size_t q = 0; q < pairs_.size(); ++q)
+    if (pair_contacts_[q].active)
+      old.emplace(std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]), pair_contacts_[q]);
   pairs_.clear();
   const std::size_t n = p_.size();
   const int nx = std::max(1, static_cast<int>(o_.length_x / reach_));
@@ -131,6 +137,18 @@ void Dem::build_neighbours() {
     }
   }
   x_at_build_ = p_.x;
+  pair_contacts_.assign(pairs_.size(), Contact{});
+  if (!old.empty())
+    for (std::size_t q = 0; q < pairs_.size(); ++q) {
+      const auto it = old.find(std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]));
+      if (it != old.end()) pair_contacts_[q] = it->second;
+    }
+  // A contact whose pair left the list had no overlap (the list reaches beyond contact): it has ended.
+  std::size_t live = 0;
+  for (const auto& c : pair_contacts_) live += c.active;
+  for (const auto& w : wall_contacts_)
+    for (const auto& c : w) live += c.active;
+  live_contacts_ = live;
 }
 
 Dem::Contact Dem::make_contact(double m_eff, double r_eff, double approach_speed, double load) const {
@@ -149,7 +167,8 @@ Dem::Contact Dem::make_contact(double m_eff, double r_eff, double approach_speed
   return c;
 }
 
-void Dem::pair_force(std::size_t a, std::size_t b, double dt) {
+void Dem::pair_force(std::size_t q, double dt) {
+  const std::size_t a = pairs_[q].first, b = pairs_[q].second;
   const Vec3 d = minimum_image(p_.x[b] - p_.x[a]);
   const double dist = norm(d);
   if (!(dist > 0))
@@ -170,8 +189,10 @@ void Dem::pair_force(std::size_t a, std::size_t b, double dt) {
     p_.f_lubrication[a] += fl;
     p_.f_lubrication[b] -= fl;
   }
-  if (overlap <= 0) return;
-  const auto key = std::minmax(p_.id[a], p_.id[b]);
+  if (overlap <= 0) {
+    release(pair_contacts_[q]);  // the contact (if any) has ended
+    return;
+  }
   const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
   const double floor =
       o_.lubrication_viscosity
@@ -179,7 +200,7 @@ void Dem::pair_force(std::size_t a, std::size_t b, double dt) {
                                   2 * std::min(ra, rb), o_.st_crit)
           : o_.min_impact_speed;
   // A contact starts only while approaching.
-  Contact* found = find_or_start({key.first, key.second}, gn > 0, m_eff, r_eff, std::max(gn, floor), weight);
+  Contact* found = find_or_start(pair_contacts_[q], gn > 0, m_eff, r_eff, std::max(gn, floor), weight);
   if (!found) return;
   Contact& c = *found;
   const Vec3 fn = normal_force(c.normal, overlap, n, g_n);
@@ -205,12 +226,15 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
   if (o_.lubrication_viscosity)
     p_.f_lubrication[a] += lubrication_force(*o_.lubrication_viscosity, r, -overlap, o_.min_gap_fraction * r,
                                              o_.lubrication_range, g_n);
-  if (overlap <= 0) return;
+  if (overlap <= 0) {
+    release(wall_contacts_[wall][a]);
+    return;
+  }
   const double floor = o_.lubrication_viscosity ? critical_impact_speed(*o_.lubrication_viscosity,
                                                                         p_.density[a], 2 * r, o_.st_crit)
                                                 : o_.min_impact_speed;
   Contact* found =
-      find_or_start({p_.id[a], -1 - wall}, gn > 0, m, r, std::max(gn, floor), m * norm(o_.gravity));
+      find_or_start(wall_contacts_[wall][a], gn > 0, m, r, std::max(gn, floor), m * norm(o_.gravity));
   if (!found) return;
   Contact& c = *found;
   const Vec3 fn = normal_force(c.normal, overlap, n, g_n);
@@ -222,15 +246,21 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
   }
 }
 
-Dem::Contact* Dem::find_or_start(const Key& key, bool start, double m_eff, double r_eff, double speed,
+Dem::Contact* Dem::find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed,
                                  double load) {
-  auto it = history_.find(key);
-  if (it == history_.end()) {
+  if (!slot.active) {
     if (!start) return nullptr;
-    it = history_.emplace(key, make_contact(m_eff, r_eff, speed, load)).first;
+    slot = make_contact(m_eff, r_eff, speed, load);
+    slot.active = true;
+    ++live_contacts_;
   }
-  it->second.seen = evaluation_;
-  return &it->second;
+  return &slot;
+}
+
+void Dem::release(Contact& slot) {
+  if (!slot.active) return;
+  slot.active = false;
+  --live_contacts_;
 }
 
 void Dem::compute_forces(double dt) {
@@ -244,16 +274,19 @@ void Dem::compute_forces(double dt) {
   for (std::size_t i = 0; i < n; ++i) moved = std::max(moved, norm(minimum_image(p_.x[i] - x_at_build_[i])));
   if (2 * moved > o_.skin) build_neighbours();
   ++evaluation_;
-  for (const auto& [a, b] : pairs_) pair_force(a, b, dt);
+  for (std::size_t q = 0; q < pairs_.size(); ++q) pair_force(q, dt);
   const double near = (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     if (p_.fixed[i]) continue;
-    if (p_.x[i].y - p_.radius[i] <= near) wall_force(i, 0, dt);
-    if (p_.x[i].y + p_.radius[i] >= o_.height - near) wall_force(i, 1, dt);
+    if (p_.x[i].y - p_.radius[i] <= near)
+      wall_force(i, 0, dt);
+    else
+      release(wall_contacts_[0][i]);
+    if (p_.x[i].y + p_.radius[i] >= o_.height - near)
+      wall_force(i, 1, dt);
+    else
+      release(wall_contacts_[1][i]);
   }
-  // Contacts not seen this evaluation have ended: their history goes.
-  for (auto it = history_.begin(); it != history_.end();)
-    it = it->second.seen == evaluation_ ? std::next(it) : history_.erase(it);
 }
 
 void Dem::step(double dt) {
@@ -285,8 +318,15 @@ DemState Dem::state() const {
   s.particles = p_;
   s.x_at_build = x_at_build_;
   s.evaluation = evaluation_;
-  for (const auto& [key, c] : history_)
-    s.contacts.push_back({key.first, key.second, c.normal, c.tangential, c.spring});
+  for (std::size_t q = 0; q < pairs_.size(); ++q)
+    if (const Contact& c = pair_contacts_[q]; c.active) {
+      const auto key = std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]);
+      s.contacts.push_back({key.first, key.second, c.normal, c.tangential, c.spring});
+    }
+  for (int w = 0; w < 2; ++w)
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      if (const Contact& c = wall_contacts_[w][i]; c.active)
+        s.contacts.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring});
   std::sort(s.contacts.begin(), s.contacts.end(), [](const ContactRecord& a, const ContactRecord& b) {
     return a.first != b.first ? a.first < b.first : a.second < b.second;
   });
@@ -299,20 +339,38 @@ void Dem::restore(const DemState& s) {
                                 " particles, the scene " + std::to_string(p_.size()));
   // The Verlet list from the positions it was built from, in the same order as before the save.
   p_ = s.particles;
+  pairs_.clear();
+  pair_contacts_.clear();
+  for (auto& w : wall_contacts_) w.assign(p_.size(), Contact{});
   p_.x = s.x_at_build;
   build_neighbours();
   p_.x = s.particles.x;
   x_at_build_ = s.x_at_build;
   evaluation_ = s.evaluation;
-  history_.clear();
-  for (const auto& r : s.contacts) {
-    Contact c;
-    c.normal = r.normal;
-    c.tangential = r.tangential;
-    c.spring = r.spring;
-    c.seen = evaluation_;
-    history_.emplace(Key{r.first, r.second}, c);
-  }
+  std::unordered_map<Key, const ContactRecord*, KeyHash> records;
+  for (const auto& r : s.contacts) records.emplace(Key{r.first, r.second}, &r);
+  auto load = [&](Contact& slot, const Key& key) {
+    const auto it = records.find(key);
+    if (it == records.end()) return;
+    slot.normal = it->second->normal;
+    slot.tangential = it->second->tangential;
+    slot.spring = it->second->spring;
+    slot.active = true;
+  };
+  for (std::size_t q = 0; q < pairs_.size(); ++q)
+    load(pair_contacts_[q], std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]));
+  std::unordered_map<std::int64_t, std::size_t> index;
+  for (std::size_t i = 0; i < p_.size(); ++i) index.emplace(p_.id[i], i);
+  for (const auto& r : s.contacts)
+    if (r.second < 0) {
+      const auto it = index.find(r.first);
+      if (it != index.end()) load(wall_contacts_[-1 - r.second][it->second], Key{r.first, r.second});
+    }
+  std::size_t live = 0;
+  for (const auto& c : pair_contacts_) live += c.active;
+  for (const auto& w : wall_contacts_)
+    for (const auto& c : w) live += c.active;
+  live_contacts_ = live;
 }
 
 DemEnergy Dem::energy() const {

@@ -93,7 +93,7 @@ class Dem {
   const ParticleSet& particles() const { return p_; }
   ParticleSet& particles() { return p_; }
   DemEnergy energy() const;
-  std::size_t contacts() const { return history_.size(); }
+  std::size_t contacts() const { return live_contacts_; }
   const DemOptions& options() const { return o_; }
   DemState state() const;
   // Replaces the whole state by a checkpointed one (same particle count and options as at the save).
@@ -106,7 +106,7 @@ class Dem {
     NormalCoefficients normal;
     TangentialCoefficients tangential;
     TangentialSpring spring;
-    std::uint64_t seen = 0;  // the force evaluation that last found it
+    bool active = false;
   };
   using Key = std::pair<std::int64_t, std::int64_t>;  // (id, id) or (id, -1 - wall)
   struct KeyHash {
@@ -115,20 +115,28 @@ class Dem {
     }
   };
   void init();
-  Contact* find_or_start(const Key& key, bool start, double m_eff, double r_eff, double speed, double load);
+  // The contact of a pair or wall slot: the existing one, or a new one when `start`; nullptr otherwise.
+  Contact* find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed, double load);
+  void release(Contact& slot);
   void compute_forces(double dt);
+  // Rebuilds the Verlet list; the contacts of pairs that stay in it move along with them.
   void build_neighbours();
   Vec3 minimum_image(Vec3 d) const;
-  void pair_force(std::size_t a, std::size_t b, double dt);
+  void pair_force(std::size_t q, double dt);
   void wall_force(std::size_t a, int wall, double dt);
   Contact make_contact(double m_eff, double r_eff, double approach_speed, double load) const;
 
   ParticleSet p_;
   DemOptions o_;
+  // The contact history lives beside the Verlet list (one slot per listed pair, two wall slots per
+  // particle): an index instead of a hash lookup per pair and step. Keyed by particle ids only in
+  // checkpoints (state/restore) and when the list is rebuilt.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs_;  // Verlet list
+  std::vector<Contact> pair_contacts_;                          // beside pairs_
+  std::vector<Contact> wall_contacts_[2];                       // per particle, walls y = 0 and y = L_y
+  std::size_t live_contacts_ = 0;
   std::vector<Vec3> x_at_build_;
   double reach_ = 0;
-  std::unordered_map<Key, Contact, KeyHash> history_;
   std::uint64_t evaluation_ = 0;
 };
 
