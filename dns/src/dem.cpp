@@ -170,19 +170,24 @@ Dem::Contact Dem::make_contact(double m_eff, double r_eff, double approach_speed
 void Dem::pair_force(std::size_t q, double dt) {
   const std::size_t a = pairs_[q].first, b = pairs_[q].second;
   const Vec3 d = minimum_image(p_.x[b] - p_.x[a]);
-  const double dist = norm(d);
+  const double ra = p_.radius[a], rb = p_.radius[b];
+  const double dist2 = dot(d, d);
+  // Most listed pairs are apart (the list reaches a skin beyond contact): without lubrication they need
+  // no square root.
+  if (!o_.lubrication_viscosity && dist2 >= (ra + rb) * (ra + rb)) {
+    release(pair_contacts_[q]);
+    return;
+  }
+  const double dist = std::sqrt(dist2);
   if (!(dist > 0))
     throw std::runtime_error("particles " + std::to_string(p_.id[a]) + " and " + std::to_string(p_.id[b]) +
                              " coincide");
   const Vec3 n = (1.0 / dist) * d;
-  const double ra = p_.radius[a], rb = p_.radius[b];
   const double overlap = ra + rb - dist;
-  const double ma = p_.mass(a), mb = p_.mass(b);
-  const double m_eff = p_.fixed[a] ? mb : (p_.fixed[b] ? ma : ma * mb / (ma + mb));
-  const double r_eff = ra * rb / (ra + rb);
   const Vec3 g = p_.u[a] - p_.u[b] + cross(p_.omega[a], ra * n) + cross(p_.omega[b], rb * n);
   const double gn = dot(g, n);  // > 0: approaching
   const Vec3 g_n = gn * n, g_t = g - g_n;
+  const double r_eff = ra * rb / (ra + rb);
   if (o_.lubrication_viscosity) {
     const Vec3 fl = lubrication_force(*o_.lubrication_viscosity, r_eff, -overlap,
                                       o_.min_gap_fraction * std::min(ra, rb), o_.lubrication_range, g_n);
@@ -193,21 +198,25 @@ void Dem::pair_force(std::size_t q, double dt) {
     release(pair_contacts_[q]);  // the contact (if any) has ended
     return;
   }
-  const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
-  const double floor =
-      o_.lubrication_viscosity
-          ? critical_impact_speed(*o_.lubrication_viscosity, std::max(p_.density[a], p_.density[b]),
-                                  2 * std::min(ra, rb), o_.st_crit)
-          : o_.min_impact_speed;
-  // A contact starts only while approaching.
-  Contact* found = find_or_start(pair_contacts_[q], gn > 0, m_eff, r_eff, std::max(gn, floor), weight);
-  if (!found) return;
-  Contact& c = *found;
+  Contact& slot = pair_contacts_[q];
+  if (!slot.active) {  // a contact starts only while approaching
+    if (!(gn > 0)) return;
+    const double ma = p_.mass(a), mb = p_.mass(b);
+    const double m_eff = p_.fixed[a] ? mb : (p_.fixed[b] ? ma : ma * mb / (ma + mb));
+    const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
+    const double floor =
+        o_.lubrication_viscosity
+            ? critical_impact_speed(*o_.lubrication_viscosity, std::max(p_.density[a], p_.density[b]),
+                                    2 * std::min(ra, rb), o_.st_crit)
+            : o_.min_impact_speed;
+    find_or_start(slot, true, m_eff, r_eff, std::max(gn, floor), weight);
+  }
+  const Contact& c = slot;
   const Vec3 fn = normal_force(c.normal, overlap, n, g_n);
   p_.f_normal[a] += fn;
   p_.f_normal[b] -= fn;
   if (o_.friction) {
-    const Vec3 ft = tangential_force(c.spring, c.tangential, *o_.friction, norm(fn), n, g_t, dt);
+    const Vec3 ft = tangential_force(slot.spring, c.tangential, *o_.friction, norm(fn), n, g_t, dt);
     p_.f_tangential[a] += ft;
     p_.f_tangential[b] -= ft;
     p_.t_contact[a] += cross(ra * n, ft);

@@ -235,12 +235,22 @@ TEST(Bed, GeneratedBedHasRandomPackingFraction) {
               static_cast<long long>(r.steps), top / d, phi);
   EXPECT_GT(phi, 0.57);
   EXPECT_LT(phi, 0.62);
-  // The settled bed loads as an initial condition (its resting overlaps are accepted) and stays at rest.
-  Dem loaded(r.particles, o);
+  // The settled bed loads with its contact history as an initial condition and stays at rest (a rattler
+  // that the settling drag held in its cage may fall: gravity alone gives it g t = 2 cm/s in these 200
+  // steps); without the history its resting overlaps restart as new contacts and the bed pops.
+  auto moving = [&](const ParticleSet& q) {
+    int fast = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) fast += !q.fixed[i] && norm(q.u[i]) > 1e-3;
+    return fast;
+  };
+  Dem loaded(r.state, o);
   for (int s = 0; s < 200; ++s) loaded.step(b.dt);
-  double vmax = 0;
-  for (const Vec3& v : loaded.particles().u) vmax = std::max(vmax, norm(v));
-  EXPECT_LT(vmax, 0.01);  // no explosion from the loaded overlaps (~ sqrt(g d) = 0.1 m/s scale)
+  Dem without_history(r.particles, o);
+  for (int s = 0; s < 200; ++s) without_history.step(b.dt);
+  std::printf("after 200 steps, spheres faster than 1 mm/s: %d with the contact history, %d without\n",
+              moving(loaded.particles()), moving(without_history.particles()));
+  EXPECT_LE(moving(loaded.particles()), b.mobile / 100);
+  EXPECT_GT(moving(without_history.particles()), 3 * moving(loaded.particles()));
   const BedResult again = generate_bed(o, b);
   EXPECT_EQ(again.steps, r.steps);
   EXPECT_EQ(again.particles.x.back().y, r.particles.x.back().y);
