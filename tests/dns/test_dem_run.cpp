@@ -1,6 +1,7 @@
 // Dry particle scenes through run-dns's machinery: parsing, bed generation writing a loadable bed with its
 // contact history, snapshots, and checkpoints that restart bit for bit.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -53,7 +54,9 @@ std::string error_of(const std::string& text) {
 
 struct Dir {
   fs::path path;
-  explicit Dir(const std::string& name) : path(fs::temp_directory_path() / ("rheobed_demrun_" + name)) {
+  // Per process: ctest runs the tests of this file in parallel processes.
+  explicit Dir(const std::string& name)
+      : path(fs::temp_directory_path() / ("rheobed_demrun_" + name + "_" + std::to_string(::getpid()))) {
     fs::remove_all(path);
     fs::create_directories(path);
   }
