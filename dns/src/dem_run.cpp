@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "atomic.hpp"
 #include "h5.hpp"
 #include "rheobed/dns/bed.hpp"
 #include "rheobed/dns/particle_io.hpp"
@@ -22,20 +23,6 @@ const char* const kColumns[] = {"step",     "time_s",       "kinetic_energy_j", 
 const char* const kUnits[] = {"1", "s", "J", "J", "1", "m/s"};
 constexpr std::size_t kWidth = 6;
 
-template <typename F>
-void atomic_file(const std::filesystem::path& target, F&& write) {
-  const auto tmp =
-      target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  try {
-    write(tmp);
-    std::filesystem::rename(tmp, target);
-  } catch (...) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw;
-  }
-}
-
 std::string snap_name(std::int64_t step) {
   char b[32];
   std::snprintf(b, sizeof b, "snap_%08lld.h5", static_cast<long long>(step));
@@ -49,8 +36,8 @@ DemRun::DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::
     : scene_(scene), out_(std::move(out_dir)), quiet_(quiet) {
   if (!scene_.particles) throw SceneError("the scene has no particles ([particles] or [bed])");
   std::filesystem::create_directories(out_ / "snapshots");
-  atomic_file(out_ / "scene.toml",
-              [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << to_toml(scene_); });
+  atomic_write(out_ / "scene.toml",
+               [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << to_toml(scene_); });
   const auto& p = *scene_.particles;
   if (p.initial) {
     std::filesystem::path file = *p.initial;
@@ -91,7 +78,7 @@ void DemRun::record_series() {
 }
 
 void DemRun::write_series() const {
-  atomic_file(out_ / "series.h5", [&](const std::filesystem::path& tmp) {
+  atomic_write(out_ / "series.h5", [&](const std::filesystem::path& tmp) {
     h5::Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create series");
     h5::write_attribute(file, "provenance", provenance());
     for (std::size_t c = 0; c < kWidth; ++c) {
@@ -125,8 +112,8 @@ void DemRun::write_xdmf() const {
       << "</Grid>\n";
   }
   x << "</Grid>\n</Domain>\n</Xdmf>\n";
-  atomic_file(out_ / "particles.xmf",
-              [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << x.str(); });
+  atomic_write(out_ / "particles.xmf",
+               [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << x.str(); });
 }
 
 void DemRun::write_snapshot() {

@@ -2,29 +2,21 @@
 
 #include <unistd.h>
 
+#include "atomic.hpp"
 #include "h5.hpp"
 
 namespace rheobed::dns {
 namespace {
 
+// An HDF5 file written atomically: `write(file)` fills it, then it is flushed, closed and renamed.
 template <typename F>
 void atomic_h5(const std::filesystem::path& target, F&& write) {
-  static int counter = 0;
-  const auto tmp = target.parent_path() / ("." + target.filename().string() + ".tmp-" +
-                                           std::to_string(::getpid()) + "-" + std::to_string(counter++));
-  try {
-    {
-      h5::Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
-                  "create " + tmp.string());
-      write(static_cast<hid_t>(file));
-      h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush");
-    }
-    std::filesystem::rename(tmp, target);
-  } catch (...) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw;
-  }
+  atomic_write(target, [&](const std::filesystem::path& tmp) {
+    h5::Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+                "create " + tmp.string());
+    write(static_cast<hid_t>(file));
+    h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush");
+  });
 }
 
 void unit(hid_t loc, const std::string& name, const std::string& u) {

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "atomic.hpp"
 #include "h5.hpp"
 #include "rheobed/version.hpp"
 
@@ -28,22 +29,6 @@ const char* const kSeriesColumns[] = {"step",
                                       "body_force_n_m3"};
 const char* const kSeriesUnits[] = {"1", "s", "s", "m^2/s", "Pa", "Pa", "J", "1/s", "N/m^3"};
 constexpr int kSeriesWidth = 9;
-
-// Writes through `write(tmp)` then renames onto `target` (rank 0 only).
-template <typename F>
-void atomic_write(const std::filesystem::path& target, F&& write) {
-  static int counter = 0;
-  const auto tmp = target.parent_path() / ("." + target.filename().string() + ".tmp-" +
-                                           std::to_string(::getpid()) + "-" + std::to_string(counter++));
-  try {
-    write(tmp);
-    std::filesystem::rename(tmp, target);
-  } catch (...) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw;
-  }
-}
 
 const char* variable_name(Variable v) {
   return v == kPressure ? "p" : (v == 0 ? "u" : (v == 1 ? "v" : "w"));

@@ -84,7 +84,8 @@ TEST(Scene, ParsesRoundTripsAndRejects) {
   EXPECT_NE(limit.find("0.1375"), std::string::npos) << limit;  // 1.65 * 0.01 / (12 * 0.01)
   EXPECT_NE(error_of(std::string(kScene) + "[particles]\nn = 3\n").find("key 'particles.n': unknown key"),
             std::string::npos);
-  EXPECT_NE(error_of(std::string(kScene) + "[partcles]\nn = 3\n").find("key 'partcles': unknown key (did you mean 'particles'?)"),
+  EXPECT_NE(error_of(std::string(kScene) + "[partcles]\nn = 3\n")
+                .find("key 'partcles': unknown key (did you mean 'particles'?)"),
             std::string::npos);
   for (const std::string& e : {error_of("[domain\n"), limit}) EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 }
