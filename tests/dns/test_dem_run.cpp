@@ -190,3 +190,51 @@ TEST(ParticleScene, BadParticleFilesAreSceneErrorsNamingThem) {
   const Scene missing = parse_scene(run_scene("missing.h5", 1), "bad.toml");
   EXPECT_THROW(DemRun(missing, dir.path, dir.path / "out2", true), SceneError);
 }
+
+// The bundled settled bed for 10^5 steps: no drift, no energy gain, and the contact forces balance the
+// submerged weight (the resting-bed test; label validation: ~10 s).
+TEST(ParticleSceneValidation, SettledBedRestsFor1e5Steps) {
+  const fs::path bed = fs::path(RHEOBED_SOURCE_DIR) / "datasets/scenes/bed_reduced.h5";
+  std::int64_t step = 0;
+  double time = 0;
+  const DemState state = read_dem_checkpoint(bed, step, time);
+  DemOptions o;
+  o.length_x = 10e-3, o.height = 40e-3, o.length_z = 5e-3;
+  o.collision_time = 4e-4;
+  Dem dem(state, o);
+  const DemEnergy e0 = dem.energy();
+  std::vector<Vec3> x0 = dem.particles().x;
+  // The force sum averaged over the last 2e4 steps: the bed's elastic contacts (e = 0.97, lightly damped)
+  // keep ringing at ~1e-5 m/s, so the instantaneous sum carries m a of the ringing; its time average is
+  // the balance.
+  Vec3 average{};
+  int averaged = 0;
+  for (int s = 0; s < 100000; ++s) {
+    dem.step(2e-5);
+    if (s < 80000) continue;
+    const ParticleSet& q = dem.particles();
+    for (std::size_t i = 0; i < q.size(); ++i)
+      if (!q.fixed[i]) average += q.f_normal[i] + q.f_tangential[i] + q.f_gravity[i];
+    ++averaged;
+  }
+  average = (1.0 / averaged) * average;
+  const ParticleSet& p = dem.particles();
+  const DemEnergy e1 = dem.energy();
+  double drift = 0, weight = 0, elastic_scale = 0;
+  Vec3 sum{};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    drift = std::max(drift, norm(p.x[i] - x0[i]));
+    sum += p.f_normal[i] + p.f_tangential[i] + p.f_gravity[i];
+    weight += norm(p.f_gravity[i]);
+    elastic_scale += p.mass(i) * 9.81 * 1e-3 * p.radius[i];
+  }
+  std::printf(
+      "settled bed, 1e5 steps: max displacement %.3g d_p, energy change %.3g J (elastic scale %.3g J), "
+      "|sum of forces| / weight = %.3g now, %.3g averaged over the last 2e4 steps\n",
+      drift / 1e-3, (e1.kinetic + e1.potential) - (e0.kinetic + e0.potential), elastic_scale,
+      norm(sum) / weight, norm(average) / weight);
+  EXPECT_LT(drift, 0.05e-3);  // 5 % of a diameter (a rattler may settle into its cage)
+  EXPECT_LE(e1.kinetic + e1.potential, e0.kinetic + e0.potential + 0.1 * elastic_scale);
+  EXPECT_LT(norm(average) / weight, 1e-6);
+}
