@@ -212,11 +212,13 @@ void Dem::pair_force(std::size_t q, double dt) {
     find_or_start(slot, true, m_eff, r_eff, std::max(gn, floor), weight);
   }
   const Contact& c = slot;
-  const Vec3 fn = normal_force(c.normal, overlap, n, g_n);
+  // Along n: fn = -(k delta^3/2 + d g_n) n, so |fn| needs no square root.
+  const double fn_along = c.normal.stiffness * overlap * std::sqrt(overlap) + c.normal.damping * gn;
+  const Vec3 fn = -fn_along * n;
   p_.f_normal[a] += fn;
   p_.f_normal[b] -= fn;
   if (o_.friction) {
-    const Vec3 ft = tangential_force(slot.spring, c.tangential, *o_.friction, norm(fn), n, g_t, dt);
+    const Vec3 ft = tangential_force(slot.spring, c.tangential, *o_.friction, std::abs(fn_along), n, g_t, dt);
     p_.f_tangential[a] += ft;
     p_.f_tangential[b] -= ft;
     p_.t_contact[a] += cross(ra * n, ft);
@@ -314,8 +316,15 @@ void Dem::step(double dt) {
   for (std::size_t i = 0; i < n; ++i) {
     if (p_.fixed[i]) continue;
     p_.x[i] += dt * p_.u[i];
-    p_.x[i].x -= o_.length_x * std::floor(p_.x[i].x / o_.length_x);
-    p_.x[i].z -= o_.length_z * std::floor(p_.x[i].z / o_.length_z);
+    // Back into [0, L): a step moves a sphere by far less than a period (std::floor was a libm call).
+    if (p_.x[i].x >= o_.length_x)
+      p_.x[i].x -= o_.length_x;
+    else if (p_.x[i].x < 0)
+      p_.x[i].x += o_.length_x;
+    if (p_.x[i].z >= o_.length_z)
+      p_.x[i].z -= o_.length_z;
+    else if (p_.x[i].z < 0)
+      p_.x[i].z += o_.length_z;
   }
   check_inside();
   compute_forces(dt);    // velocity-dependent parts at the half-step velocity
