@@ -192,7 +192,7 @@ TEST(ParticleScene, BadParticleFilesAreSceneErrorsNamingThem) {
 }
 
 // The bundled settled bed for 10^5 steps: no drift, no energy gain, and the contact forces balance the
-// submerged weight (the resting-bed test; label validation: ~10 s).
+// submerged weight (the resting-bed test; ~5 s).
 TEST(ParticleSceneValidation, SettledBedRestsFor1e5Steps) {
   const fs::path bed = fs::path(RHEOBED_SOURCE_DIR) / "datasets/scenes/bed_reduced.h5";
   std::int64_t step = 0;
@@ -204,14 +204,13 @@ TEST(ParticleSceneValidation, SettledBedRestsFor1e5Steps) {
   Dem dem(state, o);
   const DemEnergy e0 = dem.energy();
   std::vector<Vec3> x0 = dem.particles().x;
-  // The force sum averaged over the last 2e4 steps: the bed's elastic contacts (e = 0.97, lightly damped)
-  // keep ringing at ~1e-5 m/s, so the instantaneous sum carries m a of the ringing; its time average is
-  // the balance.
+  // The force sum averaged over the 1e5 steps: the bed's elastic contacts (e = 0.97, lightly damped) keep
+  // ringing at ~1e-5 m/s, so the instantaneous sum carries m a of the ringing (1e-4 of the weight); its
+  // time average is the balance.
   Vec3 average{};
   int averaged = 0;
   for (int s = 0; s < 100000; ++s) {
     dem.step(2e-5);
-    if (s < 80000) continue;
     const ParticleSet& q = dem.particles();
     for (std::size_t i = 0; i < q.size(); ++i)
       if (!q.fixed[i]) average += q.f_normal[i] + q.f_tangential[i] + q.f_gravity[i];
@@ -231,7 +230,7 @@ TEST(ParticleSceneValidation, SettledBedRestsFor1e5Steps) {
   }
   std::printf(
       "settled bed, 1e5 steps: max displacement %.3g d_p, energy change %.3g J (elastic scale %.3g J), "
-      "|sum of forces| / weight = %.3g now, %.3g averaged over the last 2e4 steps\n",
+      "|sum of forces| / weight = %.3g now, %.3g averaged over the 1e5 steps\n",
       drift / 1e-3, (e1.kinetic + e1.potential) - (e0.kinetic + e0.potential), elastic_scale,
       norm(sum) / weight, norm(average) / weight);
   EXPECT_LT(drift, 0.05e-3);  // 5 % of a diameter (a rattler may settle into its cage)
