@@ -93,10 +93,11 @@ sed 's/max_steps = 10000/max_steps = 2000/' "$src/datasets/scenes/bed_reduced_re
 cp "$src/datasets/scenes/bed_reduced.h5" "$tmp/bed_reduced.h5"  # initial = "bed_reduced.h5", beside the scene
 run "$dns" "$tmp/rest.toml" --out "$tmp/rest"
 check "bed at rest exits 0" rc 0
-check "bed stays at rest (max speed < 1 mm/s, kinetic energy does not grow, contacts kept)" /usr/bin/python3 -c "
+# (the kinetic energy of a resting bed rings at ~1e-14 J; a pop would bring ~1e-9 J, the elastic scale N m g 1e-3 R)
+check "bed stays at rest (max speed < 1 mm/s, kinetic energy < 1e-12 J, contacts kept)" /usr/bin/python3 -c "
 import h5py, sys
 f = h5py.File('$tmp/rest/series.h5'); ke = f['kinetic_energy_j'][:]; c = f['contacts'][:]; v = f['max_speed_m_s'][:]
-sys.exit(0 if v.max() < 1e-3 and ke[-1] <= ke[0] and c.min() >= 0.99 * c[0] else 1)"
+sys.exit(0 if v.max() < 1e-3 and ke.max() < 1e-12 and c.min() >= 0.99 * c[0] else 1)"
 check "particle snapshots + xdmf" test -s "$tmp/rest/particles.xmf"
 check "snapshot has /particles/F_contact_normal" bash -c "h5ls '$tmp/rest/snapshots/snap_00002000.h5/particles' | grep -q F_contact_normal"
 run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$src/datasets/scenes/bed_reduced.toml" --out "$tmp/bed2"
