@@ -13,6 +13,7 @@
 #include "rheobed/rheology/profile_io.hpp"
 #include "rheobed/rheology/quantities.hpp"
 #include "rheobed/rheology/two_phase.hpp"
+#include "stats.hpp"
 
 namespace rheobed::reconstruct {
 namespace {
@@ -38,14 +39,6 @@ double stderr_of(const std::vector<double>& v) {
   return n >= 2 ? std::sqrt(s / (n - 1) / n) : kNaN;
 }
 
-double median_of(std::vector<double> v) {
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // 1-D normalised median test over the two neighbours on each side (in place on `valid`).
 void median_test_1d(const std::vector<double>& x, std::vector<unsigned char>& valid, double threshold,
                     double eps) {
@@ -62,10 +55,10 @@ void median_test_1d(const std::vector<double>& x, std::vector<unsigned char>& va
       nb.push_back(x[static_cast<std::size_t>(q)]);
     }
     if (nb.size() < 2) continue;
-    const double m = median_of(nb);
+    const double m = median(nb);
     std::vector<double> r(nb.size());
     for (std::size_t i = 0; i < nb.size(); ++i) r[i] = std::abs(nb[i] - m);
-    if (std::abs(x[k] - m) / (median_of(r) + eps) > threshold) out[k] = 0;
+    if (std::abs(x[k] - m) / (median(r) + eps) > threshold) out[k] = 0;
   }
   valid = std::move(out);
 }

@@ -5,6 +5,8 @@
 #include <limits>
 #include <numeric>
 
+#include "stats.hpp"
+
 namespace rheobed::reconstruct {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -25,14 +27,6 @@ std::vector<double> row_means(const cv::Mat& image, const cv::Mat& mask) {
     if (n > 0) out[static_cast<std::size_t>(r)] = s / n;
   }
   return out;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
 }
 
 struct Line {

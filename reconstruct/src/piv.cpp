@@ -10,6 +10,8 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "stats.hpp"
+
 namespace rheobed::reconstruct {
 namespace {
 
@@ -260,13 +262,6 @@ int step_of(int window, double overlap) {
   return std::max(1, static_cast<int>(std::lround(window * (1 - overlap))));
 }
 
-double median_of(std::vector<double>& v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
-
 VectorField make_grid(int cols, int rows, const PivOptions& o) {
   VectorField f;
   const int sx = step_of(o.window_width, o.overlap), sy = step_of(o.window_height, o.overlap);
@@ -306,10 +301,10 @@ int normalised_median_test(VectorField& f, double threshold, double epsilon) {
         }
       if (nu.size() < 2) continue;  // too isolated to judge
       std::vector<double> cu = nu, cv = nv;
-      const double mu = median_of(cu), mv = median_of(cv);
+      const double mu = median_in_place(cu), mv = median_in_place(cv);
       ru.resize(nu.size()), rv.resize(nv.size());
       for (std::size_t q = 0; q < nu.size(); ++q) ru[q] = std::abs(nu[q] - mu), rv[q] = std::abs(nv[q] - mv);
-      const double rmu = median_of(ru), rmv = median_of(rv);
+      const double rmu = median_in_place(ru), rmv = median_in_place(rv);
       const double tu = std::abs(f.u[k] - mu) / (rmu + epsilon), tv = std::abs(f.v[k] - mv) / (rmv + epsilon);
       if (tu > threshold || tv > threshold) out[k] = 0, ++rejected;
     }
@@ -332,7 +327,7 @@ void replace_outliers(VectorField& f) {
             const std::size_t q = static_cast<std::size_t>(jj * f.nx + ii);
             if (f.valid[q]) nu.push_back(f.u[q]), nv.push_back(f.v[q]);
           }
-      if (!nu.empty()) u[k] = median_of(nu), v[k] = median_of(nv);
+      if (!nu.empty()) u[k] = median_in_place(nu), v[k] = median_in_place(nv);
     }
   f.u = std::move(u), f.v = std::move(v);
 }
