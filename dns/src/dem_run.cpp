@@ -69,6 +69,19 @@ std::string DemRun::provenance() const {
   return s.str();
 }
 
+SnapshotInfo DemRun::snapshot_info() const {
+  SnapshotInfo info;
+  info.time = time_;
+  info.step = step_;
+  const DemOptions& o = scene_.particles->dem;
+  info.domain = {o.length_x, o.height, o.length_z};
+  info.cells = scene_.domain.cells;
+  info.gravity = o.gravity;
+  info.fluid_density = o.fluid_density;
+  info.provenance = provenance();
+  return info;
+}
+
 void DemRun::record_series() {
   const DemEnergy en = dem_->energy();
   double vmax = 0;
@@ -117,31 +130,14 @@ void DemRun::write_xdmf() const {
 }
 
 void DemRun::write_snapshot() {
-  SnapshotInfo info;
-  info.time = time_;
-  info.step = step_;
-  const DemOptions& o = scene_.particles->dem;
-  info.domain = {o.length_x, o.height, o.length_z};
-  info.cells = scene_.domain.cells;
-  info.gravity = o.gravity;
-  info.fluid_density = o.fluid_density;
-  info.provenance = provenance();
-  write_particle_snapshot(out_ / "snapshots" / snap_name(step_), dem_->particles(), info);
+  write_particle_snapshot(out_ / "snapshots" / snap_name(step_), dem_->particles(), snapshot_info());
   if (snapshots_.empty() || snapshots_.back().first != step_)
     snapshots_.emplace_back(step_, dem_->particles().size());
   write_xdmf();
 }
 
 void DemRun::write_checkpoint(const std::filesystem::path& path) const {
-  SnapshotInfo info;
-  info.time = time_;
-  info.step = step_;
-  const DemOptions& o = scene_.particles->dem;
-  info.domain = {o.length_x, o.height, o.length_z};
-  info.cells = scene_.domain.cells;
-  info.gravity = o.gravity;
-  info.provenance = provenance();
-  write_dem_checkpoint(path, dem_->state(), info);
+  write_dem_checkpoint(path, dem_->state(), snapshot_info());
   // The series so far, beside the state (a restart appends to it).
   h5::Id file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose, "reopen checkpoint");
   std::vector<double> flat;
@@ -185,13 +181,8 @@ DemRun::Outcome DemRun::generate() {
   record_series();
   write_series();
   write_snapshot();
-  SnapshotInfo info;
-  info.time = time_;
-  info.step = step_;
-  info.domain = {p.dem.length_x, p.dem.height, p.dem.length_z};
-  info.cells = scene_.domain.cells;
-  info.gravity = p.dem.gravity;
-  info.provenance = provenance() + (bed.settled ? "; settled" : "; NOT settled within bed.max_time_s");
+  SnapshotInfo info = snapshot_info();
+  info.provenance += bed.settled ? "; settled" : "; NOT settled within bed.max_time_s";
   write_dem_checkpoint(out_ / "bed.h5", dem_->state(), info);
   if (!bed.settled)
     throw std::runtime_error("the bed did not settle within bed.max_time_s = " +

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "rheobed/dns/dem.hpp"
+#include "rheobed/dns/particle_io.hpp"
 #include "rheobed/dns/scene.hpp"
 
 namespace rheobed::dns {
@@ -41,6 +42,7 @@ class DemRun {
   void write_series() const;
   void write_xdmf() const;
   std::string provenance() const;
+  SnapshotInfo snapshot_info() const;  // root attributes of the particle files at the current step
   Scene scene_;
   std::filesystem::path out_;
   bool quiet_;
