@@ -73,20 +73,18 @@ int main(int argc, char** argv) {
     }
     if (out.empty()) throw SceneError("--out DIR is required to run");
     if (scene.particles) {  // a dry particle scene: the DEM alone, no fluid is built
-      if (ranks != 1)
-        throw SceneError(
-            scene_path.string() +
-            ": particle scenes run on one MPI rank (the MPI ownership of particles is not built yet)");
       std::signal(SIGTERM, on_signal);
       std::signal(SIGINT, on_signal);
-      DemRun run(scene, scene_path.parent_path(), out);
+      DemRun run(scene, scene_path.parent_path(), out, false, MPI_COMM_WORLD);
       if (!restart.empty()) run.restart(restart);
       const auto outcome = run.run();
-      std::printf(
-          "run-dns: %s at step %lld, t = %.9g s, %zu particles, %zu contacts; outputs in %s\n",
-          outcome == DemRun::Outcome::kStopped ? "stopped by signal (checkpoint written)" : "finished",
-          static_cast<long long>(run.step()), run.time(), run.dem()->particles().size(),
-          run.dem()->contacts(), out.string().c_str());
+      const std::size_t contacts = run.dem()->contacts();
+      if (rank == 0)
+        std::printf(
+            "run-dns: %s at step %lld, t = %.9g s, %zu particles, %zu contacts, %d rank(s); outputs in %s\n",
+            outcome == DemRun::Outcome::kStopped ? "stopped by signal (checkpoint written)" : "finished",
+            static_cast<long long>(run.step()), run.time(), run.dem()->global_size(), contacts, ranks,
+            out.string().c_str());
       return finish(0);
     }
     try {

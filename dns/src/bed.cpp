@@ -11,7 +11,7 @@ constexpr double kPi = 3.14159265358979323846;
 }
 
 BedResult generate_bed(const DemOptions& o, const BedOptions& b,
-                       const std::function<void(std::int64_t, double)>& progress) {
+                       const std::function<void(std::int64_t, double)>& progress, MPI_Comm comm) {
   const double R = 0.5 * b.diameter;
   std::mt19937_64 rng(b.seed);
   std::uniform_real_distribution<double> uni(0, 1);
@@ -52,28 +52,30 @@ BedResult generate_bed(const DemOptions& o, const BedOptions& b,
            ((in / nx) + 0.5) * az + jitter * (uni(rng) - 0.5)},
           R, b.density);
   }
-  Dem dem(std::move(p), o);
+  Dem dem(std::move(p), o, comm);
   BedResult r;
   for (; r.time < b.max_time; ++r.steps) {
     auto& q = dem.particles();
-    for (std::size_t i = 0; i < q.size(); ++i) {  // settling drag through the "hydrodynamic" slots
+    for (std::size_t i = 0; i < dem.owned(); ++i) {  // settling drag through the "hydrodynamic" slots
       q.f_hydro[i] = (-b.drag_rate * q.mass(i)) * q.u[i];
       // Spin too: a rattler spinning in its cage feels no contact torque and would keep its energy.
       q.t_hydro[i] = (-b.drag_rate * q.inertia(i)) * q.omega[i];
     }
     dem.step(b.dt);
     r.time += b.dt;
-    if (progress && r.steps % 1000 == 0) progress(r.steps, dem.energy().kinetic);
-    if (r.steps > 100 && dem.energy().kinetic < b.kinetic_energy_per_particle * b.mobile) {
+    const double kinetic = dem.energy().kinetic;  // collective: every rank stops at the same step
+    if (progress && r.steps % 1000 == 0) progress(r.steps, kinetic);
+    if (r.steps > 100 && kinetic < b.kinetic_energy_per_particle * b.mobile) {
       r.settled = true;
       break;
     }
   }
-  r.particles = dem.particles();
-  for (auto& f : r.particles.f_hydro) f = {};
-  for (auto& t : r.particles.t_hydro) t = {};
+  r.particles = dem.gather();
   r.state = dem.state();
-  r.state.particles = r.particles;  // without the settling drag
+  for (ParticleSet* q : {&r.particles, &r.state.particles}) {  // without the settling drag
+    for (auto& f : q->f_hydro) f = {};
+    for (auto& t : q->t_hydro) t = {};
+  }
   return r;
 }
 

@@ -31,7 +31,99 @@ double ParticleSet::inertia(std::size_t i) const {
   return 0.4 * mass(i) * radius[i] * radius[i];
 }
 
-void Dem::init() {
+void ParticleSet::resize(std::size_t n) {
+  id.resize(n);
+  fixed.resize(n);
+  radius.resize(n);
+  density.resize(n);
+  for (auto* f :
+       {&x, &u, &omega, &f_normal, &f_tangential, &f_lubrication, &f_hydro, &f_gravity, &t_contact, &t_hydro})
+    f->resize(n);
+}
+
+void ParticleSet::push(const ParticleSet& from, std::size_t i) {
+  id.push_back(from.id[i]);
+  fixed.push_back(from.fixed[i]);
+  radius.push_back(from.radius[i]);
+  density.push_back(from.density[i]);
+  x.push_back(from.x[i]);
+  u.push_back(from.u[i]);
+  omega.push_back(from.omega[i]);
+  f_normal.push_back(from.f_normal[i]);
+  f_tangential.push_back(from.f_tangential[i]);
+  f_lubrication.push_back(from.f_lubrication[i]);
+  f_hydro.push_back(from.f_hydro[i]);
+  f_gravity.push_back(from.f_gravity[i]);
+  t_contact.push_back(from.t_contact[i]);
+  t_hydro.push_back(from.t_hydro[i]);
+}
+
+// Everything of one sphere (migration, gathers) and the parts a ghost needs.
+struct Dem::Migrant {
+  std::int64_t id;
+  double radius, density;
+  Vec3 x, u, omega, f_normal, f_tangential, f_lubrication, f_hydro, f_gravity, t_contact, t_hydro;
+  Contact wall[2];
+  unsigned char fixed;
+};
+
+namespace {
+
+struct Motion {
+  Vec3 x, u, omega;
+};
+
+template <typename T>
+int bytes(std::size_t n) {
+  const std::size_t b = n * sizeof(T);
+  if (b > static_cast<std::size_t>(INT32_MAX)) throw std::runtime_error("dem: MPI message too large");
+  return static_cast<int>(b);
+}
+
+// Sends `out` to `dest` and receives from `source` (sizes exchanged first). Plain bytes: every rank runs
+// the same binary.
+template <typename T>
+std::vector<T> sendrecv(const std::vector<T>& out, int dest, int source, int tag, MPI_Comm comm) {
+  long long n = static_cast<long long>(out.size()), m = 0;
+  MPI_Sendrecv(&n, 1, MPI_LONG_LONG, dest, tag, &m, 1, MPI_LONG_LONG, source, tag, comm, MPI_STATUS_IGNORE);
+  std::vector<T> in(static_cast<std::size_t>(m));
+  MPI_Sendrecv(out.data(), bytes<T>(out.size()), MPI_BYTE, dest, tag + 1, in.data(), bytes<T>(in.size()),
+               MPI_BYTE, source, tag + 1, comm, MPI_STATUS_IGNORE);
+  return in;
+}
+
+// Every rank's `mine`, concatenated in rank order, on every rank.
+template <typename T>
+std::vector<T> allgather(const std::vector<T>& mine, MPI_Comm comm, int ranks) {
+  if (ranks == 1) return mine;
+  int n = bytes<T>(mine.size());
+  std::vector<int> counts(static_cast<std::size_t>(ranks)), offsets(static_cast<std::size_t>(ranks));
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+  long long total = 0;
+  for (int r = 0; r < ranks; ++r) {
+    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
+    total += counts[static_cast<std::size_t>(r)];
+  }
+  if (total > INT32_MAX) throw std::runtime_error("dem: MPI gather too large");
+  std::vector<T> all(static_cast<std::size_t>(total) / sizeof(T));
+  MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, comm);
+  return all;
+}
+
+}  // namespace
+
+void Dem::init(MPI_Comm comm) {
+  comm_ = comm;
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (initialised) {
+    MPI_Comm_rank(comm_, &rank_);
+    MPI_Comm_size(comm_, &ranks_);
+  }
+  lower_ = (rank_ + ranks_ - 1) % ranks_;
+  upper_ = (rank_ + 1) % ranks_;
+  z_lo_ = o_.length_z * rank_ / ranks_;
+  z_hi_ = o_.length_z * (rank_ + 1) / ranks_;
   if (!(o_.length_x > 0 && o_.height > 0 && o_.length_z > 0))
     throw std::invalid_argument("dem: domain lengths must be > 0");
   if (!(o_.restitution > 0 && o_.restitution <= 1))
@@ -40,35 +132,96 @@ void Dem::init() {
   for (double r : p_.radius) r_max = std::max(r_max, r);
   if (o_.skin <= 0) o_.skin = 0.1 * r_max;
   reach_ = 2 * r_max + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
-  for (auto& w : wall_contacts_) w.assign(p_.size(), Contact{});
-  check_inside();
+  const double slab = o_.length_z / ranks_, need = (ranks_ == 2 ? 2 : 1) * reach_;
+  if (ranks_ > 1 && slab < need)
+    throw std::invalid_argument("dem: " + std::to_string(ranks_) + " ranks give z-slabs of " +
+                                std::to_string(slab) + " m, narrower than the " + std::to_string(need) +
+                                " m the ghost layers need (2 R_max + skin + lubrication range" +
+                                (ranks_ == 2 ? ", twice on 2 ranks" : "") + "): use fewer ranks");
+  global_size_ = p_.size();
+  // The set is the same on every rank here: the check throws on every rank alike.
+  if (const std::string e = inside_error(p_.size()); !e.empty()) throw std::runtime_error(e);
 }
 
-Dem::Dem(const DemState& state, const DemOptions& options) : p_(state.particles), o_(options) {
-  init();
+int Dem::owner_of(double z) const {
+  if (ranks_ == 1) return 0;
+  const double f = z / o_.length_z;
+  return std::clamp(static_cast<int>((f - std::floor(f)) * ranks_), 0, ranks_ - 1);
+}
+
+std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all, const std::vector<Vec3>* x_at_build,
+                                         const std::vector<std::int64_t>& rank_counts) {
+  std::vector<std::size_t> kept;
+  if (ranks_ == 1) {
+    p_ = all;
+    for (std::size_t i = 0; i < all.size(); ++i) kept.push_back(i);
+  } else {
+    ParticleSet mine;
+    std::int64_t total = 0, first = 0;
+    for (std::size_t r = 0; r < rank_counts.size(); ++r) {
+      if (static_cast<int>(r) < rank_) first += rank_counts[r];
+      total += rank_counts[r];
+    }
+    if (static_cast<int>(rank_counts.size()) == ranks_ && total == static_cast<std::int64_t>(all.size())) {
+      // The saved distribution: the same order, so a restart continues bit for bit.
+      for (std::int64_t i = first; i < first + rank_counts[static_cast<std::size_t>(rank_)]; ++i)
+        kept.push_back(static_cast<std::size_t>(i));
+    } else {
+      for (std::size_t i = 0; i < all.size(); ++i)
+        if (owner_of((x_at_build ? (*x_at_build)[i] : all.x[i]).z) == rank_) kept.push_back(i);
+    }
+    for (std::size_t i : kept) mine.push(all, i);
+    p_ = std::move(mine);
+  }
+  owned_ = p_.size();
+  for (auto& w : wall_contacts_) w.assign(owned_, Contact{});
+  return kept;
+}
+
+std::string Dem::inside_error(std::size_t count) const {
+  for (std::size_t i = 0; i < count; ++i)
+    if (!(p_.x[i].y >= 0 && p_.x[i].y <= o_.height) || !std::isfinite(p_.x[i].x) || !std::isfinite(p_.x[i].z))
+      return "particle " + std::to_string(p_.id[i]) +
+             " left the domain through a wall (y = " + std::to_string(p_.x[i].y) + " m)";
+  return {};
+}
+
+std::string Dem::first_error(const std::string& local) const {
+  if (ranks_ == 1) return local;
+  int mine = local.empty() ? ranks_ : rank_, first = ranks_;
+  MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm_);
+  if (first == ranks_) return {};
+  int length = rank_ == first ? static_cast<int>(local.size()) : 0;
+  MPI_Bcast(&length, 1, MPI_INT, first, comm_);
+  std::string message = rank_ == first ? local : std::string(static_cast<std::size_t>(length), ' ');
+  MPI_Bcast(message.data(), length, MPI_CHAR, first, comm_);
+  return message;
+}
+
+Dem::Dem(const DemState& state, const DemOptions& options, MPI_Comm comm) : p_(state.particles), o_(options) {
+  init(comm);
   restore(state);
 }
 
-Dem::Dem(ParticleSet particles, const DemOptions& options) : p_(std::move(particles)), o_(options) {
-  init();
-  build_neighbours();
+Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
+    : p_(std::move(particles)), o_(options) {
+  init(comm);
+  keep_owned(ParticleSet(p_), nullptr, {});
+  exchange_ghosts();
+  build_neighbours({});
+  std::string overlap;
   for (const auto& [a, b] : pairs_) {  // initially overlapping particles are refused, naming them
     const double gap = norm(minimum_image(p_.x[b] - p_.x[a])) - p_.radius[a] - p_.radius[b];
     // Resting contacts of a settled bed overlap by at most ~1e-3 R (the stiffness floor): those load fine;
     // deeper overlaps are not a physical start.
-    if (gap < -1e-2 * std::min(p_.radius[a], p_.radius[b]))
-      throw std::invalid_argument("particles " + std::to_string(p_.id[a]) + " and " +
-                                  std::to_string(p_.id[b]) + " overlap by " + std::to_string(-gap) +
-                                  " m at the start");
+    if (gap < -1e-2 * std::min(p_.radius[a], p_.radius[b])) {
+      overlap = "particles " + std::to_string(p_.id[a]) + " and " + std::to_string(p_.id[b]) +
+                " overlap by " + std::to_string(-gap) + " m at the start";
+      break;
+    }
   }
+  if (const std::string e = first_error(overlap); !e.empty()) throw std::invalid_argument(e);
   compute_forces(0.0);
-}
-
-void Dem::check_inside() const {
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    if (!(p_.x[i].y >= 0 && p_.x[i].y <= o_.height) || !std::isfinite(p_.x[i].x) || !std::isfinite(p_.x[i].z))
-      throw std::runtime_error("particle " + std::to_string(p_.id[i]) +
-                               " left the domain through a wall (y = " + std::to_string(p_.x[i].y) + " m)");
 }
 
 Vec3 Dem::minimum_image(Vec3 d) const {
@@ -85,14 +238,157 @@ Vec3 Dem::minimum_image(Vec3 d) const {
   return d;
 }
 
-void Dem::build_neighbours() {
-  // The live pair contacts by key, to move them onto the new list.
-  std::unordered_map<Key, Contact, KeyHash> old;
+Dem::ContactMap Dem::live_pair_contacts() const {
+  ContactMap live;
   for (std::size_t q = 0; q < pairs_.size(); ++q)
     if (pair_contacts_[q].active)
-      old.emplace(std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]), pair_contacts_[q]);
+      live.emplace(Key{p_.id[pairs_[q].first], p_.id[pairs_[q].second]}, pair_contacts_[q]);
+  return live;
+}
+
+void Dem::migrate(ContactMap& contacts) {
+  // Where each owned sphere goes: -1 stays, 0 to the lower rank, 1 to the upper one (on 2 ranks both are
+  // the same rank: "upper").
+  std::vector<int> dest(owned_, -1);
+  std::vector<Migrant> out[2];
+  std::vector<ContactRecord> records[2];
+  std::string error;
+  for (std::size_t i = 0; i < owned_; ++i) {
+    const int o = owner_of(p_.x[i].z);
+    if (o == rank_) continue;
+    if (o == upper_)
+      dest[i] = 1;
+    else if (o == lower_)
+      dest[i] = 0;
+    else if (error.empty())
+      error = "particle " + std::to_string(p_.id[i]) + " crossed more than one z-slab between list rebuilds";
+  }
+  if (const std::string e = first_error(error); !e.empty()) throw std::runtime_error(e);
+  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+    const Contact& c = pair_contacts_[q];
+    if (!c.active) continue;
+    const auto [a, b] = pairs_[q];
+    for (std::uint32_t end : {a, b})
+      if (end < owned_ && dest[end] >= 0)
+        records[dest[end]].push_back({p_.id[a], p_.id[b], c.normal, c.tangential, c.spring});
+  }
+  ParticleSet kept;
+  std::vector<Contact> walls[2];
+  for (std::size_t i = 0; i < owned_; ++i) {
+    if (dest[i] < 0) {
+      kept.push(p_, i);
+      for (int w = 0; w < 2; ++w) walls[w].push_back(wall_contacts_[w][i]);
+      continue;
+    }
+    out[dest[i]].push_back({p_.id[i],
+                            p_.radius[i],
+                            p_.density[i],
+                            p_.x[i],
+                            p_.u[i],
+                            p_.omega[i],
+                            p_.f_normal[i],
+                            p_.f_tangential[i],
+                            p_.f_lubrication[i],
+                            p_.f_hydro[i],
+                            p_.f_gravity[i],
+                            p_.t_contact[i],
+                            p_.t_hydro[i],
+                            {wall_contacts_[0][i], wall_contacts_[1][i]},
+                            p_.fixed[i]});
+  }
+  // Arrivals: from the upper rank (its "to lower") first, then from the lower one.
+  const auto from_upper = sendrecv(out[0], lower_, upper_, 10, comm_);
+  const auto from_lower = sendrecv(out[1], upper_, lower_, 12, comm_);
+  for (const auto* in : {&from_upper, &from_lower})
+    for (const Migrant& m : *in) {
+      kept.id.push_back(m.id);
+      kept.fixed.push_back(m.fixed);
+      kept.radius.push_back(m.radius);
+      kept.density.push_back(m.density);
+      kept.x.push_back(m.x);
+      kept.u.push_back(m.u);
+      kept.omega.push_back(m.omega);
+      kept.f_normal.push_back(m.f_normal);
+      kept.f_tangential.push_back(m.f_tangential);
+      kept.f_lubrication.push_back(m.f_lubrication);
+      kept.f_hydro.push_back(m.f_hydro);
+      kept.f_gravity.push_back(m.f_gravity);
+      kept.t_contact.push_back(m.t_contact);
+      kept.t_hydro.push_back(m.t_hydro);
+      for (int w = 0; w < 2; ++w) walls[w].push_back(m.wall[w]);
+    }
+  for (const auto& in :
+       {sendrecv(records[0], lower_, upper_, 14, comm_), sendrecv(records[1], upper_, lower_, 16, comm_)})
+    for (const ContactRecord& r : in)  // a pair known here already holds the same (bit-identical) history
+      contacts.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true});
+  p_ = std::move(kept);
+  owned_ = p_.size();
+  for (int w = 0; w < 2; ++w) wall_contacts_[w] = std::move(walls[w]);
+}
+
+void Dem::exchange_ghosts() {
+  p_.resize(owned_);
+  for (auto& w : wall_contacts_) w.resize(owned_);
+  received_[0] = received_[1] = 0;
+  if (ranks_ == 1) return;
+  std::vector<Migrant> out[2];
+  for (int d = 0; d < 2; ++d) send_[d].clear();
+  for (std::size_t i = 0; i < owned_; ++i) {
+    const double z = p_.x[i].z;
+    const Migrant m{
+        p_.id[i], p_.radius[i], p_.density[i], p_.x[i], p_.u[i], p_.omega[i], {}, {}, {}, {}, {}, {},
+        {},       {},           p_.fixed[i]};
+    if (z - z_lo_ < reach_) {
+      send_[0].push_back(static_cast<std::uint32_t>(i));
+      out[0].push_back(m);
+    }
+    if (z_hi_ - z < reach_) {
+      send_[1].push_back(static_cast<std::uint32_t>(i));
+      out[1].push_back(m);
+    }
+  }
+  const auto from_upper = sendrecv(out[0], lower_, upper_, 20, comm_);
+  const auto from_lower = sendrecv(out[1], upper_, lower_, 22, comm_);
+  received_[0] = from_upper.size();
+  received_[1] = from_lower.size();
+  for (const auto* in : {&from_upper, &from_lower})
+    for (const Migrant& m : *in) {
+      p_.id.push_back(m.id);
+      p_.fixed.push_back(m.fixed);
+      p_.radius.push_back(m.radius);
+      p_.density.push_back(m.density);
+      p_.x.push_back(m.x);
+      p_.u.push_back(m.u);
+      p_.omega.push_back(m.omega);
+    }
+  p_.resize(p_.id.size());  // the force slots of the ghosts
+}
+
+void Dem::forward_ghosts() {
+  if (ranks_ == 1) return;
+  std::vector<Motion> out[2], in[2];
+  for (int d = 0; d < 2; ++d) {
+    out[d].reserve(send_[d].size());
+    for (std::uint32_t i : send_[d]) out[d].push_back({p_.x[i], p_.u[i], p_.omega[i]});
+    in[d].resize(received_[d]);
+  }
+  MPI_Sendrecv(out[0].data(), bytes<Motion>(out[0].size()), MPI_BYTE, lower_, 30, in[0].data(),
+               bytes<Motion>(in[0].size()), MPI_BYTE, upper_, 30, comm_, MPI_STATUS_IGNORE);
+  MPI_Sendrecv(out[1].data(), bytes<Motion>(out[1].size()), MPI_BYTE, upper_, 31, in[1].data(),
+               bytes<Motion>(in[1].size()), MPI_BYTE, lower_, 31, comm_, MPI_STATUS_IGNORE);
+  std::size_t g = owned_;
+  for (int d = 0; d < 2; ++d)
+    for (const Motion& m : in[d]) {
+      p_.x[g] = m.x;
+      p_.u[g] = m.u;
+      p_.omega[g] = m.omega;
+      ++g;
+    }
+}
+
+void Dem::build_neighbours(const ContactMap& old) {
   pairs_.clear();
-  const std::size_t n = p_.size();
+  const std::size_t n = p_.size();  // owned and ghosts; a listed pair has at least one owned sphere
   const int nx = std::max(1, static_cast<int>(o_.length_x / reach_));
   const int ny = std::max(1, static_cast<int>(o_.height / reach_));
   const int nz = std::max(1, static_cast<int>(o_.length_z / reach_));
@@ -103,10 +399,17 @@ void Dem::build_neighbours() {
     const Vec3 d = minimum_image(p_.x[b] - p_.x[a]);
     return dot(d, d) < cut * cut;
   };
+  // Each pair once: two owned spheres from the lower index, an owned sphere and a ghost from the owned one;
+  // stored with the lower id first (the orientation both ranks of a shared pair compute it in).
+  auto add = [&](std::size_t a, std::size_t b) {
+    if (b < owned_ ? b <= a : false) return;
+    if (!close(a, b)) return;
+    if (p_.id[b] < p_.id[a]) std::swap(a, b);
+    pairs_.emplace_back(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
+  };
   if (nx < 3 || ny < 3 || nz < 3) {  // too few cells for a periodic 27-cell stencil: all pairs
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = a + 1; b < n; ++b)
-        if (close(a, b)) pairs_.emplace_back(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
+    for (std::size_t a = 0; a < owned_; ++a)
+      for (std::size_t b = 0; b < n; ++b) add(a, b);
   } else {  // linked cells, O(N)
     std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx) * ny * nz);
     auto cell_of = [&](Vec3 x, int& i, int& j, int& k) {
@@ -121,7 +424,7 @@ void Dem::build_neighbours() {
       cell_of(p_.x[a], i, j, k);
       cells[(static_cast<std::size_t>(k) * ny + j) * nx + i].push_back(static_cast<std::uint32_t>(a));
     }
-    for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t a = 0; a < owned_; ++a) {
       int i, j, k;
       cell_of(p_.x[a], i, j, k);
       for (int dk = -1; dk <= 1; ++dk)
@@ -130,25 +433,19 @@ void Dem::build_neighbours() {
           if (jj < 0 || jj >= ny) continue;
           for (int di = -1; di <= 1; ++di) {
             const int ii = (i + di + nx) % nx, kk = (k + dk + nz) % nz;
-            for (std::uint32_t b : cells[(static_cast<std::size_t>(kk) * ny + jj) * nx + ii])
-              if (b > a && close(a, b)) pairs_.emplace_back(static_cast<std::uint32_t>(a), b);
+            for (std::uint32_t b : cells[(static_cast<std::size_t>(kk) * ny + jj) * nx + ii]) add(a, b);
           }
         }
     }
   }
-  x_at_build_ = p_.x;
+  x_at_build_.assign(p_.x.begin(), p_.x.begin() + static_cast<std::ptrdiff_t>(owned_));
   pair_contacts_.assign(pairs_.size(), Contact{});
+  // A contact whose pair left the list had no overlap (the list reaches beyond contact): it has ended.
   if (!old.empty())
     for (std::size_t q = 0; q < pairs_.size(); ++q) {
-      const auto it = old.find(std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]));
+      const auto it = old.find(Key{p_.id[pairs_[q].first], p_.id[pairs_[q].second]});
       if (it != old.end()) pair_contacts_[q] = it->second;
     }
-  // A contact whose pair left the list had no overlap (the list reaches beyond contact): it has ended.
-  std::size_t live = 0;
-  for (const auto& c : pair_contacts_) live += c.active;
-  for (const auto& w : wall_contacts_)
-    for (const auto& c : w) live += c.active;
-  live_contacts_ = live;
 }
 
 Dem::Contact Dem::make_contact(double m_eff, double r_eff, double approach_speed, double load) const {
@@ -263,31 +560,21 @@ Dem::Contact* Dem::find_or_start(Contact& slot, bool start, double m_eff, double
     if (!start) return nullptr;
     slot = make_contact(m_eff, r_eff, speed, load);
     slot.active = true;
-    ++live_contacts_;
   }
   return &slot;
 }
 
-void Dem::release(Contact& slot) {
-  if (!slot.active) return;
-  slot.active = false;
-  --live_contacts_;
-}
-
 void Dem::compute_forces(double dt) {
   const std::size_t n = p_.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n; ++i) {  // ghosts too: their slots collect the (unused) other halves
     p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
     const double volume = 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
     p_.f_gravity[i] = p_.fixed[i] ? Vec3{} : ((p_.density[i] - o_.fluid_density) * volume) * o_.gravity;
   }
-  double moved = 0;
-  for (std::size_t i = 0; i < n; ++i) moved = std::max(moved, norm(minimum_image(p_.x[i] - x_at_build_[i])));
-  if (2 * moved > o_.skin) build_neighbours();
   ++evaluation_;
   for (std::size_t q = 0; q < pairs_.size(); ++q) pair_force(q, dt);
   const double near = (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < owned_; ++i) {
     if (p_.fixed[i]) continue;
     if (p_.x[i].y - p_.radius[i] <= near)
       wall_force(i, 0, dt);
@@ -300,10 +587,30 @@ void Dem::compute_forces(double dt) {
   }
 }
 
+void Dem::update(double dt) {
+  // One reduction per step decides for every rank: a sphere outside the walls, and whether any sphere has
+  // moved half the skin since the list was built.
+  double moved = 0;
+  for (std::size_t i = 0; i < owned_; ++i)
+    moved = std::max(moved, norm(minimum_image(p_.x[i] - x_at_build_[i])));
+  const std::string outside = inside_error(owned_);
+  double flags[2] = {moved, outside.empty() ? 0.0 : 1.0};
+  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_DOUBLE, MPI_MAX, comm_);
+  if (flags[1] > 0) throw std::runtime_error(first_error(outside));
+  if (2 * flags[0] > o_.skin) {
+    ContactMap live = live_pair_contacts();
+    if (ranks_ > 1) migrate(live);
+    exchange_ghosts();
+    build_neighbours(live);
+  } else {
+    forward_ghosts();
+  }
+  compute_forces(dt);
+}
+
 void Dem::step(double dt) {
-  const std::size_t n = p_.size();
   auto accelerate = [&](double h) {
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < owned_; ++i) {
       if (p_.fixed[i]) continue;
       const double m = p_.mass(i), I = p_.inertia(i);
       const Vec3 f =
@@ -313,7 +620,7 @@ void Dem::step(double dt) {
     }
   };
   accelerate(0.5 * dt);  // half kick
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < owned_; ++i) {
     if (p_.fixed[i]) continue;
     p_.x[i] += dt * p_.u[i];
     // Back into [0, L): a step moves a sphere by far less than a period (std::floor was a libm call).
@@ -326,80 +633,175 @@ void Dem::step(double dt) {
     else if (p_.x[i].z < 0)
       p_.x[i].z += o_.length_z;
   }
-  check_inside();
-  compute_forces(dt);    // velocity-dependent parts at the half-step velocity
+  update(dt);            // velocity-dependent parts at the half-step velocity
   accelerate(0.5 * dt);  // second half kick
+}
+
+ParticleSet Dem::gather() const {
+  std::vector<Migrant> mine;
+  mine.reserve(owned_);
+  for (std::size_t i = 0; i < owned_; ++i)
+    mine.push_back({p_.id[i],
+                    p_.radius[i],
+                    p_.density[i],
+                    p_.x[i],
+                    p_.u[i],
+                    p_.omega[i],
+                    p_.f_normal[i],
+                    p_.f_tangential[i],
+                    p_.f_lubrication[i],
+                    p_.f_hydro[i],
+                    p_.f_gravity[i],
+                    p_.t_contact[i],
+                    p_.t_hydro[i],
+                    {},
+                    p_.fixed[i]});
+  auto all = allgather(mine, comm_, ranks_);
+  std::stable_sort(all.begin(), all.end(), [](const Migrant& a, const Migrant& b) { return a.id < b.id; });
+  ParticleSet s;
+  for (const Migrant& m : all) {
+    s.add(m.id, m.x, m.radius, m.density, m.fixed != 0, m.u);
+    const std::size_t i = s.size() - 1;
+    s.u[i] = m.u;
+    s.omega[i] = m.omega;
+    s.f_normal[i] = m.f_normal;
+    s.f_tangential[i] = m.f_tangential;
+    s.f_lubrication[i] = m.f_lubrication;
+    s.f_hydro[i] = m.f_hydro;
+    s.f_gravity[i] = m.f_gravity;
+    s.t_contact[i] = m.t_contact;
+    s.t_hydro[i] = m.t_hydro;
+  }
+  return s;
+}
+
+std::size_t Dem::contacts() const {
+  // Twice each contact: a pair of two owned spheres, or a wall contact, counts 2 here; a pair with a ghost
+  // 1 on each of the two ranks that compute it.
+  long long twice = 0;
+  for (std::size_t q = 0; q < pairs_.size(); ++q)
+    if (pair_contacts_[q].active) twice += (pairs_[q].first < owned_ && pairs_[q].second < owned_) ? 2 : 1;
+  for (const auto& w : wall_contacts_)
+    for (std::size_t i = 0; i < owned_; ++i) twice += w[i].active ? 2 : 0;
+  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &twice, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  return static_cast<std::size_t>(twice / 2);
+}
+
+double Dem::max_speed() const {
+  double v = 0;
+  for (std::size_t i = 0; i < owned_; ++i) v = std::max(v, norm(p_.u[i]));
+  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  return v;
 }
 
 DemState Dem::state() const {
   DemState s;
-  s.particles = p_;
-  s.x_at_build = x_at_build_;
   s.evaluation = evaluation_;
+  std::vector<Migrant> mine;
+  std::vector<Vec3> built(x_at_build_.begin(), x_at_build_.begin() + static_cast<std::ptrdiff_t>(owned_));
+  std::vector<ContactRecord> records;
   for (std::size_t q = 0; q < pairs_.size(); ++q)
-    if (const Contact& c = pair_contacts_[q]; c.active) {
-      const auto key = std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]);
-      s.contacts.push_back({key.first, key.second, c.normal, c.tangential, c.spring});
-    }
+    if (const Contact& c = pair_contacts_[q]; c.active)
+      records.push_back({p_.id[pairs_[q].first], p_.id[pairs_[q].second], c.normal, c.tangential, c.spring});
   for (int w = 0; w < 2; ++w)
-    for (std::size_t i = 0; i < p_.size(); ++i)
+    for (std::size_t i = 0; i < owned_; ++i)
       if (const Contact& c = wall_contacts_[w][i]; c.active)
-        s.contacts.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring});
-  std::sort(s.contacts.begin(), s.contacts.end(), [](const ContactRecord& a, const ContactRecord& b) {
+        records.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring});
+  if (ranks_ == 1) {
+    s.particles = p_;
+    s.x_at_build = x_at_build_;
+    s.rank_counts = {static_cast<std::int64_t>(owned_)};
+  } else {
+    ParticleSet own;
+    for (std::size_t i = 0; i < owned_; ++i) own.push(p_, i);
+    for (std::size_t i = 0; i < owned_; ++i)
+      mine.push_back({own.id[i],
+                      own.radius[i],
+                      own.density[i],
+                      own.x[i],
+                      own.u[i],
+                      own.omega[i],
+                      own.f_normal[i],
+                      own.f_tangential[i],
+                      own.f_lubrication[i],
+                      own.f_hydro[i],
+                      own.f_gravity[i],
+                      own.t_contact[i],
+                      own.t_hydro[i],
+                      {},
+                      own.fixed[i]});
+    for (const Migrant& m : allgather(mine, comm_, ranks_)) {
+      s.particles.add(m.id, m.x, m.radius, m.density, m.fixed != 0, m.u);
+      const std::size_t i = s.particles.size() - 1;
+      ParticleSet& q = s.particles;
+      q.u[i] = m.u;
+      q.omega[i] = m.omega;
+      q.f_normal[i] = m.f_normal;
+      q.f_tangential[i] = m.f_tangential;
+      q.f_lubrication[i] = m.f_lubrication;
+      q.f_hydro[i] = m.f_hydro;
+      q.f_gravity[i] = m.f_gravity;
+      q.t_contact[i] = m.t_contact;
+      q.t_hydro[i] = m.t_hydro;
+    }
+    s.x_at_build = allgather(built, comm_, ranks_);
+    records = allgather(records, comm_, ranks_);
+    const std::vector<std::int64_t> count{static_cast<std::int64_t>(owned_)};
+    s.rank_counts = allgather(count, comm_, ranks_);
+  }
+  // A pair shared by two ranks is listed by both, with the same history: once.
+  std::stable_sort(records.begin(), records.end(), [](const ContactRecord& a, const ContactRecord& b) {
     return a.first != b.first ? a.first < b.first : a.second < b.second;
   });
+  records.erase(std::unique(records.begin(), records.end(),
+                            [](const ContactRecord& a, const ContactRecord& b) {
+                              return a.first == b.first && a.second == b.second;
+                            }),
+                records.end());
+  s.contacts = std::move(records);
   return s;
 }
 
 void Dem::restore(const DemState& s) {
-  if (s.particles.size() != p_.size() || s.x_at_build.size() != p_.size())
+  if (s.particles.size() != global_size_ || s.x_at_build.size() != s.particles.size())
     throw std::invalid_argument("dem: the checkpoint holds " + std::to_string(s.particles.size()) +
-                                " particles, the scene " + std::to_string(p_.size()));
-  // The Verlet list from the positions it was built from, in the same order as before the save.
-  p_ = s.particles;
-  pairs_.clear();
-  pair_contacts_.clear();
-  for (auto& w : wall_contacts_) w.assign(p_.size(), Contact{});
-  p_.x = s.x_at_build;
-  build_neighbours();
-  p_.x = s.particles.x;
-  x_at_build_ = s.x_at_build;
-  evaluation_ = s.evaluation;
-  std::unordered_map<Key, const ContactRecord*, KeyHash> records;
-  for (const auto& r : s.contacts) records.emplace(Key{r.first, r.second}, &r);
-  auto load = [&](Contact& slot, const Key& key) {
-    const auto it = records.find(key);
-    if (it == records.end()) return;
-    slot.normal = it->second->normal;
-    slot.tangential = it->second->tangential;
-    slot.spring = it->second->spring;
-    slot.active = true;
-  };
-  for (std::size_t q = 0; q < pairs_.size(); ++q)
-    load(pair_contacts_[q], std::minmax(p_.id[pairs_[q].first], p_.id[pairs_[q].second]));
-  std::unordered_map<std::int64_t, std::size_t> index;
-  for (std::size_t i = 0; i < p_.size(); ++i) index.emplace(p_.id[i], i);
+                                " particles, the scene " + std::to_string(global_size_));
+  // This rank's spheres as at the save; the Verlet list and the ghosts from the positions the list was
+  // built from (the same list, in the same order, as before the save); then the saved positions.
+  ParticleSet all = s.particles;
+  all.x = s.x_at_build;
+  const std::vector<std::size_t> kept = keep_owned(all, &s.x_at_build, s.rank_counts);
+  std::vector<Vec3> x_now;
+  for (std::size_t i : kept) x_now.push_back(s.particles.x[i]);
+  exchange_ghosts();
+  ContactMap records;
   for (const auto& r : s.contacts)
-    if (r.second < 0) {
-      const auto it = index.find(r.first);
-      if (it != index.end()) load(wall_contacts_[-1 - r.second][it->second], Key{r.first, r.second});
+    records.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true});
+  build_neighbours(records);
+  for (int w = 0; w < 2; ++w)
+    for (std::size_t i = 0; i < owned_; ++i) {
+      const auto it = records.find(Key{p_.id[i], -1 - w});
+      if (it != records.end()) wall_contacts_[w][i] = it->second;
     }
-  std::size_t live = 0;
-  for (const auto& c : pair_contacts_) live += c.active;
-  for (const auto& w : wall_contacts_)
-    for (const auto& c : w) live += c.active;
-  live_contacts_ = live;
+  for (std::size_t i = 0; i < owned_; ++i) p_.x[i] = x_now[i];
+  forward_ghosts();
+  evaluation_ = s.evaluation;
 }
 
 DemEnergy Dem::energy() const {
   DemEnergy e;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
+  for (std::size_t i = 0; i < owned_; ++i) {
     if (p_.fixed[i]) continue;
     e.kinetic +=
         0.5 * p_.mass(i) * dot(p_.u[i], p_.u[i]) + 0.5 * p_.inertia(i) * dot(p_.omega[i], p_.omega[i]);
     const double m_sub =
         (p_.density[i] - o_.fluid_density) * 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
     e.potential -= m_sub * dot(o_.gravity, p_.x[i]);
+  }
+  if (ranks_ > 1) {
+    double sum[2] = {e.kinetic, e.potential};
+    MPI_Allreduce(MPI_IN_PLACE, sum, 2, MPI_DOUBLE, MPI_SUM, comm_);
+    e = {sum[0], sum[1]};
   }
   return e;
 }

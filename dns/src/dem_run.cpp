@@ -32,12 +32,20 @@ std::string snap_name(std::int64_t step) {
 }  // namespace
 
 DemRun::DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::filesystem::path out_dir,
-               bool quiet)
-    : scene_(scene), out_(std::move(out_dir)), quiet_(quiet) {
+               bool quiet, MPI_Comm comm)
+    : scene_(scene), comm_(comm), out_(std::move(out_dir)), quiet_(quiet) {
   if (!scene_.particles) throw SceneError("the scene has no particles ([particles] or [bed])");
-  std::filesystem::create_directories(out_ / "snapshots");
-  atomic_write(out_ / "scene.toml",
-               [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << to_toml(scene_); });
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (initialised) {
+    MPI_Comm_rank(comm_, &rank_);
+    MPI_Comm_size(comm_, &ranks_);
+  }
+  if (rank_ == 0) {
+    std::filesystem::create_directories(out_ / "snapshots");
+    atomic_write(out_ / "scene.toml",
+                 [&](const std::filesystem::path& tmp) { std::ofstream(tmp) << to_toml(scene_); });
+  }
   const auto& p = *scene_.particles;
   if (p.initial) {
     std::filesystem::path file = *p.initial;
@@ -54,9 +62,9 @@ DemRun::DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::
     if (has_contact_history(file)) {
       std::int64_t ignored_step = 0;
       double ignored_time = 0;
-      dem_ = std::make_unique<Dem>(read_dem_checkpoint(file, ignored_step, ignored_time), p.dem);
+      dem_ = std::make_unique<Dem>(read_dem_checkpoint(file, ignored_step, ignored_time), p.dem, comm_);
     } else {
-      dem_ = std::make_unique<Dem>(particles, p.dem);
+      dem_ = std::make_unique<Dem>(particles, p.dem, comm_);
     }
   }
 }
@@ -65,7 +73,8 @@ DemRun::~DemRun() = default;
 
 std::string DemRun::provenance() const {
   std::ostringstream s;
-  s << "rheobed " << kVersion << " (" << kGitSha << "); DEM, 1 rank";
+  s << "rheobed " << kVersion << " (" << kGitSha << "); DEM, " << ranks_
+    << (ranks_ == 1 ? " rank" : " ranks (z-slabs)");
   return s.str();
 }
 
@@ -84,13 +93,12 @@ SnapshotInfo DemRun::snapshot_info() const {
 
 void DemRun::record_series() {
   const DemEnergy en = dem_->energy();
-  double vmax = 0;
-  for (const Vec3& u : dem_->particles().u) vmax = std::max(vmax, norm(u));
-  series_.push_back({static_cast<double>(step_), time_, en.kinetic, en.potential,
-                     static_cast<double>(dem_->contacts()), vmax});
+  const double contacts = static_cast<double>(dem_->contacts()), vmax = dem_->max_speed();
+  series_.push_back({static_cast<double>(step_), time_, en.kinetic, en.potential, contacts, vmax});
 }
 
 void DemRun::write_series() const {
+  if (rank_ != 0) return;
   atomic_write(out_ / "series.h5", [&](const std::filesystem::path& tmp) {
     h5::Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create series");
     h5::write_attribute(file, "provenance", provenance());
@@ -105,6 +113,7 @@ void DemRun::write_series() const {
 }
 
 void DemRun::write_xdmf() const {
+  if (rank_ != 0) return;
   std::ostringstream x;
   x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
     << "<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
@@ -130,14 +139,16 @@ void DemRun::write_xdmf() const {
 }
 
 void DemRun::write_snapshot() {
-  write_particle_snapshot(out_ / "snapshots" / snap_name(step_), dem_->particles(), snapshot_info());
-  if (snapshots_.empty() || snapshots_.back().first != step_)
-    snapshots_.emplace_back(step_, dem_->particles().size());
+  const ParticleSet all = dem_->gather();
+  if (rank_ == 0) write_particle_snapshot(out_ / "snapshots" / snap_name(step_), all, snapshot_info());
+  if (snapshots_.empty() || snapshots_.back().first != step_) snapshots_.emplace_back(step_, all.size());
   write_xdmf();
 }
 
 void DemRun::write_checkpoint(const std::filesystem::path& path) const {
-  write_dem_checkpoint(path, dem_->state(), snapshot_info());
+  const DemState state = dem_->state();
+  if (rank_ != 0) return;
+  write_dem_checkpoint(path, state, snapshot_info());
   // The series so far, beside the state (a restart appends to it).
   h5::Id file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose, "reopen checkpoint");
   std::vector<double> flat;
@@ -153,9 +164,9 @@ void DemRun::restart(const std::filesystem::path& path) {
   } catch (const std::runtime_error& e) {
     throw SceneError(std::string("--restart: ") + e.what());
   }
-  if (s.particles.size() != dem_->particles().size())
+  if (s.particles.size() != dem_->global_size())
     throw SceneError(path.string() + ": the checkpoint holds " + std::to_string(s.particles.size()) +
-                     " particles, the scene's initial file " + std::to_string(dem_->particles().size()));
+                     " particles, the scene's initial file " + std::to_string(dem_->global_size()));
   dem_->restore(s);
   h5::Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "open " + path.string());
   std::vector<hsize_t> dims;
@@ -168,22 +179,26 @@ void DemRun::restart(const std::filesystem::path& path) {
 
 DemRun::Outcome DemRun::generate() {
   const auto& p = *scene_.particles;
-  BedResult bed = generate_bed(p.dem, *p.bed, [&](std::int64_t steps, double t) {
-    if (!quiet_ && scene_.progress_every > 0 && steps % (10 * scene_.progress_every) == 0)
-      std::printf("run-dns: bed generation step %lld, kinetic energy %.3g J\n", static_cast<long long>(steps),
-                  t);
-  });
+  BedResult bed = generate_bed(
+      p.dem, *p.bed,
+      [&](std::int64_t steps, double t) {
+        if (!quiet_ && rank_ == 0 && scene_.progress_every > 0 && steps % (10 * scene_.progress_every) == 0)
+          std::printf("run-dns: bed generation step %lld, kinetic energy %.3g J\n",
+                      static_cast<long long>(steps), t);
+      },
+      comm_);
   step_ = bed.steps;
   time_ = bed.time;
   // The bed with its contact history: the resting contacts of a settled bed must survive the load (a
   // contact starts only while approaching; without its history a resting overlap would pop).
-  dem_ = std::make_unique<Dem>(bed.state, p.dem);
+  dem_ = std::make_unique<Dem>(bed.state, p.dem, comm_);
   record_series();
   write_series();
   write_snapshot();
   SnapshotInfo info = snapshot_info();
   info.provenance += bed.settled ? "; settled" : "; NOT settled within bed.max_time_s";
-  write_dem_checkpoint(out_ / "bed.h5", dem_->state(), info);
+  const DemState state = dem_->state();
+  if (rank_ == 0) write_dem_checkpoint(out_ / "bed.h5", state, info);
   if (!bed.settled)
     throw std::runtime_error("the bed did not settle within bed.max_time_s = " +
                              std::to_string(p.bed->max_time) + " s (bed.h5 written anyway)");
@@ -211,10 +226,15 @@ DemRun::Outcome DemRun::run() {
       write_series();
       write_checkpoint(out_ / "checkpoint.h5");
     }
-    if (!quiet_ && scene_.progress_every > 0 && step_ % scene_.progress_every == 0)
-      std::printf("run-dns: step %lld, t = %.6g s, %zu contacts\n", static_cast<long long>(step_), time_,
-                  dem_->contacts());
-    if (stop_requested()) {
+    if (!quiet_ && scene_.progress_every > 0 && step_ % scene_.progress_every == 0) {
+      const std::size_t contacts = dem_->contacts();
+      if (rank_ == 0)
+        std::printf("run-dns: step %lld, t = %.6g s, %zu contacts\n", static_cast<long long>(step_), time_,
+                    contacts);
+    }
+    int stop = stop_requested() ? 1 : 0;  // decided together: every rank writes the same checkpoint
+    if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &stop, 1, MPI_INT, MPI_MAX, comm_);
+    if (stop) {
       outcome = Outcome::kStopped;
       break;
     }

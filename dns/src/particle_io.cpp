@@ -180,6 +180,9 @@ void write_dem_checkpoint(const std::filesystem::path& path, const DemState& s, 
     write_vec3(g, "xi", xi, "m");
     write_scalars(g, "sliding", sliding, "1");
     h5::write_attribute(g, "evaluation", static_cast<long long>(s.evaluation));
+    if (!s.rank_counts.empty())
+      h5::write_attribute(g, "rank_counts",
+                          std::vector<long long>(s.rank_counts.begin(), s.rank_counts.end()));
   });
 }
 
@@ -201,6 +204,8 @@ DemState read_dem_checkpoint(const std::filesystem::path& path, std::int64_t& st
     h5::Id g(H5Gopen2(file, "dem", H5P_DEFAULT), H5Gclose, "missing group /dem (not a particle checkpoint)");
     s.x_at_build = read_vec3(g, "x_at_build", s.particles.size());
     s.evaluation = static_cast<std::uint64_t>(h5::read_attribute<long long>(g, "evaluation").at(0));
+    if (H5Aexists(g, "rank_counts") > 0)
+      for (long long c : h5::read_attribute<long long>(g, "rank_counts")) s.rank_counts.push_back(c);
     const auto kn = h5::read_dataset(g, "normal_k");
     const std::size_t m = kn.size();
     const auto first = read_int64(g, "first", m), second = read_int64(g, "second", m);

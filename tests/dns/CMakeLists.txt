@@ -9,7 +9,7 @@ endfunction()
 rheobed_add_dns_test(test_dns_solver test_spectral_solver.cpp test_fluid.cpp test_simulation.cpp test_contact.cpp test_dem.cpp test_dem_run.cpp)
 
 # MPI: one test binary under mpirun -np 2 (as root in CI: --allow-run-as-root).
-add_executable(test_dns_mpi test_mpi.cpp mpi_main.cpp)
+add_executable(test_dns_mpi test_mpi.cpp test_dem_mpi.cpp mpi_main.cpp)
 target_link_libraries(test_dns_mpi PRIVATE rheobed::dns GTest::gtest)
 rheobed_warnings(test_dns_mpi)
 find_program(MPIEXEC_BIN NAMES mpirun mpiexec REQUIRED)

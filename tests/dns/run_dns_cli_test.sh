@@ -83,7 +83,7 @@ check "restart from the surviving checkpoint" rc 0
 check "restart continued to step+2" grep -q "at step $((step + 2))," "$tmp/out"
 
 # Dry particle scenes: bed generation reproduces the bundled bed bit for bit (same rank count), the bed
-# loads with its contact history and stays at rest, more than one rank is refused for now.
+# loads with its contact history and stays at rest.
 run "$dns" "$src/datasets/scenes/bed_reduced.toml" --out "$tmp/bed"
 check "bed generation exits 0" rc 0
 check "bed.h5 written" test -s "$tmp/bed/bed.h5"
@@ -100,9 +100,33 @@ f = h5py.File('$tmp/rest/series.h5'); ke = f['kinetic_energy_j'][:]; c = f['cont
 sys.exit(0 if v.max() < 1e-3 and ke.max() < 1e-12 and c.min() >= 0.99 * c[0] else 1)"
 check "particle snapshots + xdmf" test -s "$tmp/rest/particles.xmf"
 check "snapshot has /particles/F_contact_normal" bash -c "h5ls '$tmp/rest/snapshots/snap_00002000.h5/particles' | grep -q F_contact_normal"
+# On 2 ranks (z-slabs): the bed generation repeats bit for bit, matches the 1-rank bed statistically, and
+# the resting bed restarts from a 2-rank checkpoint bit for bit.
 run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$src/datasets/scenes/bed_reduced.toml" --out "$tmp/bed2"
-check "particle scene on 2 ranks: exit 2" rc 2
-check "particle scene on 2 ranks: says why" err_has "one MPI rank"
+check "bed generation on 2 ranks exits 0" rc 0
+check "2-rank bed records its distribution" bash -c "h5dump -a /dem/rank_counts '$tmp/bed2/bed.h5' | grep -q '(0): [0-9]*, [0-9]*'"
+run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$src/datasets/scenes/bed_reduced.toml" --out "$tmp/bed2b"
+check "2-rank bed repeats bit for bit" h5diff "$tmp/bed2/bed.h5" "$tmp/bed2b/bed.h5" /particles /particles
+check "2-rank bed: solid fraction and top within 0.01 and d_p/4 of the 1-rank bed" /usr/bin/python3 -c "
+import h5py, numpy as np, sys
+def stats(f):
+    h = h5py.File(f); x = h['particles/x'][:]; r = h['particles/radius'][:]
+    top = (x[:, 1] + r).max(); y0, y1 = 2.5e-3, top - 2e-3; v = 0.0
+    for (y, R) in zip(x[:, 1], r):
+        lo, hi = max(y0 - y, -R), min(y1 - y, R)
+        if hi > lo: v += np.pi * (R * R * (hi - lo) - (hi**3 - lo**3) / 3)
+    return v / (10e-3 * 5e-3 * (y1 - y0)), top
+(p1, t1), (p2, t2) = stats('$tmp/bed/bed.h5'), stats('$tmp/bed2/bed.h5')
+print(p1, t1, p2, t2); sys.exit(0 if abs(p1 - p2) < 0.01 and abs(t1 - t2) < 0.25e-3 else 1)"
+sed -e 's/max_steps = 10000/max_steps = 400/' -e 's/checkpoint_every = .*/checkpoint_every = 200/' "$src/datasets/scenes/bed_reduced_rest.toml" >"$tmp/rest2.toml"
+grep -q checkpoint_every "$tmp/rest2.toml" || sed -i 's/^\[output\]/[output]\ncheckpoint_every = 200/' "$tmp/rest2.toml"
+run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/rest2.toml" --out "$tmp/rest2"
+check "resting bed on 2 ranks exits 0" rc 0
+sed -e 's/max_steps = 400/max_steps = 200/' "$tmp/rest2.toml" >"$tmp/rest2h.toml"
+run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/rest2h.toml" --out "$tmp/rest2h"
+run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/rest2.toml" --out "$tmp/rest2r" --restart "$tmp/rest2h/checkpoint.h5"
+check "2-rank restart exits 0" rc 0
+check "2-rank restart continues bit for bit" h5diff "$tmp/rest2/checkpoint.h5" "$tmp/rest2r/checkpoint.h5" /particles /particles
 
 echo "$passes passed, $fails failed"
 [ "$fails" = 0 ]

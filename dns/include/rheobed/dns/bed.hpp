@@ -25,17 +25,20 @@ struct BedOptions {
 };
 
 struct BedResult {
-  ParticleSet particles;
-  DemState state;   // the DEM's final state with its contact history (what a checkpoint holds)
-  double time = 0;  // simulated settling time [s]
+  ParticleSet particles;  // sorted by id
+  DemState state;         // the DEM's final state with its contact history (what a checkpoint holds)
+  double time = 0;        // simulated settling time [s]
   std::int64_t steps = 0;
   bool settled = false;
 };
 
 // Settles a bed in the box of `dem` (periodic x, z; walls in y); the mobile spheres start on a jittered
-// loose lattice above the fixed layer. `progress` (may be empty) is called every 1000 steps.
+// loose lattice above the fixed layer. `progress` (may be empty) is called every 1000 steps. Collective
+// over `comm` (dem.hpp): every rank gets the same result; `particles` is sorted by id, `state` in the
+// ranks' order.
 BedResult generate_bed(const DemOptions& dem, const BedOptions& bed,
-                       const std::function<void(std::int64_t, double)>& progress = {});
+                       const std::function<void(std::int64_t, double)>& progress = {},
+                       MPI_Comm comm = MPI_COMM_SELF);
 
 // Solid volume fraction of the exact sphere slices pi (R^2 - (y - y_p)^2)/(L_x L_z), averaged over
 // [y0, y1] (mobile and fixed spheres alike).

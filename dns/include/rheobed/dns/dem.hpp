@@ -1,7 +1,18 @@
 // The discrete-element core (Biegert et al. 2017; DESIGN.md §5): spheres, contact laws composed of parts
 // (contact.hpp), walls at y = 0 and y = L_y, periodic x and z, linked cells plus Verlet lists with a skin,
-// and velocity-Verlet sub-steps. Serial for now (one rank owns every particle); the MPI ownership by centre,
-// ghosts and migration of the coming particle module build on this class.
+// and velocity-Verlet sub-steps.
+//
+// MPI: the fluid's slabs along z (domain.hpp). Every rank is given the same, global, particle set; rank r
+// of P owns the spheres whose centres lie in z in [r L_z/P, (r+1) L_z/P) and holds ghost copies of the
+// neighbours' spheres within the list reach (2 R_max + skin + lubrication range) of its slab's faces.
+// Ownership and ghost sets change only when the Verlet list is rebuilt (decided on every rank together):
+// a sphere that has left its slab migrates with its wall contacts and the history of its pair contacts.
+// Between rebuilds each step sends the ghosts' positions and velocities. A pair of an owned sphere and a
+// ghost is computed on both ranks, oriented by id (lower id first), from bit-identical inputs: both
+// copies of its contact history stay identical, and each rank applies the force to its own sphere only.
+// The slab must be at least one reach wide (two on 2 ranks, where both neighbours are the same rank).
+// Results are bit for bit the same on the same number of ranks; across rank counts the force sums run in
+// another order (round-off). With one rank no MPI call is made (MPI need not even be initialised).
 //
 // Contact history is keyed by the ordered pair of particle ids (and (id, wall) for walls): k_n, d_n are set
 // once, when a contact starts while approaching, from the adaptive collision time model with the impact
@@ -9,8 +20,11 @@
 // material Hertz law; the tangential spring lives as long as the contact.
 #pragma once
 
+#include <mpi.h>
+
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -28,6 +42,8 @@ struct ParticleSet {
   std::vector<Vec3> f_normal, f_tangential, f_lubrication, f_hydro, f_gravity, t_contact, t_hydro;
 
   std::size_t size() const { return id.size(); }
+  void resize(std::size_t n);                         // every field
+  void push(const ParticleSet& from, std::size_t i);  // appends sphere i of `from`, every field
   void add(std::int64_t id, Vec3 x, double radius, double density, bool fixed = false, Vec3 u = {});
   double mass(std::size_t i) const;
   double inertia(std::size_t i) const;  // 2/5 m R^2
@@ -76,6 +92,9 @@ struct DemState {
   std::vector<Vec3> x_at_build;
   std::vector<ContactRecord> contacts;  // sorted by (first, second)
   std::uint64_t evaluation = 0;
+  // Spheres owned by each rank, in the order of `particles` (rank 0's first): a restart on as many ranks
+  // continues bit for bit. Empty (or another rank count): the spheres are distributed by z.
+  std::vector<std::int64_t> rank_counts;
 };
 
 struct DemEnergy {
@@ -84,22 +103,33 @@ struct DemEnergy {
 
 class Dem {
  public:
-  Dem(ParticleSet particles, const DemOptions& options);
-  // One velocity-Verlet step of dt [s] (forces: contacts, lubrication, gravity; f_hydro held as given).
-  void step(double dt);
+  // Every rank passes the same particle set. Refuses (std::invalid_argument, on every rank) a sphere
+  // outside the walls, initially overlapping spheres (naming them) and slabs narrower than the reach.
+  Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm = MPI_COMM_SELF);
   // Continues a saved state exactly (a checkpoint, or a bed with its contact history): its overlaps are
   // known contacts, so they are not refused as the first constructor refuses unknown ones.
-  Dem(const DemState& state, const DemOptions& options);
+  Dem(const DemState& state, const DemOptions& options, MPI_Comm comm = MPI_COMM_SELF);
+  // One velocity-Verlet step of dt [s] (forces: contacts, lubrication, gravity; f_hydro held as given).
+  // Collective. Throws std::runtime_error on every rank, naming the particle, if one has left the domain
+  // through a wall.
+  void step(double dt);
+  // This rank's spheres: the first owned() are its own, the rest ghost copies (whose forces mean nothing).
+  // Callers set f_hydro and t_hydro of the owned ones.
   const ParticleSet& particles() const { return p_; }
   ParticleSet& particles() { return p_; }
-  DemEnergy energy() const;
-  std::size_t contacts() const { return live_contacts_; }
+  std::size_t owned() const { return owned_; }
+  std::size_t global_size() const { return global_size_; }
+  int rank() const { return rank_; }
+  int ranks() const { return ranks_; }
   const DemOptions& options() const { return o_; }
+  // Collective (every rank must call them; every rank gets the result):
+  ParticleSet gather() const;  // every sphere with its forces, sorted by id
+  DemEnergy energy() const;
+  std::size_t contacts() const;  // live contacts, pairs and walls
+  double max_speed() const;      // [m/s]
   DemState state() const;
-  // Replaces the whole state by a checkpointed one (same particle count and options as at the save).
+  // Replaces the whole state by a checkpointed one (the same spheres and options as at the save).
   void restore(const DemState& state);
-  // Throws std::runtime_error naming the particle if one has left the domain through a wall.
-  void check_inside() const;
 
  private:
   struct Contact {
@@ -108,19 +138,34 @@ class Dem {
     TangentialSpring spring;
     bool active = false;
   };
+  struct Migrant;
   using Key = std::pair<std::int64_t, std::int64_t>;  // (id, id) or (id, -1 - wall)
   struct KeyHash {
     std::size_t operator()(const Key& k) const {
       return std::hash<std::int64_t>()(k.first * 1000003 ^ (k.second + 0x9E3779B97F4A7C15LL));
     }
   };
-  void init();
+  using ContactMap = std::unordered_map<Key, Contact, KeyHash>;
+  void init(MPI_Comm comm);
+  std::string inside_error(std::size_t count) const;  // first of the first `count` spheres outside
+  // The message of the lowest rank that has one (empty: none), on every rank.
+  std::string first_error(const std::string& local) const;
+  int owner_of(double z) const;
+  // Takes this rank's spheres of `all` (by the saved distribution, else by the z of x_at_build or x);
+  // returns their indices in `all`.
+  std::vector<std::size_t> keep_owned(const ParticleSet& all, const std::vector<Vec3>* x_at_build,
+                                      const std::vector<std::int64_t>& rank_counts);
   // The contact of a pair or wall slot: the existing one, or a new one when `start`; nullptr otherwise.
   Contact* find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed, double load);
-  void release(Contact& slot);
+  static void release(Contact& slot) { slot.active = false; }
+  void update(double dt);  // after a drift: rebuild or refresh the ghosts, then the forces
   void compute_forces(double dt);
+  ContactMap live_pair_contacts() const;
+  void migrate(ContactMap& contacts);  // sends spheres that left the slab, with their contacts
+  void exchange_ghosts();              // new ghost sets from the owned spheres near the slab faces
+  void forward_ghosts();               // positions and velocities of the ghosts from their owners
   // Rebuilds the Verlet list; the contacts of pairs that stay in it move along with them.
-  void build_neighbours();
+  void build_neighbours(const ContactMap& contacts);
   Vec3 minimum_image(Vec3 d) const;
   void pair_force(std::size_t q, double dt);
   void wall_force(std::size_t a, int wall, double dt);
@@ -128,14 +173,20 @@ class Dem {
 
   ParticleSet p_;
   DemOptions o_;
+  MPI_Comm comm_ = MPI_COMM_SELF;
+  int rank_ = 0, ranks_ = 1;
+  int lower_ = 0, upper_ = 0;  // neighbour ranks in z (periodic)
+  double z_lo_ = 0, z_hi_ = 0;
+  std::size_t owned_ = 0, global_size_ = 0;
+  std::vector<std::uint32_t> send_[2];  // owned spheres sent as ghosts to the lower [0] and upper [1] rank
+  std::size_t received_[2] = {0, 0};    // ghosts from the upper [0] and lower [1] rank, in that order
   // The contact history lives beside the Verlet list (one slot per listed pair, two wall slots per
   // particle): an index instead of a hash lookup per pair and step. Keyed by particle ids only in
-  // checkpoints (state/restore) and when the list is rebuilt.
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs_;  // Verlet list
+  // checkpoints (state/restore), migration and when the list is rebuilt.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs_;  // Verlet list, (lower id, higher id)
   std::vector<Contact> pair_contacts_;                          // beside pairs_
   std::vector<Contact> wall_contacts_[2];                       // per particle, walls y = 0 and y = L_y
-  std::size_t live_contacts_ = 0;
-  std::vector<Vec3> x_at_build_;
+  std::vector<Vec3> x_at_build_;                                // owned spheres
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
 };

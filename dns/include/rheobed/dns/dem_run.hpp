@@ -6,7 +6,8 @@
 //                   series so far: a restart continues bit for bit
 //   scene.toml      the resolved scene
 //   bed.h5          (bed scenes) the settled bed, the initial condition later scenes load
-// One MPI rank: the MPI ownership of particles is not built yet (run-dns refuses more ranks).
+// On any number of MPI ranks (the DEM's z-slabs, dem.hpp): every rank reads the inputs, rank 0 writes the
+// files from gathered data.
 #pragma once
 
 #include <cstdint>
@@ -25,7 +26,7 @@ class DemRun {
   // `scene_dir` resolves a relative particles.initial. Throws SceneError for an unreadable or
   // inconsistent particles file (naming it), std::invalid_argument for overlapping particles.
   DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::filesystem::path out_dir,
-         bool quiet = false);
+         bool quiet = false, MPI_Comm comm = MPI_COMM_SELF);
   ~DemRun();
   void restart(const std::filesystem::path& checkpoint);
   enum class Outcome { kFinished, kStopped };
@@ -44,6 +45,8 @@ class DemRun {
   std::string provenance() const;
   SnapshotInfo snapshot_info() const;  // root attributes of the particle files at the current step
   Scene scene_;
+  MPI_Comm comm_;
+  int rank_ = 0, ranks_ = 1;
   std::filesystem::path out_;
   bool quiet_;
   std::unique_ptr<Dem> dem_;

@@ -5,7 +5,8 @@
 // gravity_m_s2 [3], fluid_density, fluid_viscosity, body_force_x, provenance. A bed written by bed
 // generation is such a snapshot; later scenes load it ([particles] initial = "...").
 // A DEM checkpoint adds /dem: x_at_build (N x 3), the contact history (first, second: int64; normal_k,
-// normal_d, tangential_k, tangential_d; xi (M x 3); sliding) and the attributes evaluation, step, time_s.
+// normal_d, tangential_k, tangential_d; xi (M x 3); sliding) and the attributes evaluation, step, time_s and
+// rank_counts (spheres per MPI rank, in the order of /particles: a restart on as many ranks is bit for bit).
 // Every file is written atomically (temporary file, then rename).
 #pragma once
 
