@@ -5,7 +5,7 @@
 # rho = 2100 kg/m^3, 20 x 30(50) x 10 d_p, cached in build/release/bench-data/), then runs N steps of the
 # settled bed with both codes on the same particles and step: Hertz material law (E = 1e8 Pa, nu = 0.3)
 # with tangential history, mu_f = 0.15, e = 0.97, dt = 2e-6 s, gravity, no lubrication.
-# rheobed runs on one rank (its MPI particles are not built yet); LIGGGHTS on R ranks split in x.
+# Both codes run on R ranks: rheobed in z-slabs (the fluid's decomposition), LIGGGHTS split in x.
 # Also reported: rheobed with its adaptive collision-time law and with lubrication on (their extra cost).
 # Timing: rheobed's loop time = wall time of N steps minus that of 1 step (start-up and outputs);
 # LIGGGHTS's own "Loop time". Installs liggghts from Debian if missing (idempotent).
@@ -90,7 +90,11 @@ TOML
 seconds() {  # seconds SCENE: wall time of one run-dns
   local t0 t1
   t0=$(date +%s.%N)
-  "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >/dev/null
+  if ((ranks > 1)); then
+    mpirun --oversubscribe -np "$ranks" "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >/dev/null
+  else
+    "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >/dev/null
+  fi
   t1=$(date +%s.%N)
   /usr/bin/python3 -c "print($t1 - $t0)"
 }
@@ -148,8 +152,8 @@ for k in 1 2 3; do
 done
 liggghts_rate=$(printf '%s\n' "${lig[@]}" | sort -g | sed -n 2p)
 ratio=$(/usr/bin/python3 -c "print('%.3f' % ($rheobed / $liggghts_rate))")
-printf '# rheobed (1 rank): Hertz material law %.3g, adaptive law %.3g, Hertz + lubrication %.3g particle-steps/s\n' \
-  "$rheobed" "$adaptive" "$lubricated"
+printf '# rheobed (%d rank(s)): Hertz material law %.3g, adaptive law %.3g, Hertz + lubrication %.3g particle-steps/s\n' \
+  "$ranks" "$rheobed" "$adaptive" "$lubricated"
 printf '# LIGGGHTS 3.8 (%d rank(s)): %.3g particle-steps/s (median of 3)\n' "$ranks" "$liggghts_rate"
 printf 'dem_bed particles=%d ranks=%d rheobed_particle_steps_per_s=%.4g liggghts_particle_steps_per_s=%.4g ratio=%s\n' \
   "$n" "$ranks" "$rheobed" "$liggghts_rate" "$ratio"

@@ -44,25 +44,4 @@ TangentialCoefficients tangential_coefficients(double e, double tc, double m, do
   return {kt, 2 * (-le / std::sqrt(kPi * kPi + le * le)) * std::sqrt(m * kt)};
 }
 
-Vec3 tangential_force(TangentialSpring& s, const TangentialCoefficients& c, double mu, double fn, Vec3 n,
-                      Vec3 g_t, double dt) {
-  // Rotate the stored spring into the current tangent plane, keeping its length (one square root).
-  const double len2 = dot(s.xi, s.xi);
-  Vec3 xi = s.xi - dot(s.xi, n) * n;
-  const double plane2 = dot(xi, xi);
-  if (plane2 > 0) xi = std::sqrt(len2 / plane2) * xi;
-  xi = xi + dt * g_t;
-  Vec3 f = -1.0 * (c.stiffness * xi) - c.damping * g_t;
-  const double cap = mu * std::abs(fn), fm2 = dot(f, f);
-  s.sliding = fm2 > cap * cap;
-  if (s.sliding) {
-    const double fm = std::sqrt(fm2);
-    f = (fm > 0 ? cap / fm : 0.0) * f;
-    // Reset: the spring that alone would carry the capped force (the dashpot part is not stored).
-    xi = (-1.0 / c.stiffness) * (f + c.damping * g_t);
-  }
-  s.xi = xi;
-  return f;
-}
-
 }  // namespace rheobed::dns

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -208,6 +209,7 @@ Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
   init(comm);
   keep_owned(ParticleSet(p_), nullptr, {});
   exchange_ghosts();
+  prepare();
   build_neighbours({});
   std::string overlap;
   for (const auto& [a, b] : pairs_) {  // initially overlapping particles are refused, naming them
@@ -464,62 +466,91 @@ Dem::Contact Dem::make_contact(double m_eff, double r_eff, double approach_speed
   return c;
 }
 
-void Dem::pair_force(std::size_t q, double dt) {
-  const std::size_t a = pairs_[q].first, b = pairs_[q].second;
-  const Vec3 d = minimum_image(p_.x[b] - p_.x[a]);
+void Dem::start_pair(Contact& slot, std::size_t a, std::size_t b, double approach_speed) {
   const double ra = p_.radius[a], rb = p_.radius[b];
-  const double dist2 = dot(d, d);
-  // Most listed pairs are apart (the list reaches a skin beyond contact): without lubrication they need
-  // no square root.
-  if (!o_.lubrication_viscosity && dist2 >= (ra + rb) * (ra + rb)) {
-    release(pair_contacts_[q]);
-    return;
-  }
-  const double dist = std::sqrt(dist2);
-  if (!(dist > 0))
-    throw std::runtime_error("particles " + std::to_string(p_.id[a]) + " and " + std::to_string(p_.id[b]) +
-                             " coincide");
-  const Vec3 n = (1.0 / dist) * d;
-  const double overlap = ra + rb - dist;
-  const Vec3 g = p_.u[a] - p_.u[b] + cross(p_.omega[a], ra * n) + cross(p_.omega[b], rb * n);
-  const double gn = dot(g, n);  // > 0: approaching
-  const Vec3 g_n = gn * n, g_t = g - g_n;
-  const double r_eff = ra * rb / (ra + rb);
-  if (o_.lubrication_viscosity) {
-    const Vec3 fl = lubrication_force(*o_.lubrication_viscosity, r_eff, -overlap,
-                                      o_.min_gap_fraction * std::min(ra, rb), o_.lubrication_range, g_n);
-    p_.f_lubrication[a] += fl;
-    p_.f_lubrication[b] -= fl;
-  }
-  if (overlap <= 0) {
-    release(pair_contacts_[q]);  // the contact (if any) has ended
-    return;
-  }
-  Contact& slot = pair_contacts_[q];
-  if (!slot.active) {  // a contact starts only while approaching
-    if (!(gn > 0)) return;
-    const double ma = p_.mass(a), mb = p_.mass(b);
-    const double m_eff = p_.fixed[a] ? mb : (p_.fixed[b] ? ma : ma * mb / (ma + mb));
-    const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
-    const double floor =
-        o_.lubrication_viscosity
-            ? critical_impact_speed(*o_.lubrication_viscosity, std::max(p_.density[a], p_.density[b]),
-                                    2 * std::min(ra, rb), o_.st_crit)
-            : o_.min_impact_speed;
-    find_or_start(slot, true, m_eff, r_eff, std::max(gn, floor), weight);
-  }
-  const Contact& c = slot;
-  // Along n: fn = -(k delta^3/2 + d g_n) n, so |fn| needs no square root.
-  const double fn_along = c.normal.stiffness * overlap * std::sqrt(overlap) + c.normal.damping * gn;
-  const Vec3 fn = -fn_along * n;
-  p_.f_normal[a] += fn;
-  p_.f_normal[b] -= fn;
-  if (o_.friction) {
-    const Vec3 ft = tangential_force(slot.spring, c.tangential, *o_.friction, std::abs(fn_along), n, g_t, dt);
-    p_.f_tangential[a] += ft;
-    p_.f_tangential[b] -= ft;
-    p_.t_contact[a] += cross(ra * n, ft);
-    p_.t_contact[b] += cross(rb * n, ft);
+  const double ma = p_.mass(a), mb = p_.mass(b);
+  const double m_eff = p_.fixed[a] ? mb : (p_.fixed[b] ? ma : ma * mb / (ma + mb));
+  const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
+  const double floor =
+      o_.lubrication_viscosity
+          ? critical_impact_speed(*o_.lubrication_viscosity, std::max(p_.density[a], p_.density[b]),
+                                  2 * std::min(ra, rb), o_.st_crit)
+          : o_.min_impact_speed;
+  find_or_start(slot, true, m_eff, ra * rb / (ra + rb), std::max(approach_speed, floor), weight);
+}
+
+// The pair loop, compiled once per combination of the optional parts (no per-pair tests of the options).
+template <bool kLubrication, bool kFriction>
+void Dem::pair_forces(double dt) {
+  const double lx = o_.length_x, lz = o_.length_z;
+  const double eta = kLubrication ? *o_.lubrication_viscosity : 0.0;
+  const double mu = kFriction ? *o_.friction : 0.0;
+  const Vec3* x = p_.x.data();
+  const Vec3* u = p_.u.data();
+  const Vec3* om = p_.omega.data();
+  const double* radius = p_.radius.data();
+  Vec3* fnorm = p_.f_normal.data();
+  Vec3* ftan = p_.f_tangential.data();
+  Vec3* flub = p_.f_lubrication.data();
+  Vec3* torque = p_.t_contact.data();
+  const std::size_t pairs = pairs_.size();
+  for (std::size_t q = 0; q < pairs; ++q) {
+    const std::size_t a = pairs_[q].first, b = pairs_[q].second;
+    Vec3 d = x[b] - x[a];
+    // Positions are wrapped into [0, L) every step, so one period at most.
+    if (d.x > 0.5 * lx)
+      d.x -= lx;
+    else if (d.x < -0.5 * lx)
+      d.x += lx;
+    if (d.z > 0.5 * lz)
+      d.z -= lz;
+    else if (d.z < -0.5 * lz)
+      d.z += lz;
+    const double ra = radius[a], rb = radius[b], touch = ra + rb;
+    const double dist2 = dot(d, d);
+    Contact& slot = pair_contacts_[q];
+    // Most listed pairs are apart (the list reaches a skin beyond contact): without lubrication they need
+    // no square root.
+    if (!kLubrication && dist2 >= touch * touch) {
+      slot.active = false;
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    if (!(dist > 0))
+      throw std::runtime_error("particles " + std::to_string(p_.id[a]) + " and " + std::to_string(p_.id[b]) +
+                               " coincide");
+    const Vec3 n = (1.0 / dist) * d;
+    const double overlap = touch - dist;
+    // g = u_a - u_b + omega_a x (R_a n) + omega_b x (R_b n), one cross product.
+    const Vec3 g = (u[a] - u[b]) + cross(ra * om[a] + rb * om[b], n);
+    const double gn = dot(g, n);  // > 0: approaching
+    if (kLubrication) {
+      const Vec3 fl = lubrication_force(eta, ra * rb / touch, -overlap,
+                                        o_.min_gap_fraction * std::min(ra, rb), o_.lubrication_range, gn * n);
+      flub[a] += fl;
+      flub[b] -= fl;
+    }
+    if (overlap <= 0) {
+      slot.active = false;  // the contact (if any) has ended
+      continue;
+    }
+    if (!slot.active) {  // a contact starts only while approaching
+      if (!(gn > 0)) continue;
+      start_pair(slot, a, b, gn);
+    }
+    // Along n: fn = -(k delta^3/2 + d g_n) n, so |fn| needs no square root.
+    const double fn_along = slot.normal.stiffness * overlap * std::sqrt(overlap) + slot.normal.damping * gn;
+    const Vec3 fn = -fn_along * n;
+    fnorm[a] += fn;
+    fnorm[b] -= fn;
+    if (kFriction) {
+      const Vec3 ft = tangential_force(slot.spring, slot.tangential, mu, fn_along, n, g - gn * n, dt);
+      ftan[a] += ft;
+      ftan[b] -= ft;
+      const Vec3 nxf = cross(n, ft);  // R n x F_t on both spheres
+      torque[a] += ra * nxf;
+      torque[b] += rb * nxf;
+    }
   }
 }
 
@@ -564,15 +595,29 @@ Dem::Contact* Dem::find_or_start(Contact& slot, bool start, double m_eff, double
   return &slot;
 }
 
-void Dem::compute_forces(double dt) {
-  const std::size_t n = p_.size();
-  for (std::size_t i = 0; i < n; ++i) {  // ghosts too: their slots collect the (unused) other halves
-    p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
+void Dem::prepare() {
+  // Per-sphere constants of the hot loops, for the owned spheres (after every change of the owned set).
+  inv_mass_.resize(owned_);
+  inv_inertia_.resize(owned_);
+  for (std::size_t i = 0; i < owned_; ++i) {
+    inv_mass_[i] = 1.0 / p_.mass(i);
+    inv_inertia_[i] = 1.0 / p_.inertia(i);
     const double volume = 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
     p_.f_gravity[i] = p_.fixed[i] ? Vec3{} : ((p_.density[i] - o_.fluid_density) * volume) * o_.gravity;
   }
+}
+
+void Dem::compute_forces(double dt, bool owned_cleared) {
+  const std::size_t n = p_.size();
+  // Ghosts too: their slots collect the (unused) other halves. The owned spheres' were cleared in the
+  // kick-drift pass of advance().
+  for (std::size_t i = owned_cleared ? owned_ : 0; i < n; ++i)
+    p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
   ++evaluation_;
-  for (std::size_t q = 0; q < pairs_.size(); ++q) pair_force(q, dt);
+  if (o_.lubrication_viscosity)
+    o_.friction ? pair_forces<true, true>(dt) : pair_forces<true, false>(dt);
+  else
+    o_.friction ? pair_forces<false, true>(dt) : pair_forces<false, false>(dt);
   const double near = (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
   for (std::size_t i = 0; i < owned_; ++i) {
     if (p_.fixed[i]) continue;
@@ -587,54 +632,82 @@ void Dem::compute_forces(double dt) {
   }
 }
 
-void Dem::update(double dt) {
+void Dem::update(double dt, double moved2, bool outside) {
   // One reduction per step decides for every rank: a sphere outside the walls, and whether any sphere has
   // moved half the skin since the list was built.
-  double moved = 0;
-  for (std::size_t i = 0; i < owned_; ++i)
-    moved = std::max(moved, norm(minimum_image(p_.x[i] - x_at_build_[i])));
-  const std::string outside = inside_error(owned_);
-  double flags[2] = {moved, outside.empty() ? 0.0 : 1.0};
+  double flags[2] = {moved2, outside ? 1.0 : 0.0};
   if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_DOUBLE, MPI_MAX, comm_);
-  if (flags[1] > 0) throw std::runtime_error(first_error(outside));
-  if (2 * flags[0] > o_.skin) {
+  if (flags[1] > 0) throw std::runtime_error(first_error(outside ? inside_error(owned_) : std::string()));
+  if (4 * flags[0] > o_.skin * o_.skin) {
     ContactMap live = live_pair_contacts();
     if (ranks_ > 1) migrate(live);
     exchange_ghosts();
+    prepare();
     build_neighbours(live);
   } else {
     forward_ghosts();
   }
-  compute_forces(dt);
+  compute_forces(dt, true);
 }
 
 void Dem::step(double dt) {
-  auto accelerate = [&](double h) {
+  advance(dt, 1);
+}
+
+void Dem::advance(double dt, std::int64_t steps) {
+  // Velocity Verlet: half kick, drift, forces at the half-step velocity, half kick. The second half kick of
+  // a step and the first of the next use the same forces: one pass does both (the same operations in the
+  // same order as separate passes, so n steps here are bit for bit n calls of step()), then the drift, and
+  // clears the contact forces for the next evaluation.
+  const double h = 0.5 * dt;
+  for (std::int64_t k = 0; k < steps; ++k) {
+    double moved2 = 0;  // the largest squared displacement since the list was built
+    bool outside = false;
+    const bool pending = k > 0;  // the previous step's second half kick
     for (std::size_t i = 0; i < owned_; ++i) {
-      if (p_.fixed[i]) continue;
-      const double m = p_.mass(i), I = p_.inertia(i);
+      if (p_.fixed[i]) {  // fixed spheres collect the reactions (reported, never applied)
+        p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
+        continue;
+      }
       const Vec3 f =
           p_.f_normal[i] + p_.f_tangential[i] + p_.f_lubrication[i] + p_.f_hydro[i] + p_.f_gravity[i];
-      p_.u[i] += (h / m) * f;
-      p_.omega[i] += (h / I) * (p_.t_contact[i] + p_.t_hydro[i]);
+      const Vec3 t = p_.t_contact[i] + p_.t_hydro[i];
+      const double cu = h * inv_mass_[i], cw = h * inv_inertia_[i];
+      Vec3& u = p_.u[i];
+      Vec3& w = p_.omega[i];
+      if (pending) {
+        u += cu * f;
+        w += cw * t;
+      }
+      u += cu * f;
+      w += cw * t;
+      p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
+      Vec3& x = p_.x[i];
+      x += dt * u;
+      // Back into [0, L): a step moves a sphere by far less than a period (std::floor was a libm call).
+      if (x.x >= o_.length_x)
+        x.x -= o_.length_x;
+      else if (x.x < 0)
+        x.x += o_.length_x;
+      if (x.z >= o_.length_z)
+        x.z -= o_.length_z;
+      else if (x.z < 0)
+        x.z += o_.length_z;
+      const Vec3 d = minimum_image(x - x_at_build_[i]);
+      moved2 = std::max(moved2, dot(d, d));
+      outside = outside || !(x.y >= 0 && x.y <= o_.height) || !std::isfinite(x.x + x.z);
     }
-  };
-  accelerate(0.5 * dt);  // half kick
-  for (std::size_t i = 0; i < owned_; ++i) {
-    if (p_.fixed[i]) continue;
-    p_.x[i] += dt * p_.u[i];
-    // Back into [0, L): a step moves a sphere by far less than a period (std::floor was a libm call).
-    if (p_.x[i].x >= o_.length_x)
-      p_.x[i].x -= o_.length_x;
-    else if (p_.x[i].x < 0)
-      p_.x[i].x += o_.length_x;
-    if (p_.x[i].z >= o_.length_z)
-      p_.x[i].z -= o_.length_z;
-    else if (p_.x[i].z < 0)
-      p_.x[i].z += o_.length_z;
+    update(dt, moved2, outside);  // velocity-dependent parts at the half-step velocity
   }
-  update(dt);            // velocity-dependent parts at the half-step velocity
-  accelerate(0.5 * dt);  // second half kick
+  if (steps <= 0) return;
+  for (std::size_t i = 0; i < owned_; ++i) {  // the last second half kick
+    if (p_.fixed[i]) continue;
+    const Vec3 f =
+        p_.f_normal[i] + p_.f_tangential[i] + p_.f_lubrication[i] + p_.f_hydro[i] + p_.f_gravity[i];
+    const Vec3 t = p_.t_contact[i] + p_.t_hydro[i];
+    p_.u[i] += (h * inv_mass_[i]) * f;
+    p_.omega[i] += (h * inv_inertia_[i]) * t;
+  }
 }
 
 ParticleSet Dem::gather() const {
@@ -774,6 +847,7 @@ void Dem::restore(const DemState& s) {
   std::vector<Vec3> x_now;
   for (std::size_t i : kept) x_now.push_back(s.particles.x[i]);
   exchange_ghosts();
+  prepare();
   ContactMap records;
   for (const auto& r : s.contacts)
     records.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true});

@@ -215,9 +215,22 @@ DemRun::Outcome DemRun::run() {
   };
   if (series_.empty()) record_series();
   Outcome outcome = Outcome::kFinished;
+  // Steps to the next output event (series, snapshot, checkpoint, progress, the end), at most kChunk so
+  // that a stop request is seen soon: advance() runs them with one pass less per step than step().
+  constexpr std::int64_t kChunk = 64;
+  auto steps_to_event = [&] {
+    std::int64_t n = std::min<std::int64_t>(kChunk, max_steps - step_);
+    for (const int every :
+         {scene_.series_every, scene_.snapshot_every, scene_.checkpoint_every, scene_.progress_every})
+      if (every > 0) n = std::min<std::int64_t>(n, every - step_ % every);
+    if (scene_.end_time)  // the first step count at which done() holds
+      while (n > 1 && static_cast<double>(step_ + n - 1) * dt >= *scene_.end_time - 0.5 * dt) --n;
+    return std::max<std::int64_t>(n, 1);
+  };
   while (!done()) {
-    dem_->step(dt);
-    ++step_;
+    const std::int64_t n = steps_to_event();
+    dem_->advance(dt, n);
+    step_ += n;
     time_ = static_cast<double>(step_) * dt;  // not accumulated: a restart reproduces it exactly
     const bool last = done();
     if (scene_.series_every > 0 && (step_ % scene_.series_every == 0 || last)) record_series();

@@ -73,9 +73,37 @@ struct TangentialSpring {
 };
 // Advances the spring over dt with the tangential relative velocity g_t, rotated into the current tangent
 // plane (normal n), and returns F_t on p, capped at mu |F_n|; on sliding the spring is reset to the
-// length that carries exactly the capped force.
-Vec3 tangential_force(TangentialSpring& spring, const TangentialCoefficients& c, double friction,
-                      double normal_force_magnitude, Vec3 n, Vec3 g_t, double dt);
+// length that carries exactly the capped force. Inline: it runs once per contact and step.
+inline Vec3 tangential_force(TangentialSpring& s, const TangentialCoefficients& c, double friction,
+                             double normal_force_magnitude, Vec3 n, Vec3 g_t, double dt) {
+  // Rotate the stored spring into the current tangent plane, keeping its length: xi - (xi.n) n, scaled by
+  // sqrt(1 + e), e = (xi.n)^2/|xi - (xi.n) n|^2. The normal turns little per step, so e is tiny; below
+  // 1e-5 the series 1 + e/2 - e^2/8 is exact to round-off (next term e^3/16 < 1e-16) and saves a square
+  // root on the critical path. A spring already in the plane (a new contact, a normal that did not turn)
+  // is kept as it is.
+  Vec3 xi = s.xi;
+  const double xn = dot(xi, n);
+  if (xn != 0) {
+    xi = xi - xn * n;
+    const double plane2 = dot(xi, xi);
+    if (plane2 > 0) {
+      const double e = xn * xn / plane2;
+      xi = (e < 1e-5 ? 1.0 + e * (0.5 - 0.125 * e) : std::sqrt(1.0 + e)) * xi;
+    }
+  }
+  xi = xi + dt * g_t;
+  Vec3 f = -1.0 * (c.stiffness * xi) - c.damping * g_t;
+  const double cap = friction * std::abs(normal_force_magnitude), fm2 = dot(f, f);
+  s.sliding = fm2 > cap * cap;
+  if (s.sliding) {
+    const double fm = std::sqrt(fm2);
+    f = (fm > 0 ? cap / fm : 0.0) * f;
+    // Reset: the spring that alone would carry the capped force (the dashpot part is not stored).
+    xi = (-1.0 / c.stiffness) * (f + c.damping * g_t);
+  }
+  s.xi = xi;
+  return f;
+}
 
 // Lubrication (Cox & Brenner) for a gap zeta_gap > 0 [m] within 2 lambda, limited at zeta_min
 // (3e-3 R_p, the surface roughness); zero outside (0, range]. Finite as the gap -> 0.

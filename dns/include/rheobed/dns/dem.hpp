@@ -113,6 +113,9 @@ class Dem {
   // Collective. Throws std::runtime_error on every rank, naming the particle, if one has left the domain
   // through a wall.
   void step(double dt);
+  // `steps` steps of dt with f_hydro and t_hydro held (the DEM sub-steps of a fluid step, or a dry run
+  // between outputs): bit for bit the same as as many calls of step(), with one pass less per step.
+  void advance(double dt, std::int64_t steps);
   // This rank's spheres: the first owned() are its own, the rest ghost copies (whose forces mean nothing).
   // Callers set f_hydro and t_hydro of the owned ones.
   const ParticleSet& particles() const { return p_; }
@@ -158,8 +161,11 @@ class Dem {
   // The contact of a pair or wall slot: the existing one, or a new one when `start`; nullptr otherwise.
   Contact* find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed, double load);
   static void release(Contact& slot) { slot.active = false; }
-  void update(double dt);  // after a drift: rebuild or refresh the ghosts, then the forces
-  void compute_forces(double dt);
+  // After a drift (largest squared displacement since the list build; a sphere outside the walls): rebuild
+  // or refresh the ghosts, then the forces.
+  void update(double dt, double moved2, bool outside);
+  void prepare();  // inverse masses and gravity of the owned spheres
+  void compute_forces(double dt, bool owned_cleared = false);
   ContactMap live_pair_contacts() const;
   void migrate(ContactMap& contacts);  // sends spheres that left the slab, with their contacts
   void exchange_ghosts();              // new ghost sets from the owned spheres near the slab faces
@@ -167,7 +173,9 @@ class Dem {
   // Rebuilds the Verlet list; the contacts of pairs that stay in it move along with them.
   void build_neighbours(const ContactMap& contacts);
   Vec3 minimum_image(Vec3 d) const;
-  void pair_force(std::size_t q, double dt);
+  template <bool kLubrication, bool kFriction>
+  void pair_forces(double dt);
+  void start_pair(Contact& slot, std::size_t a, std::size_t b, double approach_speed);
   void wall_force(std::size_t a, int wall, double dt);
   Contact make_contact(double m_eff, double r_eff, double approach_speed, double load) const;
 
@@ -187,6 +195,7 @@ class Dem {
   std::vector<Contact> pair_contacts_;                          // beside pairs_
   std::vector<Contact> wall_contacts_[2];                       // per particle, walls y = 0 and y = L_y
   std::vector<Vec3> x_at_build_;                                // owned spheres
+  std::vector<double> inv_mass_, inv_inertia_;                  // owned spheres
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
 };
