@@ -118,8 +118,13 @@ void Dem::init(MPI_Comm comm) {
   int initialised = 0;
   MPI_Initialized(&initialised);
   if (initialised) {
-    MPI_Comm_rank(comm_, &rank_);
-    MPI_Comm_size(comm_, &ranks_);
+    MPI_Comm_rank(comm, &rank_);
+    MPI_Comm_size(comm, &ranks_);
+    // A communicator of its own: the DEM's messages never meet the fluid's on the caller's.
+    if (ranks_ > 1) {
+      MPI_Comm_dup(comm, &comm_);
+      owns_comm_ = true;
+    }
   }
   lower_ = (rank_ + ranks_ - 1) % ranks_;
   upper_ = (rank_ + 1) % ranks_;
@@ -129,6 +134,12 @@ void Dem::init(MPI_Comm comm) {
     throw std::invalid_argument("dem: domain lengths must be > 0");
   if (!(o_.restitution > 0 && o_.restitution <= 1))
     throw std::invalid_argument("dem: restitution must lie in (0, 1]");
+  // What a contact's set-up needs (checked here: a contact starts on one rank only, mid-run).
+  if (!(o_.collision_time > 0 && o_.min_impact_speed > 0 && o_.st_crit > 0 && o_.overlap_fraction > 0))
+    throw std::invalid_argument(
+        "dem: collision_time, min_impact_speed, st_crit and overlap_fraction must be > 0");
+  if (!(o_.youngs_modulus > 0 && o_.poisson_ratio > -1 && o_.poisson_ratio < 1))
+    throw std::invalid_argument("dem: need youngs_modulus > 0 and -1 < poisson_ratio < 1");
   double r_max = 0;
   for (double r : p_.radius) r_max = std::max(r_max, r);
   if (o_.skin <= 0) o_.skin = 0.1 * r_max;
@@ -141,7 +152,15 @@ void Dem::init(MPI_Comm comm) {
                                 (ranks_ == 2 ? ", twice on 2 ranks" : "") + "): use fewer ranks");
   global_size_ = p_.size();
   // The set is the same on every rank here: the check throws on every rank alike.
-  if (const std::string e = inside_error(p_.size()); !e.empty()) throw std::runtime_error(e);
+  if (const std::string e = inside_error(p_.size()); !e.empty()) throw std::invalid_argument(e);
+  for (Vec3& x : p_.x) wrap(x);  // into [0, L): ownership, ghost bands and cells assume it
+}
+
+void Dem::wrap(Vec3& x) const {
+  x.x -= o_.length_x * std::floor(x.x / o_.length_x);
+  x.z -= o_.length_z * std::floor(x.z / o_.length_z);
+  if (x.x >= o_.length_x) x.x = 0;  // -tiny + L rounds to L
+  if (x.z >= o_.length_z) x.z = 0;
 }
 
 int Dem::owner_of(double z) const {
@@ -185,6 +204,20 @@ std::string Dem::inside_error(std::size_t count) const {
       return "particle " + std::to_string(p_.id[i]) +
              " left the domain through a wall (y = " + std::to_string(p_.x[i].y) + " m)";
   return {};
+}
+
+void Dem::throw_pending() {
+  const std::string e = first_error(pending_error_);
+  pending_error_.clear();
+  throw std::runtime_error(e);
+}
+
+Dem::~Dem() {
+  if (owns_comm_) {
+    int finalised = 0;
+    MPI_Finalized(&finalised);
+    if (!finalised) MPI_Comm_free(&comm_);
+  }
 }
 
 std::string Dem::first_error(const std::string& local) const {
@@ -516,9 +549,12 @@ void Dem::pair_forces(double dt) {
       continue;
     }
     const double dist = std::sqrt(dist2);
-    if (!(dist > 0))
-      throw std::runtime_error("particles " + std::to_string(p_.id[a]) + " and " + std::to_string(p_.id[b]) +
-                               " coincide");
+    if (!(dist > 0)) {  // reported on every rank at the next reduction (update() or the end of advance())
+      if (pending_error_.empty())
+        pending_error_ =
+            "particles " + std::to_string(p_.id[a]) + " and " + std::to_string(p_.id[b]) + " coincide";
+      continue;
+    }
     const Vec3 n = (1.0 / dist) * d;
     const double overlap = touch - dist;
     // g = u_a - u_b + omega_a x (R_a n) + omega_b x (R_b n), one cross product.
@@ -635,8 +671,9 @@ void Dem::compute_forces(double dt, bool owned_cleared) {
 void Dem::update(double dt, double moved2, bool outside) {
   // One reduction per step decides for every rank: a sphere outside the walls, and whether any sphere has
   // moved half the skin since the list was built.
-  double flags[2] = {moved2, outside ? 1.0 : 0.0};
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_DOUBLE, MPI_MAX, comm_);
+  double flags[3] = {moved2, outside ? 1.0 : 0.0, pending_error_.empty() ? 0.0 : 1.0};
+  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, flags, 3, MPI_DOUBLE, MPI_MAX, comm_);
+  if (flags[2] > 0) throw_pending();
   if (flags[1] > 0) throw std::runtime_error(first_error(outside ? inside_error(owned_) : std::string()));
   if (4 * flags[0] > o_.skin * o_.skin) {
     ContactMap live = live_pair_contacts();
@@ -687,12 +724,12 @@ void Dem::advance(double dt, std::int64_t steps) {
       // Back into [0, L): a step moves a sphere by far less than a period (std::floor was a libm call).
       if (x.x >= o_.length_x)
         x.x -= o_.length_x;
-      else if (x.x < 0)
-        x.x += o_.length_x;
+      else if (x.x < 0 && (x.x += o_.length_x) >= o_.length_x)
+        x.x = 0;  // -tiny + L rounds to L
       if (x.z >= o_.length_z)
         x.z -= o_.length_z;
-      else if (x.z < 0)
-        x.z += o_.length_z;
+      else if (x.z < 0 && (x.z += o_.length_z) >= o_.length_z)
+        x.z = 0;
       const Vec3 d = minimum_image(x - x_at_build_[i]);
       moved2 = std::max(moved2, dot(d, d));
       outside = outside || !(x.y >= 0 && x.y <= o_.height) || !std::isfinite(x.x + x.z);
@@ -700,6 +737,9 @@ void Dem::advance(double dt, std::int64_t steps) {
     update(dt, moved2, outside);  // velocity-dependent parts at the half-step velocity
   }
   if (steps <= 0) return;
+  int pending = pending_error_.empty() ? 0 : 1;  // an error of the last force evaluation, on every rank
+  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &pending, 1, MPI_INT, MPI_MAX, comm_);
+  if (pending) throw_pending();
   for (std::size_t i = 0; i < owned_; ++i) {  // the last second half kick
     if (p_.fixed[i]) continue;
     const Vec3 f =
@@ -843,14 +883,30 @@ void Dem::restore(const DemState& s) {
   // built from (the same list, in the same order, as before the save); then the saved positions.
   ParticleSet all = s.particles;
   all.x = s.x_at_build;
+  for (Vec3& x : all.x) wrap(x);  // (no-ops for a state this class saved)
   const std::vector<std::size_t> kept = keep_owned(all, &s.x_at_build, s.rank_counts);
   std::vector<Vec3> x_now;
-  for (std::size_t i : kept) x_now.push_back(s.particles.x[i]);
+  for (std::size_t i : kept) {
+    x_now.push_back(s.particles.x[i]);
+    wrap(x_now.back());
+  }
   exchange_ghosts();
   prepare();
   ContactMap records;
-  for (const auto& r : s.contacts)
-    records.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true});
+  // Files written before the MPI particles (no rank_counts) stored a pair's spring in the orientation of
+  // the particles' order in the file, not lower id first: turn those round.
+  std::unordered_map<std::int64_t, std::size_t> file_index;
+  if (s.rank_counts.empty())
+    for (std::size_t i = 0; i < s.particles.size(); ++i) file_index.emplace(s.particles.id[i], i);
+  for (const auto& r : s.contacts) {
+    Contact c{r.normal, r.tangential, r.spring, true};
+    if (r.second >= 0 && !file_index.empty()) {
+      const auto fa = file_index.find(r.first), fb = file_index.find(r.second);
+      if (fa != file_index.end() && fb != file_index.end() && fa->second > fb->second)
+        c.spring.xi = -1.0 * c.spring.xi;
+    }
+    records.emplace(Key{r.first, r.second}, c);
+  }
   build_neighbours(records);
   for (int w = 0; w < 2; ++w)
     for (std::size_t i = 0; i < owned_; ++i) {
@@ -872,10 +928,14 @@ DemEnergy Dem::energy() const {
         (p_.density[i] - o_.fluid_density) * 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
     e.potential -= m_sub * dot(o_.gravity, p_.x[i]);
   }
-  if (ranks_ > 1) {
-    double sum[2] = {e.kinetic, e.potential};
-    MPI_Allreduce(MPI_IN_PLACE, sum, 2, MPI_DOUBLE, MPI_SUM, comm_);
-    e = {sum[0], sum[1]};
+  if (ranks_ > 1) {  // summed in rank order on every rank: the same bits everywhere (a stop test on it
+                     // must agree), which an all-reduce does not promise
+    const std::vector<DemEnergy> parts = allgather(std::vector<DemEnergy>{e}, comm_, ranks_);
+    e = {};
+    for (const DemEnergy& part : parts) {
+      e.kinetic += part.kinetic;
+      e.potential += part.potential;
+    }
   }
   return e;
 }

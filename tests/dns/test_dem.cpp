@@ -255,3 +255,86 @@ TEST(Bed, GeneratedBedHasRandomPackingFraction) {
   EXPECT_EQ(again.steps, r.steps);
   EXPECT_EQ(again.particles.x.back().y, r.particles.x.back().y);
 }
+
+// DEM sub-steps within a fluid step: advance(dt, n) holds f_hydro and t_hydro over the n steps (a free
+// sphere under a constant force follows x0 + F t^2/(2 m) to round-off: velocity Verlet is exact for
+// constant acceleration) and is bit for bit n calls of step() (here with collisions, friction and walls).
+TEST(Dem, SubStepsHoldTheHydrodynamicForce) {
+  DemOptions o = dry_box();
+  ParticleSet p;
+  p.add(0, {0.01, 0.01, 0.01}, kR, kRho);
+  Dem free(p, o);
+  const Vec3 F{2e-6, -1e-6, 5e-7}, T{0, 0, 1e-10};
+  free.particles().f_hydro[0] = F;
+  free.particles().t_hydro[0] = T;
+  const double dt = 1e-5, t = 50 * dt;
+  free.advance(dt, 50);
+  const double m = free.particles().mass(0), I = free.particles().inertia(0);
+  const Vec3 x = free.particles().x[0];
+  EXPECT_NEAR(x.x, 0.01 + F.x / (2 * m) * t * t, 1e-15);
+  EXPECT_NEAR(x.y, 0.01 + F.y / (2 * m) * t * t, 1e-15);
+  EXPECT_NEAR(free.particles().u[0].z, F.z / m * t, 1e-12 * std::abs(F.z / m * t));
+  EXPECT_NEAR(free.particles().omega[0].z, T.z / I * t, 1e-12 * std::abs(T.z / I * t));
+
+  o.gravity = {0, -9.81, 0};
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> uni(-1, 1);
+  ParticleSet gas;
+  for (int i = 0; i < 40; ++i)
+    gas.add(i, {0.0025 * (i % 8) + 0.001, 0.002 + 0.0025 * (i / 8), 0.01 + 0.002 * uni(rng)}, kR, kRho, false,
+            {0.1 * uni(rng), 0.1 * uni(rng), 0.1 * uni(rng)});
+  Dem one(gas, o), many(gas, o);
+  for (Dem* d : {&one, &many})
+    for (std::size_t i = 0; i < 40; ++i) d->particles().f_hydro[i] = {1e-7 * uni(rng), 0, 0};
+  many.particles().f_hydro = one.particles().f_hydro;
+  for (int s = 0; s < 3000; ++s) one.step(dt);
+  for (int s = 0; s < 3000 / 64; ++s) many.advance(dt, 64);
+  many.advance(dt, 3000 % 64);
+  EXPECT_GT(one.contacts(), 0U);  // resting on the bottom wall and on each other
+  for (std::size_t i = 0; i < 40; ++i) {
+    ASSERT_EQ(one.particles().x[i].x, many.particles().x[i].x) << i;
+    ASSERT_EQ(one.particles().u[i].y, many.particles().u[i].y) << i;
+    ASSERT_EQ(one.particles().omega[i].z, many.particles().omega[i].z) << i;
+    ASSERT_EQ(one.particles().f_tangential[i].x, many.particles().f_tangential[i].x) << i;
+  }
+}
+
+// Checkpoints and beds written before the MPI particles (no rank_counts) stored a pair's tangential
+// spring in the orientation of the file's particle order; now it is lower id first. Such a file, with its
+// particles in reverse id order, continues exactly as the run it came from.
+TEST(Dem, LegacyCheckpointSpringOrientation) {
+  DemOptions o = dry_box();
+  o.gravity = {0, -9.81, 0};
+  ParticleSet p;  // a sphere sliding over a resting one: a tangential spring that matters
+  p.add(3, {0.01, kR, 0.01}, kR, kRho);
+  p.add(5, {0.01 + 0.3 * kR, kR + std::sqrt(4 - 0.09) * kR + 1e-7, 0.01}, kR, kRho, false, {0.05, -0.02, 0});
+  const double dt = 2e-5;
+  Dem run(p, o);
+  for (int s = 0; s < 5; ++s) run.step(dt);  // mid-collision (it lasts ~14 steps)
+  DemState saved = run.state();
+  bool pair = false;
+  for (const auto& c : saved.contacts) pair = pair || (c.first == 3 && c.second == 5);
+  ASSERT_TRUE(pair);
+  DemState legacy = saved;  // as the old code wrote it: order (5, 3), spring 5 -> 3
+  legacy.rank_counts.clear();
+  legacy.particles = ParticleSet{};
+  legacy.x_at_build.clear();
+  for (std::size_t i : {1U, 0U}) {
+    legacy.particles.push(saved.particles, i);
+    legacy.x_at_build.push_back(saved.x_at_build[i]);
+  }
+  for (auto& c : legacy.contacts)
+    if (c.second >= 0) c.spring.xi = -1.0 * c.spring.xi;
+  Dem from_legacy(legacy, o);
+  Dem from_new(saved, o);
+  for (int s = 0; s < 200; ++s) {
+    from_legacy.step(dt);
+    from_new.step(dt);
+  }
+  const ParticleSet a = from_new.gather(), b = from_legacy.gather();
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_NEAR(a.x[i].x, b.x[i].x, 1e-15);
+    EXPECT_NEAR(a.omega[i].z, b.omega[i].z, 1e-9 * std::abs(a.omega[i].z) + 1e-12);
+  }
+  EXPECT_GT(std::abs(a.omega[1].z), 1e-3);  // the spring (and friction) acted
+}

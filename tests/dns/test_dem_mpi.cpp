@@ -1,7 +1,7 @@
-// The DEM on 2 MPI ranks (label mpi, mpirun -np 2; z-slabs, dem.hpp): spheres that collide and slide
-// across the slab faces while migrating match the 1-rank run (rank-local MPI_COMM_SELF) to round-off; a
-// bed generated on 2 ranks has the 1-rank bed's statistics and is bit-identical when repeated; a run on 2
-// ranks continues bit for bit from its state; the refusals reach every rank.
+// The DEM on 2 (and 3) MPI ranks (label mpi, mpirun -np 2 and -np 3; z-slabs, dem.hpp): spheres that collide
+// and slide across the slab faces while migrating match the 1-rank run (rank-local MPI_COMM_SELF) to
+// round-off; a bed generated on 2 ranks has the 1-rank bed's statistics and is bit-identical when repeated; a
+// run on 2 ranks continues bit for bit from its state; the refusals reach every rank.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -67,43 +67,53 @@ double max_difference(const ParticleSet& a, const ParticleSet& b, double lz) {
 // (first seen near step 10^4 here) then grows about 100-fold every 1000 steps. Before that they must agree
 // to round-off, through many collisions across the slab faces and migrations.
 TEST(DemMpi, CollisionsAcrossSlabFacesMatchOneRank) {
-  const DemOptions o = box();
-  const double dt = 1e-5;  // 20 steps per collision
-  Dem two(gas(3), o, MPI_COMM_WORLD);
-  Dem one(gas(3), o, MPI_COMM_SELF);
-  ASSERT_EQ(two.ranks(), 2);
-  ASSERT_GT(two.owned(), 0U);
-  ASSERT_LT(two.owned(), two.global_size());
-  long long collisions = 0, migrations = 0;
-  std::size_t contacts = 0, owned = two.owned();
-  for (int s = 0; s < 10000; ++s) {  // 0.1 s: each sphere crosses a face about twice
-    two.step(dt);
-    one.step(dt);
-    const std::size_t c = two.contacts();
-    collisions += c > contacts ? static_cast<long long>(c - contacts) : 0;
-    contacts = c;
-    migrations += std::abs(static_cast<long long>(two.owned()) - static_cast<long long>(owned));
-    owned = two.owned();
+  for (const bool lubricated : {false, true}) {  // lubrication widens the ghost layers by its range
+    DemOptions o = box();
+    if (lubricated) {
+      o.lubrication_viscosity = 1e-3;
+      o.lubrication_range = 0.1 * kD;
+    }
+    const double dt = 1e-5;  // 20 steps per collision
+    Dem two(gas(3), o, MPI_COMM_WORLD);
+    Dem one(gas(3), o, MPI_COMM_SELF);
+    ASSERT_GE(two.ranks(), 2);
+    ASSERT_GT(two.owned(), 0U);
+    ASSERT_LT(two.owned(), two.global_size());
+    long long collisions = 0, migrations = 0;
+    std::size_t contacts = 0, owned = two.owned();
+    // 0.1 s dry: each sphere crosses a face about twice. Lubrication couples every close pair and the
+    // round-off
+    // difference appears sooner (step ~3000): 0.03 s.
+    const int steps = lubricated ? 3000 : 10000;
+    for (int s = 0; s < steps; ++s) {
+      two.step(dt);
+      one.step(dt);
+      const std::size_t c = two.contacts();
+      collisions += c > contacts ? static_cast<long long>(c - contacts) : 0;
+      contacts = c;
+      migrations += std::abs(static_cast<long long>(two.owned()) - static_cast<long long>(owned));
+      owned = two.owned();
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &migrations, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+    const ParticleSet a = two.gather(), b = one.gather();
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.id[i], b.id[i]);
+    const double dx = max_difference(a, b, o.length_z);
+    double du = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) du = std::max(du, norm(a.u[i] - b.u[i]));
+    if (world_rank() == 0)
+      std::printf(
+          "%s60 spheres, %d steps: %lld contacts started, >= %lld migrations (net ownership changes); "
+          "%d ranks vs 1: |dx| <= %.2e m, |du| <= %.2e m/s\n",
+          lubricated ? "lubricated: " : "", steps, collisions, migrations / 2, two.ranks(), dx, du);
+    EXPECT_GE(collisions, 20);
+    EXPECT_GE(migrations / 2, lubricated ? 5 : 20);
+    EXPECT_EQ(two.contacts(), one.contacts());
+    EXPECT_LT(dx, 1e-15);  // 1e-12 d_p
+    EXPECT_LT(du, 1e-12);
+    const DemEnergy e2 = two.energy(), e1 = one.energy();
+    EXPECT_NEAR(e2.kinetic, e1.kinetic, 1e-12 * e1.kinetic);
   }
-  MPI_Allreduce(MPI_IN_PLACE, &migrations, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
-  const ParticleSet a = two.gather(), b = one.gather();
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.id[i], b.id[i]);
-  const double dx = max_difference(a, b, o.length_z);
-  double du = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) du = std::max(du, norm(a.u[i] - b.u[i]));
-  if (world_rank() == 0)
-    std::printf(
-        "60 spheres, 10000 steps: %lld contacts started, >= %lld migrations (net ownership changes); "
-        "2 vs 1 rank: |dx| <= %.2e m, |du| <= %.2e m/s\n",
-        collisions, migrations / 2, dx, du);
-  EXPECT_GE(collisions, 20);
-  EXPECT_GE(migrations / 2, 20);
-  EXPECT_EQ(two.contacts(), one.contacts());
-  EXPECT_LT(dx, 1e-15);  // 1e-12 d_p
-  EXPECT_LT(du, 1e-12);
-  const DemEnergy e2 = two.energy(), e1 = one.energy();
-  EXPECT_NEAR(e2.kinetic, e1.kinetic, 1e-12 * e1.kinetic);
 }
 
 // The test: bed generation on 1 and 2 ranks agrees within statistical tolerance and is
@@ -136,18 +146,34 @@ TEST(DemMpi, BedOnTwoRanks) {
   const double phi2 = phi(two), phi1 = phi(one);
   if (world_rank() == 0)
     std::printf(
-        "bed of %d: 1 rank phi = %.4f top %.3f d_p (%lld steps); 2 ranks phi = %.4f top %.3f d_p "
+        "bed of %d: 1 rank phi = %.4f top %.3f d_p (%lld steps); N ranks phi = %.4f top %.3f d_p "
         "(%lld steps)\n",
         b.mobile, phi1, bed_top(one.particles) / kD, static_cast<long long>(one.steps), phi2,
         bed_top(two.particles) / kD, static_cast<long long>(two.steps));
   EXPECT_GT(phi2, 0.57);
   EXPECT_LT(phi2, 0.62);
-  // Two random packings of ~500 spheres: phi within 0.01, the surface within a quarter diameter.
+  // Two random packings of ~500 spheres: phi within 0.01, the mean height of the mobile spheres within
+  // 0.15 d_p (the highest sphere is a single rattler: no statistic).
   EXPECT_NEAR(phi2, phi1, 0.01);
-  EXPECT_NEAR(bed_top(two.particles), bed_top(one.particles), 0.25 * kD);
+  auto mean_height = [](const ParticleSet& q) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < q.size(); ++i)
+      if (!q.fixed[i]) sum += q.x[i].y, ++n;
+    return sum / n;
+  };
+  if (world_rank() == 0)
+    std::printf("mean height of the mobile spheres: 1 rank %.4f d_p, %d ranks %.4f d_p\n",
+                mean_height(one.particles) / kD, static_cast<int>(two.state.rank_counts.size()),
+                mean_height(two.particles) / kD);
+  EXPECT_NEAR(mean_height(two.particles), mean_height(one.particles), 0.15 * kD);
   // The state holds each rank's share, and the bed rests on 2 ranks loaded from it.
-  ASSERT_EQ(two.state.rank_counts.size(), 2U);
-  EXPECT_EQ(two.state.rank_counts[0] + two.state.rank_counts[1], b.mobile + b.fixed);
+  int ranks = 0;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  ASSERT_EQ(two.state.rank_counts.size(), static_cast<std::size_t>(ranks));
+  std::int64_t total = 0;
+  for (std::int64_t c : two.state.rank_counts) total += c;
+  EXPECT_EQ(total, b.mobile + b.fixed);
   Dem rest(two.state, o, MPI_COMM_WORLD);
   for (int s = 0; s < 500; ++s) rest.step(b.dt);
   EXPECT_LT(rest.max_speed(), 1e-2);
@@ -185,7 +211,7 @@ TEST(DemMpi, RestartOnTwoRanksIsBitForBit) {
 
 TEST(DemMpi, RefusalsReachEveryRank) {
   DemOptions o = box();
-  o.length_z = 3 * kD;  // 1.5 d_p slabs: narrower than twice the reach of 2.1 d_p
+  o.length_z = 3 * kD;  // 1.5 d_p slabs on 2 ranks (1 d_p on 3): narrower than the reach they need
   try {
     Dem dem(gas(1), o, MPI_COMM_WORLD);
     FAIL() << "narrow slabs accepted";

@@ -103,15 +103,19 @@ struct DemEnergy {
 
 class Dem {
  public:
-  // Every rank passes the same particle set. Refuses (std::invalid_argument, on every rank) a sphere
-  // outside the walls, initially overlapping spheres (naming them) and slabs narrower than the reach.
+  // Every rank passes the same particle set (x and z are wrapped into the periodic box). Refuses
+  // (std::invalid_argument, on every rank) a sphere outside the walls, initially overlapping spheres
+  // (naming them), slabs narrower than the reach and options a contact could not be set up with.
   Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm = MPI_COMM_SELF);
   // Continues a saved state exactly (a checkpoint, or a bed with its contact history): its overlaps are
   // known contacts, so they are not refused as the first constructor refuses unknown ones.
   Dem(const DemState& state, const DemOptions& options, MPI_Comm comm = MPI_COMM_SELF);
+  ~Dem();
+  Dem(const Dem&) = delete;
+  Dem& operator=(const Dem&) = delete;
   // One velocity-Verlet step of dt [s] (forces: contacts, lubrication, gravity; f_hydro held as given).
   // Collective. Throws std::runtime_error on every rank, naming the particle, if one has left the domain
-  // through a wall.
+  // through a wall (or two coincide).
   void step(double dt);
   // `steps` steps of dt with f_hydro and t_hydro held (the DEM sub-steps of a fluid step, or a dry run
   // between outputs): bit for bit the same as as many calls of step(), with one pass less per step.
@@ -154,6 +158,8 @@ class Dem {
   // The message of the lowest rank that has one (empty: none), on every rank.
   std::string first_error(const std::string& local) const;
   int owner_of(double z) const;
+  void wrap(Vec3& x) const;           // x and z into [0, L)
+  [[noreturn]] void throw_pending();  // pending_error_ (of whichever rank has one) on every rank
   // Takes this rank's spheres of `all` (by the saved distribution, else by the z of x_at_build or x);
   // returns their indices in `all`.
   std::vector<std::size_t> keep_owned(const ParticleSet& all, const std::vector<Vec3>* x_at_build,
@@ -182,6 +188,7 @@ class Dem {
   ParticleSet p_;
   DemOptions o_;
   MPI_Comm comm_ = MPI_COMM_SELF;
+  bool owns_comm_ = false;  // comm_ is this object's duplicate
   int rank_ = 0, ranks_ = 1;
   int lower_ = 0, upper_ = 0;  // neighbour ranks in z (periodic)
   double z_lo_ = 0, z_hi_ = 0;
@@ -198,6 +205,7 @@ class Dem {
   std::vector<double> inv_mass_, inv_inertia_;                  // owned spheres
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
+  std::string pending_error_;  // found in the pair loop on this rank, thrown on all at the next reduction
 };
 
 }  // namespace rheobed::dns
