@@ -8,7 +8,8 @@
 # Both codes run on R ranks: rheobed in z-slabs (the fluid's decomposition), LIGGGHTS split in x.
 # Also reported: rheobed with its adaptive collision-time law and with lubrication on (their extra cost).
 # Timing: rheobed's loop time = wall time of N steps minus that of 1 step (start-up and outputs);
-# LIGGGHTS's own "Loop time". Installs liggghts from Debian if missing (idempotent).
+# LIGGGHTS's own "Loop time". The codes run in turn, three times; medians. Installs liggghts from Debian
+# if missing (idempotent).
 # Last line: dem_bed particles=N ranks=R rheobed_particle_steps_per_s=X liggghts_particle_steps_per_s=Y ratio=X/Y
 set -euo pipefail
 steps=4000 ranks=1 bed=""
@@ -98,20 +99,14 @@ seconds() {  # seconds SCENE: wall time of one run-dns
   t1=$(date +%s.%N)
   /usr/bin/python3 -c "print($t1 - $t0)"
 }
-rate() {  # rate NORMAL LUBRICATION: particle-steps/s of rheobed (median of 3)
+once() {  # once NORMAL LUBRICATION: particle-steps/s of one rheobed measurement (N steps minus 1 step)
   scene one 1 "$1" "$2"
   scene many "$steps" "$1" "$2"
-  local r=()
-  for k in 1 2 3; do
-    local t1 tn
-    t1=$(seconds one) tn=$(seconds many)
-    r+=("$(/usr/bin/python3 -c "print($n * ($steps - 1) / max($tn - $t1, 1e-9))")")
-  done
-  printf '%s\n' "${r[@]}" | sort -g | sed -n 2p
+  local t1 tn
+  t1=$(seconds one) tn=$(seconds many)
+  /usr/bin/python3 -c "print($n * ($steps - 1) / max($tn - $t1, 1e-9))"
 }
-rheobed=$(rate hertz 0)
-adaptive=$(rate adaptive 0)
-lubricated=$(rate hertz 1e-3)
+median() { printf '%s\n' "$@" | sort -g | sed -n "$(( ($# + 1) / 2 ))p"; }
 
 cat >"$work/in.bed" <<LIG
 atom_style granular
@@ -139,8 +134,7 @@ fix grav all gravity 9.81 vector 0.0 -1.0 0.0
 thermo $steps
 run $steps
 LIG
-lig=()
-for k in 1 2 3; do
+liggghts_once() {
   if ((ranks > 1)); then
     (cd "$work" && mpirun --oversubscribe -np "$ranks" liggghts -in in.bed -log log.lammps >"$work/lig.out" 2>&1)
   else
@@ -148,10 +142,21 @@ for k in 1 2 3; do
   fi
   loop=$(sed -n 's/^Loop time of \([0-9.e+-]*\) on.*/\1/p' "$work/lig.out" | tail -1)
   [[ -n $loop ]] || { echo "dem-bed.sh: LIGGGHTS failed:" >&2; tail -5 "$work/lig.out" >&2; exit 1; }
-  lig+=("$(/usr/bin/python3 -c "print($n * $steps / $loop)")")
+  /usr/bin/python3 -c "print($n * $steps / $loop)"
+}
+# The two codes in turn, three times (the machine is shared and its speed drifts): medians of 3.
+rh=() lig=() ad=() lu=()
+for k in 1 2 3; do
+  rh+=("$(once hertz 0)")
+  lig+=("$(liggghts_once)")
+  ad+=("$(once adaptive 0)")
+  lu+=("$(once hertz 1e-3)")
 done
-liggghts_rate=$(printf '%s\n' "${lig[@]}" | sort -g | sed -n 2p)
+rheobed=$(median "${rh[@]}") adaptive=$(median "${ad[@]}") lubricated=$(median "${lu[@]}")
+liggghts_rate=$(median "${lig[@]}")
 ratio=$(/usr/bin/python3 -c "print('%.3f' % ($rheobed / $liggghts_rate))")
+printf '# runs (particle-steps/s, in turn): rheobed %s; LIGGGHTS %s\n' \
+  "$(printf '%.3g ' "${rh[@]}")" "$(printf '%.3g ' "${lig[@]}")"
 printf '# rheobed (%d rank(s)): Hertz material law %.3g, adaptive law %.3g, Hertz + lubrication %.3g particle-steps/s\n' \
   "$ranks" "$rheobed" "$adaptive" "$lubricated"
 printf '# LIGGGHTS 3.8 (%d rank(s)): %.3g particle-steps/s (median of 3)\n' "$ranks" "$liggghts_rate"
