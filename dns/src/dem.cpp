@@ -237,8 +237,95 @@ Dem::Dem(const DemState& state, const DemOptions& options, MPI_Comm comm) : p_(s
   restore(state);
 }
 
+int relax_overlaps_apart(ParticleSet& p, const DemOptions& o, double tolerance, int max_sweeps) {
+  const std::size_t n = p.size();
+  double r_max = 0;
+  for (double r : p.radius) r_max = std::max(r_max, r);
+  if (n == 0 || !(r_max > 0)) return 0;
+  const double cell = 2 * r_max;
+  const int nx = std::max(1, static_cast<int>(o.length_x / cell)),
+            ny = std::max(1, static_cast<int>(o.height / cell)),
+            nz = std::max(1, static_cast<int>(o.length_z / cell));
+  const bool grid = nx >= 3 && ny >= 3 && nz >= 3;
+  auto image = [&](Vec3 d) {
+    d.x -= o.length_x * std::round(d.x / o.length_x);
+    d.z -= o.length_z * std::round(d.z / o.length_z);
+    return d;
+  };
+  std::vector<Vec3> shift(n);
+  std::vector<std::vector<std::uint32_t>> cells(grid ? static_cast<std::size_t>(nx) * ny * nz : 0);
+  auto cell_of = [&](Vec3 x, int& i, int& j, int& k) {
+    const double fx = x.x / o.length_x - std::floor(x.x / o.length_x),
+                 fz = x.z / o.length_z - std::floor(x.z / o.length_z);
+    i = std::min(nx - 1, static_cast<int>(fx * nx));
+    j = std::clamp(static_cast<int>(x.y / o.height * ny), 0, ny - 1);
+    k = std::min(nz - 1, static_cast<int>(fz * nz));
+  };
+  for (int sweep = 0; sweep < max_sweeps; ++sweep) {
+    std::fill(shift.begin(), shift.end(), Vec3{});
+    double worst = 0;  // the largest overlap relative to the smaller radius
+    std::size_t wa = 0, wb = 0;
+    auto pair = [&](std::size_t a, std::size_t b) {
+      if (p.fixed[a] && p.fixed[b]) return;
+      const Vec3 d = image(p.x[b] - p.x[a]);
+      const double dist = norm(d), overlap = p.radius[a] + p.radius[b] - dist;
+      const double rel = overlap / std::min(p.radius[a], p.radius[b]);
+      if (!(rel > tolerance)) return;
+      if (rel > worst) worst = rel, wa = a, wb = b;
+      // Coincident centres: apart along y (any direction does; this one is deterministic).
+      const Vec3 e = dist > 0 ? (1.0 / dist) * d : Vec3{0, 1, 0};
+      const double share_a = p.fixed[a] ? 0.0 : (p.fixed[b] ? 1.0 : 0.5);
+      shift[a] -= (share_a * overlap) * e;
+      shift[b] += ((1.0 - share_a) * overlap) * e;
+    };
+    if (grid) {
+      for (auto& c : cells) c.clear();
+      for (std::size_t a = 0; a < n; ++a) {
+        int i, j, k;
+        cell_of(p.x[a], i, j, k);
+        cells[(static_cast<std::size_t>(k) * ny + j) * nx + i].push_back(static_cast<std::uint32_t>(a));
+      }
+      for (std::size_t a = 0; a < n; ++a) {
+        int i, j, k;
+        cell_of(p.x[a], i, j, k);
+        for (int dk = -1; dk <= 1; ++dk)
+          for (int dj = -1; dj <= 1; ++dj) {
+            const int jj = j + dj;
+            if (jj < 0 || jj >= ny) continue;
+            for (int di = -1; di <= 1; ++di)
+              for (std::uint32_t b : cells[(static_cast<std::size_t>((k + dk + nz) % nz) * ny + jj) * nx +
+                                           static_cast<std::size_t>((i + di + nx) % nx)])
+                if (b > a) pair(a, b);
+          }
+      }
+    } else {
+      for (std::size_t a = 0; a < n; ++a)
+        for (std::size_t b = a + 1; b < n; ++b) pair(a, b);
+    }
+    bool walls = false;
+    for (std::size_t a = 0; a < n; ++a) {
+      if (p.fixed[a]) continue;
+      const double r = p.radius[a], len = norm(shift[a]);
+      // At most half a radius per sweep: a sphere caught between many others moves in steps.
+      if (len > 0.5 * r) shift[a] = (0.5 * r / len) * shift[a];
+      p.x[a] += shift[a];
+      if (p.x[a].y < r || p.x[a].y > o.height - r) {
+        p.x[a].y = std::clamp(p.x[a].y, r, o.height - r);
+        walls = true;
+      }
+    }
+    if (worst == 0 && !walls) return sweep;
+    if (sweep + 1 == max_sweeps)
+      throw std::invalid_argument("particles " + std::to_string(p.id[wa]) + " and " +
+                                  std::to_string(p.id[wb]) + " still overlap by " + std::to_string(worst) +
+                                  " R after " + std::to_string(max_sweeps) + " relaxation sweeps");
+  }
+  return max_sweeps;
+}
+
 Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
     : p_(std::move(particles)), o_(options) {
+  if (o_.relax_overlaps) relax_overlaps_apart(p_, o_);  // the same set on every rank: the same result
   init(comm);
   keep_owned(ParticleSet(p_), nullptr, {});
   exchange_ghosts();

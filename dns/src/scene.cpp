@@ -17,7 +17,7 @@ const std::map<std::string, std::set<std::string>>& known_keys() {
       {"",
        {"name", "domain", "walls", "fluid", "driving", "time", "solver", "initial", "output", "particles",
         "dem", "bed"}},
-      {"particles", {"initial"}},
+      {"particles", {"initial", "relax_overlaps"}},
       {"bed",
        {"mobile", "fixed", "diameter_m", "density_kg_m3", "drag_rate_1_s", "kinetic_energy_j", "max_time_s",
         "seed"}},
@@ -226,6 +226,7 @@ void parse_particles(const Reader& r, const toml::table& root, Scene& sc) {
     if (!f || f->empty())
       r.fail("particles.initial", "required: the particles file (a snapshot or bed, .h5)");
     p.initial = *f;
+    if (auto v = r.get<bool>("particles", "relax_overlaps")) o.relax_overlaps = *v;
   } else {
     BedOptions b;
     auto count = [&](const char* key, int& out, int lo) {
@@ -435,7 +436,9 @@ std::string to_toml(const Scene& s) {
     << "\nprogress_every = " << s.progress_every << "\n";
   if (s.particles) {
     const auto& p = *s.particles;
-    if (p.initial) o << "\n[particles]\ninitial = \"" << *p.initial << "\"\n";
+    if (p.initial)
+      o << "\n[particles]\ninitial = \"" << *p.initial
+        << "\"\nrelax_overlaps = " << (p.dem.relax_overlaps ? "true" : "false") << "\n";
     if (p.bed) {
       const BedOptions& bo = *p.bed;
       o << "\n[bed]\nmobile = " << bo.mobile << "\nfixed = " << bo.fixed

@@ -338,3 +338,41 @@ TEST(Dem, LegacyCheckpointSpringOrientation) {
   }
   EXPECT_GT(std::abs(a.omega[1].z), 1e-3);  // the spring (and friction) acted
 }
+
+// Initially overlapping spheres are refused, or pushed apart when the scene asks (relax_overlaps): 300
+// spheres dropped at random into a box (φ ≈ 0.3, most overlapping something, some through the walls and
+// into fixed spheres) end with no overlap above 1e-4 R, the fixed ones unmoved, and then run calmly.
+TEST(Dem, OverlapsRelaxedWhenAsked) {
+  DemOptions o = dry_box();
+  o.length_x = o.length_z = o.height = 8 * 2 * kR;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> uni(0, 1);
+  ParticleSet p;
+  for (int i = 0; i < 300; ++i)
+    p.add(i, {uni(rng) * o.length_x, uni(rng) * o.height, uni(rng) * o.length_z}, kR, kRho, i < 10);
+  EXPECT_THROW(Dem(p, o), std::invalid_argument);
+  ParticleSet q = p;
+  const int sweeps = relax_overlaps_apart(q, o);
+  double worst = 0;
+  for (std::size_t a = 0; a < q.size(); ++a) {
+    if (!q.fixed[a]) {  // mobile spheres inside the walls
+      EXPECT_GE(q.x[a].y, kR * (1 - 1e-12));
+      EXPECT_LE(q.x[a].y, o.height - kR * (1 - 1e-12));
+    }
+    for (std::size_t b = a + 1; b < q.size(); ++b) {
+      if (q.fixed[a] && q.fixed[b]) continue;
+      Vec3 d = q.x[b] - q.x[a];
+      d.x -= o.length_x * std::round(d.x / o.length_x);
+      d.z -= o.length_z * std::round(d.z / o.length_z);
+      worst = std::max(worst, (2 * kR - norm(d)) / kR);
+    }
+  }
+  for (std::size_t a = 0; a < 10; ++a) EXPECT_EQ(q.x[a].y, p.x[a].y);  // fixed spheres stay
+  std::printf("300 random spheres relaxed in %d sweeps: largest overlap %.2e R\n", sweeps, worst);
+  EXPECT_LE(worst, 1e-4);
+  o.relax_overlaps = true;
+  Dem dem(p, o);  // the constructor relaxes the same way
+  EXPECT_EQ(dem.particles().x[42].x, q.x[42].x);
+  dem.advance(1e-5, 200);
+  EXPECT_LT(dem.max_speed(), 0.05);  // resting contacts start from rest: no pop
+}

@@ -237,3 +237,31 @@ TEST(ParticleSceneValidation, SettledBedRestsFor1e5Steps) {
   EXPECT_LE(e1.kinetic + e1.potential, e0.kinetic + e0.potential + 0.1 * elastic_scale);
   EXPECT_LT(norm(average) / weight, 1e-6);
 }
+
+// A particles file with overlapping spheres (no contact history): refused naming them, or loaded after
+// pushing them apart when the scene sets particles.relax_overlaps.
+TEST(ParticleScene, OverlappingParticlesRefusedOrRelaxed) {
+  Dir dir("overlap");
+  ParticleSet p;
+  p.add(7, {2e-3, 2e-3, 2e-3}, 5e-4, 2100);
+  p.add(9, {2.5e-3, 2e-3, 2e-3}, 5e-4, 2100);  // half a diameter into particle 7
+  p.add(11, {6e-3, 1e-3, 2e-3}, 5e-4, 2100);
+  write_particle_snapshot(dir.path / "overlap.h5", p, SnapshotInfo{});
+  const Scene refused = parse_scene(run_scene("overlap.h5", 10), "o.toml");
+  EXPECT_FALSE(refused.particles->dem.relax_overlaps);
+  try {
+    DemRun run(refused, dir.path, dir.path / "out", true);
+    ADD_FAILURE() << "overlapping particles must be refused";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("particles 7 and 9 overlap"), std::string::npos) << e.what();
+  }
+  std::string text = run_scene("overlap.h5", 10);
+  text.replace(text.find("initial = "), 10, "relax_overlaps = true\ninitial = ");
+  const Scene relaxed = parse_scene(text, "o.toml");
+  EXPECT_TRUE(relaxed.particles->dem.relax_overlaps);
+  EXPECT_EQ(to_toml(parse_scene(to_toml(relaxed), "resolved")), to_toml(relaxed));
+  DemRun run(relaxed, dir.path, dir.path / "out2", true);
+  run.run();
+  const ParticleSet q = run.dem()->gather();
+  EXPECT_GE(norm(q.x[1] - q.x[0]), 1e-3 * (1 - 1e-4));
+}

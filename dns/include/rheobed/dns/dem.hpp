@@ -72,7 +72,18 @@ struct DemOptions {
   double lubrication_range = 0;    // 2 lambda [m]
   double min_gap_fraction = 3e-3;  // zeta_min = this x R_p
   double skin = 0;                 // Verlet skin [m] (0: 0.1 R_max)
+  // Initially overlapping spheres: refused (naming them) unless relaxed apart first (relax_overlaps_apart).
+  bool relax_overlaps = false;
 };
+
+// Pushes overlapping spheres apart, in place: Jacobi sweeps that move the two spheres of every pair
+// overlapping by more than `tolerance` x R_min apart along their line of centres by half the overlap (the
+// mobile one by all of it when the other is fixed; fixed spheres never move), and spheres back inside the
+// walls, until no overlap exceeds the tolerance. Velocities are kept. Returns the sweeps taken; throws
+// std::invalid_argument naming the worst pair if `max_sweeps` do not suffice. Deterministic (every MPI
+// rank relaxes the same global set alike).
+int relax_overlaps_apart(ParticleSet& particles, const DemOptions& options, double tolerance = 1e-4,
+                         int max_sweeps = 10000);
 
 // One contact's history, for checkpoints: the pair (id, id) or (id, -1 - wall), the coefficients set when
 // it started and the tangential spring.
@@ -105,7 +116,8 @@ class Dem {
  public:
   // Every rank passes the same particle set (x and z are wrapped into the periodic box). Refuses
   // (std::invalid_argument, on every rank) a sphere outside the walls, initially overlapping spheres
-  // (naming them), slabs narrower than the reach and options a contact could not be set up with.
+  // (naming them; with options.relax_overlaps they are first pushed apart), slabs narrower than the reach
+  // and options a contact could not be set up with.
   Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm = MPI_COMM_SELF);
   // Continues a saved state exactly (a checkpoint, or a bed with its contact history): its overlaps are
   // known contacts, so they are not refused as the first constructor refuses unknown ones.

@@ -39,20 +39,18 @@
 //   checkpoint_wall_s = 0                      # and/or every S seconds of wall time (0: off)
 //   progress_every = 100                       # progress line every N steps
 //
-// Particle scenes (dry: no [fluid] table, so no fluid is built; one MPI rank until the MPI particle
-// module lands). The box is the domain: L_x = cells[0] spacing, L_y, L_z likewise, boundaries periodic,
+// Particle scenes (dry: no [fluid] table, so no fluid is built; on any number of MPI ranks: z-slabs,
+// dem.hpp). The box is the domain: L_x = cells[0] spacing, L_y, L_z likewise, boundaries periodic,
 // wall, periodic; time.dt_s is the DEM step (required); outputs: snapshots/snap_NNNNNNNN.h5 (/particles,
 // particle_io.hpp) + particles.xmf, series.h5, checkpoint.h5 with the contact history, scene.toml.
 //   [particles]
 //   initial = "bed.h5"                         # the particles: a snapshot or bed file, relative to the scene
-//   [bed]                                      # ... or generate a bed (bed.hpp) and write DIR/bed.h5
-//   mobile = 400                               # mobile spheres
-//   fixed = 40                                 # spheres of the rough bottom layer
-//   diameter_m = 1e-3
-//   density_kg_m3 = 2100
-//   drag_rate_1_s = 50                         # settling drag (generation only; 0: none)
-//   kinetic_energy_j = 1e-15                   # settled below this mean kinetic energy per sphere
-//   max_time_s = 5                             # give up after this simulated time
+//   relax_overlaps = false                     # true: push initially overlapping spheres apart (else
+//   refused) [bed]                                      # ... or generate a bed (bed.hpp) and write
+//   DIR/bed.h5 mobile = 400                               # mobile spheres fixed = 40 # spheres of the rough
+//   bottom layer diameter_m = 1e-3 density_kg_m3 = 2100 drag_rate_1_s = 50                         # settling
+//   drag (generation only; 0: none) kinetic_energy_j = 1e-15                   # settled below this mean
+//   kinetic energy per sphere max_time_s = 5                             # give up after this simulated time
 //   seed = 1
 //   [dem]                                      # contact laws (dem.hpp DemOptions; defaults shown)
 //   normal = "adaptive"                        # or "hertz" (material law from E, nu)
