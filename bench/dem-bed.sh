@@ -1,24 +1,26 @@
 #!/usr/bin/env bash
 # dem-bed.sh: rheobed's DEM against LIGGGHTS 3.8 on the paper's settled bed (issue 6's benchmark).
-#   bench/dem-bed.sh [--steps N] [--ranks R] [--bed FILE.h5]
+#   bench/dem-bed.sh [--steps N] [--ranks R] [--bed FILE.h5] [--split x|z]
 # Builds the paper's bed once (datasets/scenes/bed_paper.toml: 4339 mobile + 200 fixed spheres, d = 1 mm,
 # rho = 2100 kg/m^3, 20 x 30(50) x 10 d_p, cached in build/release/bench-data/), then runs N steps of the
 # settled bed with both codes on the same particles and step: Hertz material law (E = 1e8 Pa, nu = 0.3)
 # with tangential history, mu_f = 0.15, e = 0.97, dt = 2e-6 s, gravity, no lubrication.
-# Both codes run on R ranks: rheobed in z-slabs (the fluid's decomposition), LIGGGHTS split in x.
+# Both codes run on R ranks split in x (--split z: rheobed in z-slabs, the fluid's decomposition, which on
+# this bed's 10 d_p span gives twice the ghost layers).
 # Also reported: rheobed with its adaptive collision-time law and with lubrication on (their extra cost).
 # Timing: rheobed's loop time = wall time of N steps minus that of 1 step (start-up and outputs);
 # LIGGGHTS's own "Loop time". The codes run in turn, three times; medians. Installs liggghts from Debian
 # if missing (idempotent).
 # Last line: dem_bed particles=N ranks=R rheobed_particle_steps_per_s=X liggghts_particle_steps_per_s=Y ratio=X/Y
 set -euo pipefail
-steps=4000 ranks=1 bed=""
+steps=4000 ranks=1 bed="" split=x
 while (($#)); do
   case $1 in
     --steps) steps=$2; shift 2 ;;
     --ranks) ranks=$2; shift 2 ;;
     --bed) bed=$2; shift 2 ;;
-    *) echo "dem-bed.sh: unknown option $1 (expected --steps N, --ranks R, --bed FILE)" >&2; exit 2 ;;
+    --split) split=$2; shift 2 ;;
+    *) echo "dem-bed.sh: unknown option $1 (expected --steps N, --ranks R, --bed FILE, --split x|z)" >&2; exit 2 ;;
   esac
 done
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -81,6 +83,7 @@ poisson_ratio = 0.3
 friction = 0.15
 lubrication_viscosity_pa_s = $4
 lubrication_range_m = 1e-4
+split_axis = "$split"
 [output]
 series_every = 0
 snapshot_every = 0
@@ -157,8 +160,8 @@ liggghts_rate=$(median "${lig[@]}")
 ratio=$(/usr/bin/python3 -c "print('%.3f' % ($rheobed / $liggghts_rate))")
 printf '# runs (particle-steps/s, in turn): rheobed %s; LIGGGHTS %s\n' \
   "$(printf '%.3g ' "${rh[@]}")" "$(printf '%.3g ' "${lig[@]}")"
-printf '# rheobed (%d rank(s)): Hertz material law %.3g, adaptive law %.3g, Hertz + lubrication %.3g particle-steps/s\n' \
-  "$ranks" "$rheobed" "$adaptive" "$lubricated"
+printf '# rheobed (%d rank(s), %s-slabs): Hertz material law %.3g, adaptive law %.3g, Hertz + lubrication %.3g particle-steps/s\n' \
+  "$ranks" "$split" "$rheobed" "$adaptive" "$lubricated"
 printf '# LIGGGHTS 3.8 (%d rank(s)): %.3g particle-steps/s (median of 3)\n' "$ranks" "$liggghts_rate"
 printf 'dem_bed particles=%d ranks=%d rheobed_particle_steps_per_s=%.4g liggghts_particle_steps_per_s=%.4g ratio=%s\n' \
   "$n" "$ranks" "$rheobed" "$liggghts_rate" "$ratio"

@@ -128,8 +128,11 @@ void Dem::init(MPI_Comm comm) {
   }
   lower_ = (rank_ + ranks_ - 1) % ranks_;
   upper_ = (rank_ + 1) % ranks_;
-  z_lo_ = o_.length_z * rank_ / ranks_;
-  z_hi_ = o_.length_z * (rank_ + 1) / ranks_;
+  if (o_.split_axis != 0 && o_.split_axis != 2)
+    throw std::invalid_argument("dem: split_axis must be 0 (x) or 2 (z), the periodic axes");
+  const double split_length = o_.split_axis == 0 ? o_.length_x : o_.length_z;
+  z_lo_ = split_length * rank_ / ranks_;
+  z_hi_ = split_length * (rank_ + 1) / ranks_;
   if (!(o_.length_x > 0 && o_.height > 0 && o_.length_z > 0))
     throw std::invalid_argument("dem: domain lengths must be > 0");
   if (!(o_.restitution > 0 && o_.restitution <= 1))
@@ -144,10 +147,11 @@ void Dem::init(MPI_Comm comm) {
   for (double r : p_.radius) r_max = std::max(r_max, r);
   if (o_.skin <= 0) o_.skin = 0.1 * r_max;
   reach_ = 2 * r_max + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
-  const double slab = o_.length_z / ranks_, need = (ranks_ == 2 ? 2 : 1) * reach_;
+  const double slab = split_length / ranks_, need = (ranks_ == 2 ? 2 : 1) * reach_;
   if (ranks_ > 1 && slab < need)
-    throw std::invalid_argument("dem: " + std::to_string(ranks_) + " ranks give z-slabs of " +
-                                std::to_string(slab) + " m, narrower than the " + std::to_string(need) +
+    throw std::invalid_argument("dem: " + std::to_string(ranks_) + " ranks give " +
+                                (o_.split_axis == 0 ? "x" : "z") + "-slabs of " + std::to_string(slab) +
+                                " m, narrower than the " + std::to_string(need) +
                                 " m the ghost layers need (2 R_max + skin + lubrication range" +
                                 (ranks_ == 2 ? ", twice on 2 ranks" : "") + "): use fewer ranks");
   global_size_ = p_.size();
@@ -163,9 +167,9 @@ void Dem::wrap(Vec3& x) const {
   if (x.z >= o_.length_z) x.z = 0;
 }
 
-int Dem::owner_of(double z) const {
+int Dem::owner_of(const Vec3& x) const {
   if (ranks_ == 1) return 0;
-  const double f = z / o_.length_z;
+  const double f = o_.split_axis == 0 ? x.x / o_.length_x : x.z / o_.length_z;
   return std::clamp(static_cast<int>((f - std::floor(f)) * ranks_), 0, ranks_ - 1);
 }
 
@@ -188,7 +192,7 @@ std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all, const std::vect
         kept.push_back(static_cast<std::size_t>(i));
     } else {
       for (std::size_t i = 0; i < all.size(); ++i)
-        if (owner_of((x_at_build ? (*x_at_build)[i] : all.x[i]).z) == rank_) kept.push_back(i);
+        if (owner_of(x_at_build ? (*x_at_build)[i] : all.x[i]) == rank_) kept.push_back(i);
     }
     for (std::size_t i : kept) mine.push(all, i);
     p_ = std::move(mine);
@@ -376,7 +380,7 @@ void Dem::migrate(ContactMap& contacts) {
   std::vector<ContactRecord> records[2];
   std::string error;
   for (std::size_t i = 0; i < owned_; ++i) {
-    const int o = owner_of(p_.x[i].z);
+    const int o = owner_of(p_.x[i]);
     if (o == rank_) continue;
     if (o == upper_)
       dest[i] = 1;
@@ -456,7 +460,7 @@ void Dem::exchange_ghosts() {
   std::vector<Migrant> out[2];
   for (int d = 0; d < 2; ++d) send_[d].clear();
   for (std::size_t i = 0; i < owned_; ++i) {
-    const double z = p_.x[i].z;
+    const double z = o_.split_axis == 0 ? p_.x[i].x : p_.x[i].z;  // along the split axis
     const Migrant m{
         p_.id[i], p_.radius[i], p_.density[i], p_.x[i], p_.u[i], p_.omega[i], {}, {}, {}, {}, {}, {},
         {},       {},           p_.fixed[i]};

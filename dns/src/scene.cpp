@@ -24,7 +24,8 @@ const std::map<std::string, std::set<std::string>>& known_keys() {
       {"dem",
        {"normal", "restitution", "collision_time_s", "min_impact_speed_m_s", "overlap_fraction",
         "youngs_modulus_pa", "poisson_ratio", "tangential", "friction", "lubrication_viscosity_pa_s",
-        "lubrication_range_m", "min_gap_fraction", "skin_m", "gravity_m_s2", "fluid_density_kg_m3"}},
+        "lubrication_range_m", "min_gap_fraction", "skin_m", "gravity_m_s2", "fluid_density_kg_m3",
+        "split_axis"}},
       {"solver", {"fft_planning"}},
       {"domain", {"cells", "spacing_m", "boundaries"}},
       {"walls", {"lower_velocity_m_s", "upper_velocity_m_s"}},
@@ -219,6 +220,14 @@ void parse_particles(const Reader& r, const toml::table& root, Scene& sc) {
   num("lubrication_range_m", o.lubrication_range, 0, true, "expected a length >= 0");
   num("min_gap_fraction", o.min_gap_fraction, 0, false, "expected a number > 0");
   num("skin_m", o.skin, 0, true, "expected a length >= 0");
+  if (auto v = r.get<std::string>("dem", "split_axis")) {
+    if (*v == "z")
+      o.split_axis = 2;
+    else if (*v == "x")
+      o.split_axis = 0;
+    else
+      r.fail("dem.split_axis", "expected \"z\" (the fluid's slabs) or \"x\"");
+  }
   num("fluid_density_kg_m3", o.fluid_density, 0, true, "expected a density >= 0");
   if (auto g = r.get3<double>("dem", "gravity_m_s2")) o.gravity = {(*g)[0], (*g)[1], (*g)[2]};
   if (has_particles) {
@@ -459,7 +468,8 @@ std::string to_toml(const Scene& s) {
       << "\nlubrication_range_m = " << fmt(d.lubrication_range)
       << "\nmin_gap_fraction = " << fmt(d.min_gap_fraction) << "\nskin_m = " << fmt(d.skin)
       << "\ngravity_m_s2 = " << v3({d.gravity.x, d.gravity.y, d.gravity.z})
-      << "\nfluid_density_kg_m3 = " << fmt(d.fluid_density) << "\n";
+      << "\nfluid_density_kg_m3 = " << fmt(d.fluid_density) << "\nsplit_axis = \""
+      << (d.split_axis == 0 ? "x" : "z") << "\"\n";
   }
   return o.str();
 }

@@ -67,8 +67,10 @@ double max_difference(const ParticleSet& a, const ParticleSet& b, double lz) {
 // (first seen near step 10^4 here) then grows about 100-fold every 1000 steps. Before that they must agree
 // to round-off, through many collisions across the slab faces and migrations.
 TEST(DemMpi, CollisionsAcrossSlabFacesMatchOneRank) {
-  for (const bool lubricated : {false, true}) {  // lubrication widens the ghost layers by its range
+  for (const int variant : {0, 1, 2}) {  // dry; lubricated (it widens the ghost layers); slabs in x
+    const bool lubricated = variant == 1;
     DemOptions o = box();
+    if (variant == 2) o.split_axis = 0;
     if (lubricated) {
       o.lubrication_viscosity = 1e-3;
       o.lubrication_range = 0.1 * kD;
@@ -103,11 +105,12 @@ TEST(DemMpi, CollisionsAcrossSlabFacesMatchOneRank) {
     for (std::size_t i = 0; i < a.size(); ++i) du = std::max(du, norm(a.u[i] - b.u[i]));
     if (world_rank() == 0)
       std::printf(
-          "%s60 spheres, %d steps: %lld contacts started, >= %lld migrations (net ownership changes); "
+          "%s%s60 spheres, %d steps: %lld contacts started, >= %lld migrations (net ownership changes); "
           "%d ranks vs 1: |dx| <= %.2e m, |du| <= %.2e m/s\n",
-          lubricated ? "lubricated: " : "", steps, collisions, migrations / 2, two.ranks(), dx, du);
+          lubricated ? "lubricated: " : "", variant == 2 ? "x-slabs: " : "", steps, collisions,
+          migrations / 2, two.ranks(), dx, du);
     EXPECT_GE(collisions, 20);
-    EXPECT_GE(migrations / 2, lubricated ? 5 : 20);
+    EXPECT_GE(migrations / 2, variant == 0 ? 20 : 5);
     EXPECT_EQ(two.contacts(), one.contacts());
     EXPECT_LT(dx, 1e-15);  // 1e-12 d_p
     EXPECT_LT(du, 1e-12);

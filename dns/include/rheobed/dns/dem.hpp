@@ -2,17 +2,18 @@
 // (contact.hpp), walls at y = 0 and y = L_y, periodic x and z, linked cells plus Verlet lists with a skin,
 // and velocity-Verlet sub-steps.
 //
-// MPI: the fluid's slabs along z (domain.hpp). Every rank is given the same, global, particle set; rank r
-// of P owns the spheres whose centres lie in z in [r L_z/P, (r+1) L_z/P) and holds ghost copies of the
-// neighbours' spheres within the list reach (2 R_max + skin + lubrication range) of its slab's faces.
-// Ownership and ghost sets change only when the Verlet list is rebuilt (decided on every rank together):
-// a sphere that has left its slab migrates with its wall contacts and the history of its pair contacts.
-// Between rebuilds each step sends the ghosts' positions and velocities. A pair of an owned sphere and a
-// ghost is computed on both ranks, oriented by id (lower id first), from bit-identical inputs: both
-// copies of its contact history stay identical, and each rank applies the force to its own sphere only.
-// The slab must be at least one reach wide (two on 2 ranks, where both neighbours are the same rank).
-// Results are bit for bit the same on the same number of ranks; across rank counts the force sums run in
-// another order (round-off). With one rank no MPI call is made (MPI need not even be initialised).
+// MPI: the fluid's slabs along z (domain.hpp; a dry scene may split x instead: split_axis). Every rank is
+// given the same, global, particle set; rank r of P owns the spheres whose centres lie in z in [r L_z/P,
+// (r+1) L_z/P) and holds ghost copies of the neighbours' spheres within the list reach (2 R_max + skin +
+// lubrication range) of its slab's faces. Ownership and ghost sets change only when the Verlet list is
+// rebuilt (decided on every rank together): a sphere that has left its slab migrates with its wall contacts
+// and the history of its pair contacts. Between rebuilds each step sends the ghosts' positions and
+// velocities. A pair of an owned sphere and a ghost is computed on both ranks, oriented by id (lower id
+// first), from bit-identical inputs: both copies of its contact history stay identical, and each rank applies
+// the force to its own sphere only. The slab must be at least one reach wide (two on 2 ranks, where both
+// neighbours are the same rank). Results are bit for bit the same on the same number of ranks; across rank
+// counts the force sums run in another order (round-off). With one rank no MPI call is made (MPI need not
+// even be initialised).
 //
 // Contact history is keyed by the ordered pair of particle ids (and (id, wall) for walls): k_n, d_n are set
 // once, when a contact starts while approaching, from the adaptive collision time model with the impact
@@ -72,6 +73,9 @@ struct DemOptions {
   double lubrication_range = 0;    // 2 lambda [m]
   double min_gap_fraction = 3e-3;  // zeta_min = this x R_p
   double skin = 0;                 // Verlet skin [m] (0: 0.1 R_max)
+  // MPI slabs along this axis: 2 (z, the fluid's slabs: the default, and what the IBM coupling needs) or
+  // 0 (x; a dry scene may split its longer periodic axis).
+  int split_axis = 2;
   // Initially overlapping spheres: refused (naming them) unless relaxed apart first (relax_overlaps_apart).
   bool relax_overlaps = false;
 };
@@ -169,7 +173,7 @@ class Dem {
   std::string inside_error(std::size_t count) const;  // first of the first `count` spheres outside
   // The message of the lowest rank that has one (empty: none), on every rank.
   std::string first_error(const std::string& local) const;
-  int owner_of(double z) const;
+  int owner_of(const Vec3& x) const;  // the rank whose slab holds x
   void wrap(Vec3& x) const;           // x and z into [0, L)
   [[noreturn]] void throw_pending();  // pending_error_ (of whichever rank has one) on every rank
   // Takes this rank's spheres of `all` (by the saved distribution, else by the z of x_at_build or x);
@@ -202,8 +206,8 @@ class Dem {
   MPI_Comm comm_ = MPI_COMM_SELF;
   bool owns_comm_ = false;  // comm_ is this object's duplicate
   int rank_ = 0, ranks_ = 1;
-  int lower_ = 0, upper_ = 0;  // neighbour ranks in z (periodic)
-  double z_lo_ = 0, z_hi_ = 0;
+  int lower_ = 0, upper_ = 0;   // neighbour ranks in z (periodic)
+  double z_lo_ = 0, z_hi_ = 0;  // this rank's slab along the split axis
   std::size_t owned_ = 0, global_size_ = 0;
   std::vector<std::uint32_t> send_[2];  // owned spheres sent as ghosts to the lower [0] and upper [1] rank
   std::size_t received_[2] = {0, 0};    // ghosts from the upper [0] and lower [1] rank, in that order

@@ -66,6 +66,7 @@
 //   lubrication_range_m = 0
 //   min_gap_fraction = 3e-3                    # zeta_min / R
 //   skin_m = 0                                 # Verlet skin (0: 0.1 R_max)
+//   split_axis = "z"                           # MPI slabs along z (the fluid's) or "x" (dry scenes)
 //   gravity_m_s2 = [0, -9.81, 0]
 //   fluid_density_kg_m3 = 0                    # buoyancy of a dry scene (0: none)
 #pragma once
