@@ -111,6 +111,47 @@ std::vector<T> allgather(const std::vector<T>& mine, MPI_Comm comm, int ranks) {
   return all;
 }
 
+// Linked cells of at least `size` over the box (periodic x and z, walls in y): visit(a, b) for every
+// a < `first` and every b in the 27 cells around a's (b = a included), in a fixed order. With fewer than
+// 3 cells along an axis (where the periodic stencil would visit a cell twice): every b < x.size().
+template <typename F>
+void visit_neighbours(const std::vector<Vec3>& x, std::size_t first, double lx, double ly, double lz,
+                      double size, F&& visit) {
+  const std::size_t n = x.size();
+  const int nx = std::max(1, static_cast<int>(lx / size)), ny = std::max(1, static_cast<int>(ly / size)),
+            nz = std::max(1, static_cast<int>(lz / size));
+  if (nx < 3 || ny < 3 || nz < 3) {
+    for (std::size_t a = 0; a < first; ++a)
+      for (std::size_t b = 0; b < n; ++b) visit(a, b);
+    return;
+  }
+  std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx) * ny * nz);
+  auto cell_of = [&](Vec3 p, int& i, int& j, int& k) {
+    const double fx = p.x / lx - std::floor(p.x / lx), fz = p.z / lz - std::floor(p.z / lz);
+    i = std::min(nx - 1, static_cast<int>(fx * nx));
+    j = std::clamp(static_cast<int>(p.y / ly * ny), 0, ny - 1);
+    k = std::min(nz - 1, static_cast<int>(fz * nz));
+  };
+  for (std::size_t a = 0; a < n; ++a) {
+    int i, j, k;
+    cell_of(x[a], i, j, k);
+    cells[(static_cast<std::size_t>(k) * ny + j) * nx + i].push_back(static_cast<std::uint32_t>(a));
+  }
+  for (std::size_t a = 0; a < first; ++a) {
+    int i, j, k;
+    cell_of(x[a], i, j, k);
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj) {
+        const int jj = j + dj;
+        if (jj < 0 || jj >= ny) continue;
+        for (int di = -1; di <= 1; ++di) {
+          const int ii = (i + di + nx) % nx, kk = (k + dk + nz) % nz;
+          for (std::uint32_t b : cells[(static_cast<std::size_t>(kk) * ny + jj) * nx + ii]) visit(a, b);
+        }
+      }
+  }
+}
+
 }  // namespace
 
 void Dem::init(MPI_Comm comm) {
@@ -246,25 +287,12 @@ int relax_overlaps_apart(ParticleSet& p, const DemOptions& o, double tolerance, 
   double r_max = 0;
   for (double r : p.radius) r_max = std::max(r_max, r);
   if (n == 0 || !(r_max > 0)) return 0;
-  const double cell = 2 * r_max;
-  const int nx = std::max(1, static_cast<int>(o.length_x / cell)),
-            ny = std::max(1, static_cast<int>(o.height / cell)),
-            nz = std::max(1, static_cast<int>(o.length_z / cell));
-  const bool grid = nx >= 3 && ny >= 3 && nz >= 3;
   auto image = [&](Vec3 d) {
     d.x -= o.length_x * std::round(d.x / o.length_x);
     d.z -= o.length_z * std::round(d.z / o.length_z);
     return d;
   };
   std::vector<Vec3> shift(n);
-  std::vector<std::vector<std::uint32_t>> cells(grid ? static_cast<std::size_t>(nx) * ny * nz : 0);
-  auto cell_of = [&](Vec3 x, int& i, int& j, int& k) {
-    const double fx = x.x / o.length_x - std::floor(x.x / o.length_x),
-                 fz = x.z / o.length_z - std::floor(x.z / o.length_z);
-    i = std::min(nx - 1, static_cast<int>(fx * nx));
-    j = std::clamp(static_cast<int>(x.y / o.height * ny), 0, ny - 1);
-    k = std::min(nz - 1, static_cast<int>(fz * nz));
-  };
   for (int sweep = 0; sweep < max_sweeps; ++sweep) {
     std::fill(shift.begin(), shift.end(), Vec3{});
     double worst = 0;  // the largest overlap relative to the smaller radius
@@ -282,30 +310,9 @@ int relax_overlaps_apart(ParticleSet& p, const DemOptions& o, double tolerance, 
       shift[a] -= (share_a * overlap) * e;
       shift[b] += ((1.0 - share_a) * overlap) * e;
     };
-    if (grid) {
-      for (auto& c : cells) c.clear();
-      for (std::size_t a = 0; a < n; ++a) {
-        int i, j, k;
-        cell_of(p.x[a], i, j, k);
-        cells[(static_cast<std::size_t>(k) * ny + j) * nx + i].push_back(static_cast<std::uint32_t>(a));
-      }
-      for (std::size_t a = 0; a < n; ++a) {
-        int i, j, k;
-        cell_of(p.x[a], i, j, k);
-        for (int dk = -1; dk <= 1; ++dk)
-          for (int dj = -1; dj <= 1; ++dj) {
-            const int jj = j + dj;
-            if (jj < 0 || jj >= ny) continue;
-            for (int di = -1; di <= 1; ++di)
-              for (std::uint32_t b : cells[(static_cast<std::size_t>((k + dk + nz) % nz) * ny + jj) * nx +
-                                           static_cast<std::size_t>((i + di + nx) % nx)])
-                if (b > a) pair(a, b);
-          }
-      }
-    } else {
-      for (std::size_t a = 0; a < n; ++a)
-        for (std::size_t b = a + 1; b < n; ++b) pair(a, b);
-    }
+    visit_neighbours(p.x, n, o.length_x, o.height, o.length_z, 2 * r_max, [&](std::size_t a, std::size_t b) {
+      if (b > a) pair(a, b);
+    });
     bool walls = false;
     for (std::size_t a = 0; a < n; ++a) {
       if (p.fixed[a]) continue;
@@ -514,10 +521,7 @@ void Dem::forward_ghosts() {
 
 void Dem::build_neighbours(const ContactMap& old) {
   pairs_.clear();
-  const std::size_t n = p_.size();  // owned and ghosts; a listed pair has at least one owned sphere
-  const int nx = std::max(1, static_cast<int>(o_.length_x / reach_));
-  const int ny = std::max(1, static_cast<int>(o_.height / reach_));
-  const int nz = std::max(1, static_cast<int>(o_.length_z / reach_));
+  // Candidates among the owned spheres and the ghosts; a listed pair has at least one owned sphere.
   auto close = [&](std::size_t a, std::size_t b) {
     if (p_.fixed[a] && p_.fixed[b]) return false;
     const double cut =
@@ -533,37 +537,7 @@ void Dem::build_neighbours(const ContactMap& old) {
     if (p_.id[b] < p_.id[a]) std::swap(a, b);
     pairs_.emplace_back(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
   };
-  if (nx < 3 || ny < 3 || nz < 3) {  // too few cells for a periodic 27-cell stencil: all pairs
-    for (std::size_t a = 0; a < owned_; ++a)
-      for (std::size_t b = 0; b < n; ++b) add(a, b);
-  } else {  // linked cells, O(N)
-    std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx) * ny * nz);
-    auto cell_of = [&](Vec3 x, int& i, int& j, int& k) {
-      const double fx = x.x / o_.length_x - std::floor(x.x / o_.length_x),
-                   fz = x.z / o_.length_z - std::floor(x.z / o_.length_z);
-      i = std::min(nx - 1, static_cast<int>(fx * nx));
-      j = std::clamp(static_cast<int>(x.y / o_.height * ny), 0, ny - 1);
-      k = std::min(nz - 1, static_cast<int>(fz * nz));
-    };
-    for (std::size_t a = 0; a < n; ++a) {
-      int i, j, k;
-      cell_of(p_.x[a], i, j, k);
-      cells[(static_cast<std::size_t>(k) * ny + j) * nx + i].push_back(static_cast<std::uint32_t>(a));
-    }
-    for (std::size_t a = 0; a < owned_; ++a) {
-      int i, j, k;
-      cell_of(p_.x[a], i, j, k);
-      for (int dk = -1; dk <= 1; ++dk)
-        for (int dj = -1; dj <= 1; ++dj) {
-          const int jj = j + dj;
-          if (jj < 0 || jj >= ny) continue;
-          for (int di = -1; di <= 1; ++di) {
-            const int ii = (i + di + nx) % nx, kk = (k + dk + nz) % nz;
-            for (std::uint32_t b : cells[(static_cast<std::size_t>(kk) * ny + jj) * nx + ii]) add(a, b);
-          }
-        }
-    }
-  }
+  visit_neighbours(p_.x, owned_, o_.length_x, o_.height, o_.length_z, reach_, add);  // linked cells, O(N)
   x_at_build_.assign(p_.x.begin(), p_.x.begin() + static_cast<std::ptrdiff_t>(owned_));
   pair_contacts_.assign(pairs_.size(), Contact{});
   // A contact whose pair left the list had no overlap (the list reaches beyond contact): it has ended.
