@@ -68,6 +68,41 @@ struct Dem::Migrant {
   unsigned char fixed;
 };
 
+Dem::Migrant Dem::pack(const ParticleSet& p, std::size_t i) {
+  return {p.id[i],
+          p.radius[i],
+          p.density[i],
+          p.x[i],
+          p.u[i],
+          p.omega[i],
+          p.f_normal[i],
+          p.f_tangential[i],
+          p.f_lubrication[i],
+          p.f_hydro[i],
+          p.f_gravity[i],
+          p.t_contact[i],
+          p.t_hydro[i],
+          {},
+          p.fixed[i]};
+}
+
+void Dem::unpack(ParticleSet& p, const Migrant& m) {
+  p.id.push_back(m.id);
+  p.fixed.push_back(m.fixed);
+  p.radius.push_back(m.radius);
+  p.density.push_back(m.density);
+  p.x.push_back(m.x);
+  p.u.push_back(m.u);
+  p.omega.push_back(m.omega);
+  p.f_normal.push_back(m.f_normal);
+  p.f_tangential.push_back(m.f_tangential);
+  p.f_lubrication.push_back(m.f_lubrication);
+  p.f_hydro.push_back(m.f_hydro);
+  p.f_gravity.push_back(m.f_gravity);
+  p.t_contact.push_back(m.t_contact);
+  p.t_hydro.push_back(m.t_hydro);
+}
+
 namespace {
 
 struct Motion {
@@ -413,41 +448,17 @@ void Dem::migrate(ContactMap& contacts) {
       for (int w = 0; w < 2; ++w) walls[w].push_back(wall_contacts_[w][i]);
       continue;
     }
-    out[dest[i]].push_back({p_.id[i],
-                            p_.radius[i],
-                            p_.density[i],
-                            p_.x[i],
-                            p_.u[i],
-                            p_.omega[i],
-                            p_.f_normal[i],
-                            p_.f_tangential[i],
-                            p_.f_lubrication[i],
-                            p_.f_hydro[i],
-                            p_.f_gravity[i],
-                            p_.t_contact[i],
-                            p_.t_hydro[i],
-                            {wall_contacts_[0][i], wall_contacts_[1][i]},
-                            p_.fixed[i]});
+    Migrant m = pack(p_, i);
+    m.wall[0] = wall_contacts_[0][i];
+    m.wall[1] = wall_contacts_[1][i];
+    out[dest[i]].push_back(m);
   }
   // Arrivals: from the upper rank (its "to lower") first, then from the lower one.
   const auto from_upper = sendrecv(out[0], lower_, upper_, 10, comm_);
   const auto from_lower = sendrecv(out[1], upper_, lower_, 12, comm_);
   for (const auto* in : {&from_upper, &from_lower})
     for (const Migrant& m : *in) {
-      kept.id.push_back(m.id);
-      kept.fixed.push_back(m.fixed);
-      kept.radius.push_back(m.radius);
-      kept.density.push_back(m.density);
-      kept.x.push_back(m.x);
-      kept.u.push_back(m.u);
-      kept.omega.push_back(m.omega);
-      kept.f_normal.push_back(m.f_normal);
-      kept.f_tangential.push_back(m.f_tangential);
-      kept.f_lubrication.push_back(m.f_lubrication);
-      kept.f_hydro.push_back(m.f_hydro);
-      kept.f_gravity.push_back(m.f_gravity);
-      kept.t_contact.push_back(m.t_contact);
-      kept.t_hydro.push_back(m.t_hydro);
+      unpack(kept, m);
       for (int w = 0; w < 2; ++w) walls[w].push_back(m.wall[w]);
     }
   for (const auto& in :
@@ -468,9 +479,7 @@ void Dem::exchange_ghosts() {
   for (int d = 0; d < 2; ++d) send_[d].clear();
   for (std::size_t i = 0; i < owned_; ++i) {
     const double z = o_.split_axis == 0 ? p_.x[i].x : p_.x[i].z;  // along the split axis
-    const Migrant m{
-        p_.id[i], p_.radius[i], p_.density[i], p_.x[i], p_.u[i], p_.omega[i], {}, {}, {}, {}, {}, {},
-        {},       {},           p_.fixed[i]};
+    const Migrant m = pack(p_, i);
     if (z - z_lo_ < reach_) {
       send_[0].push_back(static_cast<std::uint32_t>(i));
       out[0].push_back(m);
@@ -485,16 +494,7 @@ void Dem::exchange_ghosts() {
   received_[0] = from_upper.size();
   received_[1] = from_lower.size();
   for (const auto* in : {&from_upper, &from_lower})
-    for (const Migrant& m : *in) {
-      p_.id.push_back(m.id);
-      p_.fixed.push_back(m.fixed);
-      p_.radius.push_back(m.radius);
-      p_.density.push_back(m.density);
-      p_.x.push_back(m.x);
-      p_.u.push_back(m.u);
-      p_.omega.push_back(m.omega);
-    }
-  p_.resize(p_.id.size());  // the force slots of the ghosts
+    for (const Migrant& m : *in) unpack(p_, m);  // (their force slots are scratch)
 }
 
 void Dem::forward_ghosts() {
@@ -818,38 +818,11 @@ void Dem::advance(double dt, std::int64_t steps) {
 ParticleSet Dem::gather() const {
   std::vector<Migrant> mine;
   mine.reserve(owned_);
-  for (std::size_t i = 0; i < owned_; ++i)
-    mine.push_back({p_.id[i],
-                    p_.radius[i],
-                    p_.density[i],
-                    p_.x[i],
-                    p_.u[i],
-                    p_.omega[i],
-                    p_.f_normal[i],
-                    p_.f_tangential[i],
-                    p_.f_lubrication[i],
-                    p_.f_hydro[i],
-                    p_.f_gravity[i],
-                    p_.t_contact[i],
-                    p_.t_hydro[i],
-                    {},
-                    p_.fixed[i]});
+  for (std::size_t i = 0; i < owned_; ++i) mine.push_back(pack(p_, i));
   auto all = allgather(mine, comm_, ranks_);
   std::stable_sort(all.begin(), all.end(), [](const Migrant& a, const Migrant& b) { return a.id < b.id; });
   ParticleSet s;
-  for (const Migrant& m : all) {
-    s.add(m.id, m.x, m.radius, m.density, m.fixed != 0, m.u);
-    const std::size_t i = s.size() - 1;
-    s.u[i] = m.u;
-    s.omega[i] = m.omega;
-    s.f_normal[i] = m.f_normal;
-    s.f_tangential[i] = m.f_tangential;
-    s.f_lubrication[i] = m.f_lubrication;
-    s.f_hydro[i] = m.f_hydro;
-    s.f_gravity[i] = m.f_gravity;
-    s.t_contact[i] = m.t_contact;
-    s.t_hydro[i] = m.t_hydro;
-  }
+  for (const Migrant& m : all) unpack(s, m);
   return s;
 }
 
@@ -890,38 +863,8 @@ DemState Dem::state() const {
     s.x_at_build = x_at_build_;
     s.rank_counts = {static_cast<std::int64_t>(owned_)};
   } else {
-    ParticleSet own;
-    for (std::size_t i = 0; i < owned_; ++i) own.push(p_, i);
-    for (std::size_t i = 0; i < owned_; ++i)
-      mine.push_back({own.id[i],
-                      own.radius[i],
-                      own.density[i],
-                      own.x[i],
-                      own.u[i],
-                      own.omega[i],
-                      own.f_normal[i],
-                      own.f_tangential[i],
-                      own.f_lubrication[i],
-                      own.f_hydro[i],
-                      own.f_gravity[i],
-                      own.t_contact[i],
-                      own.t_hydro[i],
-                      {},
-                      own.fixed[i]});
-    for (const Migrant& m : allgather(mine, comm_, ranks_)) {
-      s.particles.add(m.id, m.x, m.radius, m.density, m.fixed != 0, m.u);
-      const std::size_t i = s.particles.size() - 1;
-      ParticleSet& q = s.particles;
-      q.u[i] = m.u;
-      q.omega[i] = m.omega;
-      q.f_normal[i] = m.f_normal;
-      q.f_tangential[i] = m.f_tangential;
-      q.f_lubrication[i] = m.f_lubrication;
-      q.f_hydro[i] = m.f_hydro;
-      q.f_gravity[i] = m.f_gravity;
-      q.t_contact[i] = m.t_contact;
-      q.t_hydro[i] = m.t_hydro;
-    }
+    for (std::size_t i = 0; i < owned_; ++i) mine.push_back(pack(p_, i));
+    for (const Migrant& m : allgather(mine, comm_, ranks_)) unpack(s.particles, m);
     s.x_at_build = allgather(built, comm_, ranks_);
     records = allgather(records, comm_, ranks_);
     const std::vector<std::int64_t> count{static_cast<std::int64_t>(owned_)};

@@ -162,7 +162,9 @@ class Dem {
     bool active = false;
   };
   struct Migrant;
-  using Key = std::pair<std::int64_t, std::int64_t>;  // (id, id) or (id, -1 - wall)
+  static Migrant pack(const ParticleSet& p, std::size_t i);  // sphere i, without wall contacts
+  static void unpack(ParticleSet& p, const Migrant& m);      // appends it
+  using Key = std::pair<std::int64_t, std::int64_t>;         // (id, id) or (id, -1 - wall)
   struct KeyHash {
     std::size_t operator()(const Key& k) const {
       return std::hash<std::int64_t>()(k.first * 1000003 ^ (k.second + 0x9E3779B97F4A7C15LL));
