@@ -5,7 +5,7 @@
 # (2) reconstruct-images on the two bundled frame sets (synthetic counterparts of the paper's runs 1 and
 # 12, datasets/frames) with the paper's figure exp for each, then fit-rheology on the two profiles;
 # (3) fit-rheology on the synthetic profiles of datasets/rheology (certified parameters in truth.json);
-# (4) run-dns on a bundled scene.
+# (4) run-dns on bundled scenes: a Poiseuille channel, and the reduced bed generated on 2 MPI ranks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}
@@ -34,7 +34,10 @@ data=datasets/rheology
 "$bin/fits/fit-rheology" "$data/sqrtj_manufactured.h5" --out "$out/fits/sqrtj_manufactured.json" \
   --plots "$out/fits/sqrtj_manufactured"
 
-# (3) the DNS fluid core: a laminar Poiseuille channel relaxing to its discrete steady state.
+# (4) the DNS fluid core: a laminar Poiseuille channel relaxing to its discrete steady state; the DEM: the
+# reduced bed settled on 2 ranks (z-slabs; out/dns/bed_reduced/bed.h5 and particles.xmf for ParaView).
 "$bin/dns/run-dns" datasets/scenes/poiseuille.toml --out "$out/dns/poiseuille" 2>/dev/null
+OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np 2 \
+  "$bin/dns/run-dns" datasets/scenes/bed_reduced.toml --out "$out/dns/bed_reduced" 2>/dev/null
 echo "demo: results in $out/ (correlations/, experiments/, fits/, dns/); certified values in $data/truth.json," \
   "frame truths in datasets/frames/*/truth.json"
