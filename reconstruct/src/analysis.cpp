@@ -125,6 +125,17 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       d.converged.push_back(t.converged[0]);
       return d;
     };
+    // The valid rows of an ensemble: a finite, strong, converged peak that passes the median and top-bin
+    // tests. No peak-ratio test: bead images (tens of pixels) give broad peaks whose shoulder is the
+    // "secondary" peak (ratio ~1.1-1.4 even when exact); the median test judges instead.
+    auto validate = [&](const RowDisplacement& d) {
+      std::vector<unsigned char> ok(nb, 0);
+      for (std::size_t k = 0; k < nb; ++k)
+        ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 && d.converged[k] ? 1 : 0;
+      median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
+      top_bin_test(d.dx, ok);
+      return ok;
+    };
     std::vector<const cv::Mat*> all_a, all_b;
     for (int b = 0; b < set.bursts; ++b) {
       std::vector<const cv::Mat*> fa, fb;
@@ -135,13 +146,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       all_b.insert(all_b.end(), fb.begin(), fb.end());
       if (set.bursts < 2) continue;
       const RowDisplacement d = ensemble(fa, fb);
-      std::vector<unsigned char> ok(nb, 0);
-      for (std::size_t k = 0; k < nb; ++k)
-        // No peak-ratio test: bead images (tens of pixels) give broad peaks whose shoulder is the
-        // "secondary" peak (ratio ~1.1-1.4 even when exact); the median test judges instead.
-        ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 && d.converged[k] ? 1 : 0;
-      median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
-      top_bin_test(d.dx, ok);
+      const std::vector<unsigned char> ok = validate(d);
       for (std::size_t k = 0; k < nb; ++k) {
         if (d.windows[k] == 0) continue;  // the window leaves the image: no estimate at all
         if (ok[k])
@@ -151,11 +156,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       }
     }
     const RowDisplacement d = ensemble(all_a, all_b);
-    std::vector<unsigned char> ok(nb, 0);
-    for (std::size_t k = 0; k < nb; ++k)
-      ok[k] = std::isfinite(d.dx[k]) && d.peak[k] > 0.05 && d.converged[k] ? 1 : 0;
-    median_test_1d(d.dx, ok, o.outlier_threshold, o.outlier_epsilon);
-    top_bin_test(d.dx, ok);
+    const std::vector<unsigned char> ok = validate(d);
     for (std::size_t k = 0; k < nb; ++k) {
       pooled[k] = ok[k] ? d.dx[k] * to_m_s : kNaN;
       if (set.bursts < 2 && d.windows[k] > 0) (ok[k] ? out.valid[k] : out.rejected[k]) += 1;
