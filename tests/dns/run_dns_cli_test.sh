@@ -5,15 +5,8 @@
 set -u
 build=$1 src=$2 mpirun=$3
 dns=$build/dns/run-dns
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$src/tests/cli_lib.sh"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-fails=0 passes=0
-check() { local name=$1; shift; if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi; }
-run() { "$@" >"$tmp/out" 2>"$tmp/err"; echo $? >"$tmp/rc"; }
-rc() { [ "$(cat "$tmp/rc")" = "$1" ]; }
-one_line_err() { [ "$(wc -l <"$tmp/err")" = 1 ]; }
-err_has() { grep -q -- "$1" "$tmp/err"; }
 scene() { sed "$1" "$src/datasets/scenes/couette.toml" >"$tmp/$2.toml"; }
 
 run "$dns" --help;                                                  check "help exits 0" rc 0
@@ -128,5 +121,4 @@ run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/rest2.toml"
 check "2-rank restart exits 0" rc 0
 check "2-rank restart continues bit for bit" h5diff "$tmp/rest2/checkpoint.h5" "$tmp/rest2r/checkpoint.h5" /particles /particles
 
-echo "$passes passed, $fails failed"
-[ "$fails" = 0 ]
+finish

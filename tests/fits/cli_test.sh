@@ -5,17 +5,7 @@
 set -u
 build=$1 src=$2
 fit=$build/fits/fit-rheology gen=$build/fits/make-rheology-datasets
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0 passes=0
-check() {  # check NAME CONDITION...
-  local name=$1; shift
-  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi
-}
-run() { "$@" >"$tmp/out" 2>"$tmp/err"; echo $? >"$tmp/rc"; }
-rc() { [ "$(cat "$tmp/rc")" = "$1" ]; }
-one_line_err() { [ "$(wc -l <"$tmp/err")" = 1 ]; }
-err_has() { grep -q -- "$1" "$tmp/err"; }
+source "$src/tests/cli_lib.sh"
 
 run "$fit" --help;                                            check "help exits 0" rc 0
 run "$fit" --out "$tmp/x.json";                               check "no profile: usage error 2" rc 2
@@ -85,5 +75,4 @@ for f in boyer_bed_a.csv boyer_bed_b.csv sqrtj_manufactured.csv boyer_bed_a_exac
   check "dataset $f reproduced" same_numbers "$src/datasets/rheology/$f" "$tmp/ds/$f"
 done
 
-echo "$passes passed, $fails failed"
-[ "$fails" = 0 ]
+finish

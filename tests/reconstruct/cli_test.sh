@@ -6,17 +6,7 @@
 set -u
 build=$1 src=$2
 rec=$build/reconstruct/reconstruct-images ren=$build/reconstruct/render-frames
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0 passes=0
-check() {  # check NAME CONDITION...
-  local name=$1; shift
-  if "$@"; then passes=$((passes + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi
-}
-run() { "$@" >"$tmp/out" 2>"$tmp/err"; echo $? >"$tmp/rc"; }
-rc() { [ "$(cat "$tmp/rc")" = "$1" ]; }
-one_line_err() { [ "$(wc -l <"$tmp/err")" = 1 ]; }
-err_has() { grep -q -- "$1" "$tmp/err"; }
+source "$src/tests/cli_lib.sh"
 nothing() { [ ! -e "$tmp/o.h5" ] && [ ! -e "$tmp/o.csv" ] && [ ! -e "$tmp/o.json" ]; }
 
 run "$rec" --help;                       check "help exits 0" rc 0
@@ -90,5 +80,4 @@ check "run1 frames reproduce datasets/frames/run1" diff -r -q "$tmp/run1" "$src/
 run "$ren" --preset run1 --out "$tmp/run1"
 check "existing output refused without --overwrite" rc 2
 
-echo "reconstruct cli: $passes passed, $fails failed"
-[ "$fails" = 0 ]
+finish "reconstruct cli"
