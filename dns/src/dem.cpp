@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -196,19 +195,14 @@ void Dem::init(MPI_Comm comm) {
   if (initialised) {
     MPI_Comm_rank(comm, &rank_);
     MPI_Comm_size(comm, &ranks_);
-    // A communicator of its own: the DEM's messages never meet the fluid's on the caller's.
-    if (ranks_ > 1) {
-      MPI_Comm_dup(comm, &comm_);
-      owns_comm_ = true;
-    }
   }
   lower_ = (rank_ + ranks_ - 1) % ranks_;
   upper_ = (rank_ + 1) % ranks_;
   if (o_.split_axis != 0 && o_.split_axis != 2)
     throw std::invalid_argument("dem: split_axis must be 0 (x) or 2 (z), the periodic axes");
   const double split_length = o_.split_axis == 0 ? o_.length_x : o_.length_z;
-  z_lo_ = split_length * rank_ / ranks_;
-  z_hi_ = split_length * (rank_ + 1) / ranks_;
+  slab_lo_ = split_length * rank_ / ranks_;
+  slab_hi_ = split_length * (rank_ + 1) / ranks_;
   if (!(o_.length_x > 0 && o_.height > 0 && o_.length_z > 0))
     throw std::invalid_argument("dem: domain lengths must be > 0");
   if (!(o_.restitution > 0 && o_.restitution <= 1))
@@ -234,6 +228,12 @@ void Dem::init(MPI_Comm comm) {
   // The set is the same on every rank here: the check throws on every rank alike.
   if (const std::string e = inside_error(p_.size()); !e.empty()) throw std::invalid_argument(e);
   for (Vec3& x : p_.x) wrap(x);  // into [0, L): ownership, ghost bands and cells assume it
+  // A communicator of its own (after the checks: a throw here leaves nothing to free): the DEM's messages
+  // never meet the fluid's on the caller's.
+  if (ranks_ > 1) {
+    MPI_Comm_dup(comm, &comm_);
+    owns_comm_ = true;
+  }
 }
 
 void Dem::wrap(Vec3& x) const {
@@ -243,13 +243,17 @@ void Dem::wrap(Vec3& x) const {
   if (x.z >= o_.length_z) x.z = 0;
 }
 
+double Dem::along_split(const Vec3& x) const {
+  return o_.split_axis == 0 ? x.x : x.z;
+}
+
 int Dem::owner_of(const Vec3& x) const {
   if (ranks_ == 1) return 0;
-  const double f = o_.split_axis == 0 ? x.x / o_.length_x : x.z / o_.length_z;
+  const double f = along_split(x) / (o_.split_axis == 0 ? o_.length_x : o_.length_z);
   return std::clamp(static_cast<int>((f - std::floor(f)) * ranks_), 0, ranks_ - 1);
 }
 
-std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all, const std::vector<Vec3>* x_at_build,
+std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all,
                                          const std::vector<std::int64_t>& rank_counts) {
   std::vector<std::size_t> kept;
   if (ranks_ == 1) {
@@ -268,7 +272,7 @@ std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all, const std::vect
         kept.push_back(static_cast<std::size_t>(i));
     } else {
       for (std::size_t i = 0; i < all.size(); ++i)
-        if (owner_of(x_at_build ? (*x_at_build)[i] : all.x[i]) == rank_) kept.push_back(i);
+        if (owner_of(all.x[i]) == rank_) kept.push_back(i);
     }
     for (std::size_t i : kept) mine.push(all, i);
     p_ = std::move(mine);
@@ -373,7 +377,7 @@ Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
     : p_(std::move(particles)), o_(options) {
   if (o_.relax_overlaps) relax_overlaps_apart(p_, o_);  // the same set on every rank: the same result
   init(comm);
-  keep_owned(ParticleSet(p_), nullptr, {});
+  keep_owned(ParticleSet(p_), {});
   exchange_ghosts();
   prepare();
   build_neighbours({});
@@ -429,7 +433,7 @@ void Dem::migrate(ContactMap& contacts) {
     else if (o == lower_)
       dest[i] = 0;
     else if (error.empty())
-      error = "particle " + std::to_string(p_.id[i]) + " crossed more than one z-slab between list rebuilds";
+      error = "particle " + std::to_string(p_.id[i]) + " crossed more than one slab between list rebuilds";
   }
   if (const std::string e = first_error(error); !e.empty()) throw std::runtime_error(e);
   for (std::size_t q = 0; q < pairs_.size(); ++q) {
@@ -478,13 +482,13 @@ void Dem::exchange_ghosts() {
   std::vector<Migrant> out[2];
   for (int d = 0; d < 2; ++d) send_[d].clear();
   for (std::size_t i = 0; i < owned_; ++i) {
-    const double z = o_.split_axis == 0 ? p_.x[i].x : p_.x[i].z;  // along the split axis
+    const double z = along_split(p_.x[i]);
     const Migrant m = pack(p_, i);
-    if (z - z_lo_ < reach_) {
+    if (z - slab_lo_ < reach_) {
       send_[0].push_back(static_cast<std::uint32_t>(i));
       out[0].push_back(m);
     }
-    if (z_hi_ - z < reach_) {
+    if (slab_hi_ - z < reach_) {
       send_[1].push_back(static_cast<std::uint32_t>(i));
       out[1].push_back(m);
     }
@@ -564,23 +568,25 @@ Dem::Contact Dem::make_contact(double m_eff, double r_eff, double approach_speed
   return c;
 }
 
+double Dem::impact_speed_floor(double density, double diameter) const {
+  // Wet: the St_crit speed; dry: the floor that keeps an enduring contact's k_n finite.
+  return o_.lubrication_viscosity
+             ? critical_impact_speed(*o_.lubrication_viscosity, density, diameter, o_.st_crit)
+             : o_.min_impact_speed;
+}
+
 void Dem::start_pair(Contact& slot, std::size_t a, std::size_t b, double approach_speed) {
   const double ra = p_.radius[a], rb = p_.radius[b];
   const double ma = p_.mass(a), mb = p_.mass(b);
   const double m_eff = p_.fixed[a] ? mb : (p_.fixed[b] ? ma : ma * mb / (ma + mb));
   const double weight = std::max(p_.fixed[a] ? 0.0 : ma, p_.fixed[b] ? 0.0 : mb) * norm(o_.gravity);
-  const double floor =
-      o_.lubrication_viscosity
-          ? critical_impact_speed(*o_.lubrication_viscosity, std::max(p_.density[a], p_.density[b]),
-                                  2 * std::min(ra, rb), o_.st_crit)
-          : o_.min_impact_speed;
+  const double floor = impact_speed_floor(std::max(p_.density[a], p_.density[b]), 2 * std::min(ra, rb));
   find_or_start(slot, true, m_eff, ra * rb / (ra + rb), std::max(approach_speed, floor), weight);
 }
 
 // The pair loop, compiled once per combination of the optional parts (no per-pair tests of the options).
 template <bool kLubrication, bool kFriction>
 void Dem::pair_forces(double dt) {
-  const double lx = o_.length_x, lz = o_.length_z;
   const double eta = kLubrication ? *o_.lubrication_viscosity : 0.0;
   const double mu = kFriction ? *o_.friction : 0.0;
   const Vec3* x = p_.x.data();
@@ -594,23 +600,14 @@ void Dem::pair_forces(double dt) {
   const std::size_t pairs = pairs_.size();
   for (std::size_t q = 0; q < pairs; ++q) {
     const std::size_t a = pairs_[q].first, b = pairs_[q].second;
-    Vec3 d = x[b] - x[a];
-    // Positions are wrapped into [0, L) every step, so one period at most.
-    if (d.x > 0.5 * lx)
-      d.x -= lx;
-    else if (d.x < -0.5 * lx)
-      d.x += lx;
-    if (d.z > 0.5 * lz)
-      d.z -= lz;
-    else if (d.z < -0.5 * lz)
-      d.z += lz;
+    const Vec3 d = minimum_image(x[b] - x[a]);
     const double ra = radius[a], rb = radius[b], touch = ra + rb;
     const double dist2 = dot(d, d);
     Contact& slot = pair_contacts_[q];
     // Most listed pairs are apart (the list reaches a skin beyond contact): without lubrication they need
     // no square root.
     if (!kLubrication && dist2 >= touch * touch) {
-      slot.active = false;
+      release(slot);
       continue;
     }
     const double dist = std::sqrt(dist2);
@@ -632,7 +629,7 @@ void Dem::pair_forces(double dt) {
       flub[b] -= fl;
     }
     if (overlap <= 0) {
-      slot.active = false;  // the contact (if any) has ended
+      release(slot);  // the contact (if any) has ended
       continue;
     }
     if (!slot.active) {  // a contact starts only while approaching
@@ -670,9 +667,7 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
     release(wall_contacts_[wall][a]);
     return;
   }
-  const double floor = o_.lubrication_viscosity ? critical_impact_speed(*o_.lubrication_viscosity,
-                                                                        p_.density[a], 2 * r, o_.st_crit)
-                                                : o_.min_impact_speed;
+  const double floor = impact_speed_floor(p_.density[a], 2 * r);
   Contact* found =
       find_or_start(wall_contacts_[wall][a], gn > 0, m, r, std::max(gn, floor), m * norm(o_.gravity));
   if (!found) return;
@@ -848,8 +843,6 @@ double Dem::max_speed() const {
 DemState Dem::state() const {
   DemState s;
   s.evaluation = evaluation_;
-  std::vector<Migrant> mine;
-  std::vector<Vec3> built(x_at_build_.begin(), x_at_build_.begin() + static_cast<std::ptrdiff_t>(owned_));
   std::vector<ContactRecord> records;
   for (std::size_t q = 0; q < pairs_.size(); ++q)
     if (const Contact& c = pair_contacts_[q]; c.active)
@@ -863,9 +856,10 @@ DemState Dem::state() const {
     s.x_at_build = x_at_build_;
     s.rank_counts = {static_cast<std::int64_t>(owned_)};
   } else {
+    std::vector<Migrant> mine;
     for (std::size_t i = 0; i < owned_; ++i) mine.push_back(pack(p_, i));
     for (const Migrant& m : allgather(mine, comm_, ranks_)) unpack(s.particles, m);
-    s.x_at_build = allgather(built, comm_, ranks_);
+    s.x_at_build = allgather(x_at_build_, comm_, ranks_);  // (the owned spheres')
     records = allgather(records, comm_, ranks_);
     const std::vector<std::int64_t> count{static_cast<std::int64_t>(owned_)};
     s.rank_counts = allgather(count, comm_, ranks_);
@@ -892,7 +886,7 @@ void Dem::restore(const DemState& s) {
   ParticleSet all = s.particles;
   all.x = s.x_at_build;
   for (Vec3& x : all.x) wrap(x);  // (no-ops for a state this class saved)
-  const std::vector<std::size_t> kept = keep_owned(all, &s.x_at_build, s.rank_counts);
+  const std::vector<std::size_t> kept = keep_owned(all, s.rank_counts);
   std::vector<Vec3> x_now;
   for (std::size_t i : kept) {
     x_now.push_back(s.particles.x[i]);
@@ -932,9 +926,7 @@ DemEnergy Dem::energy() const {
     if (p_.fixed[i]) continue;
     e.kinetic +=
         0.5 * p_.mass(i) * dot(p_.u[i], p_.u[i]) + 0.5 * p_.inertia(i) * dot(p_.omega[i], p_.omega[i]);
-    const double m_sub =
-        (p_.density[i] - o_.fluid_density) * 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
-    e.potential -= m_sub * dot(o_.gravity, p_.x[i]);
+    e.potential -= dot(p_.f_gravity[i], p_.x[i]);  // the submerged weight (prepare())
   }
   if (ranks_ > 1) {  // summed in rank order on every rank: the same bits everywhere (a stop test on it
                      // must agree), which an all-reduce does not promise

@@ -175,13 +175,13 @@ class Dem {
   std::string inside_error(std::size_t count) const;  // first of the first `count` spheres outside
   // The message of the lowest rank that has one (empty: none), on every rank.
   std::string first_error(const std::string& local) const;
-  int owner_of(const Vec3& x) const;  // the rank whose slab holds x
-  void wrap(Vec3& x) const;           // x and z into [0, L)
-  [[noreturn]] void throw_pending();  // pending_error_ (of whichever rank has one) on every rank
-  // Takes this rank's spheres of `all` (by the saved distribution, else by the z of x_at_build or x);
+  double along_split(const Vec3& x) const;  // the coordinate along the split axis
+  int owner_of(const Vec3& x) const;        // the rank whose slab holds x
+  void wrap(Vec3& x) const;                 // x and z into [0, L)
+  [[noreturn]] void throw_pending();        // pending_error_ (of whichever rank has one) on every rank
+  // Takes this rank's spheres of `all` (by the saved distribution, else by their positions, all.x);
   // returns their indices in `all`.
-  std::vector<std::size_t> keep_owned(const ParticleSet& all, const std::vector<Vec3>* x_at_build,
-                                      const std::vector<std::int64_t>& rank_counts);
+  std::vector<std::size_t> keep_owned(const ParticleSet& all, const std::vector<std::int64_t>& rank_counts);
   // The contact of a pair or wall slot: the existing one, or a new one when `start`; nullptr otherwise.
   Contact* find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed, double load);
   static void release(Contact& slot) { slot.active = false; }
@@ -199,6 +199,7 @@ class Dem {
   Vec3 minimum_image(Vec3 d) const;
   template <bool kLubrication, bool kFriction>
   void pair_forces(double dt);
+  double impact_speed_floor(double density, double diameter) const;
   void start_pair(Contact& slot, std::size_t a, std::size_t b, double approach_speed);
   void wall_force(std::size_t a, int wall, double dt);
   Contact make_contact(double m_eff, double r_eff, double approach_speed, double load) const;
@@ -208,8 +209,8 @@ class Dem {
   MPI_Comm comm_ = MPI_COMM_SELF;
   bool owns_comm_ = false;  // comm_ is this object's duplicate
   int rank_ = 0, ranks_ = 1;
-  int lower_ = 0, upper_ = 0;   // neighbour ranks in z (periodic)
-  double z_lo_ = 0, z_hi_ = 0;  // this rank's slab along the split axis
+  int lower_ = 0, upper_ = 0;         // neighbour ranks in z (periodic)
+  double slab_lo_ = 0, slab_hi_ = 0;  // this rank's slab along the split axis
   std::size_t owned_ = 0, global_size_ = 0;
   std::vector<std::uint32_t> send_[2];  // owned spheres sent as ghosts to the lower [0] and upper [1] rank
   std::size_t received_[2] = {0, 0};    // ghosts from the upper [0] and lower [1] rank, in that order
