@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "atomic.hpp"
@@ -50,22 +51,26 @@ DemRun::DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::
   if (p.initial) {
     std::filesystem::path file = *p.initial;
     if (file.is_relative()) file = scene_dir / file;
+    // A bed (or checkpoint) file carries the contact history: keep it, so resting contacts stay as they
+    // were (and their overlaps, deeper at the bottom of a deep bed, are known contacts, not refused).
+    // The file is read once, as a state or as plain particles.
+    std::optional<DemState> state;
     ParticleSet particles;
     try {
-      particles = read_particles(file);
+      if (has_contact_history(file)) {
+        std::int64_t ignored_step = 0;
+        double ignored_time = 0;
+        state = read_dem_checkpoint(file, ignored_step, ignored_time);
+      } else {
+        particles = read_particles(file);
+      }
     } catch (const std::runtime_error& e) {
       throw SceneError(std::string("particles.initial: ") + e.what());
     }
-    if (particles.size() == 0) throw SceneError(file.string() + ": particles.initial holds no particles");
-    // A bed (or checkpoint) file carries the contact history: keep it, so resting contacts stay as they
-    // were (and their overlaps, deeper at the bottom of a deep bed, are known contacts, not refused).
-    if (has_contact_history(file)) {
-      std::int64_t ignored_step = 0;
-      double ignored_time = 0;
-      dem_ = std::make_unique<Dem>(read_dem_checkpoint(file, ignored_step, ignored_time), p.dem, comm_);
-    } else {
-      dem_ = std::make_unique<Dem>(particles, p.dem, comm_);
-    }
+    if ((state ? state->particles : particles).size() == 0)
+      throw SceneError(file.string() + ": particles.initial holds no particles");
+    dem_ =
+        state ? std::make_unique<Dem>(*state, p.dem, comm_) : std::make_unique<Dem>(particles, p.dem, comm_);
   }
 }
 
