@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # dem-bed.sh: rheobed's DEM against LIGGGHTS 3.8 on the paper's settled bed (issue 6's benchmark).
 #   bench/dem-bed.sh [--steps N] [--ranks R] [--bed FILE.h5] [--split x|z]
-# Builds the paper's bed once (datasets/scenes/bed_paper.toml: 4339 mobile + 200 fixed spheres, d = 1 mm,
-# rho = 2100 kg/m^3, 20 x 30(50) x 10 d_p, cached in build/release/bench-data/), then runs N steps of the
-# settled bed with both codes on the same particles and step: Hertz material law (E = 1e8 Pa, nu = 0.3)
-# with tangential history, mu_f = 0.15, e = 0.97, dt = 2e-6 s, gravity, no lubrication.
+# Builds the paper's bed once (datasets/scenes/bed_paper.toml's 4339 mobile + 200 fixed spheres, d = 1 mm,
+# rho = 2100 kg/m^3, 20 x 30(50) x 10 d_p, but settled with the benchmark's own law; cached in
+# build/release/bench-data/bed_paper_hertz.h5), then runs N steps of the settled bed with both codes on the
+# same particles and step: Hertz material law (E = 1e8 Pa, nu = 0.3) with tangential history, mu_f = 0.15,
+# e = 0.97, dt = 2e-6 s, gravity, no lubrication. Fails if the codes end with different contact counts
+# (then they did not run the same resting bed).
 # Both codes run on R ranks split in x (--split z: rheobed in z-slabs, the fluid's decomposition, which on
 # this bed's 10 d_p span gives twice the ghost layers).
 # Also reported: rheobed with its adaptive collision-time law and with lubrication on (their extra cost).
@@ -34,11 +36,18 @@ fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 if [[ -z $bed ]]; then
-  bed=$bin/bench-data/bed_paper.h5
+  # The bed is settled with the benchmark's own contact law (Hertz, E = 1e8 Pa, dt = 2e-6 s): a bed settled
+  # with another law (the adaptive one of bed_paper.toml) is not at rest under this one, and LIGGGHTS, which
+  # starts without contact history, sees it spring apart and then runs a nearly contact-free gas (measured:
+  # 24 170 -> 996 contacts within 1000 steps, and 2.2x the throughput of the resting bed).
+  bed=$bin/bench-data/bed_paper_hertz.h5
   if [[ ! -s $bed ]]; then
     mkdir -p "$bin/bench-data"
-    echo "# building the paper's bed (once, ~30 s)"
-    "$bin/dns/run-dns" "$root/datasets/scenes/bed_paper.toml" --out "$work/gen" >/dev/null
+    echo "# settling the paper's bed with the benchmark's Hertz law (once, ~75 s)"
+    sed -e 's/^name = .*/name = "bed_paper_hertz"/' -e 's/^dt_s = .*/dt_s = 2e-6/' \
+      -e 's/^normal = .*/normal = "hertz"\nyoungs_modulus_pa = 1e8\npoisson_ratio = 0.3/' \
+      -e 's/^progress_every = .*/progress_every = 0/' "$root/datasets/scenes/bed_paper.toml" >"$work/bed_hertz.toml"
+    "$bin/dns/run-dns" "$work/bed_hertz.toml" --out "$work/gen" >/dev/null
     cp "$work/gen/bed.h5" "$bed"
   fi
 fi
@@ -95,9 +104,9 @@ seconds() {  # seconds SCENE: wall time of one run-dns
   local t0 t1
   t0=$(date +%s.%N)
   if ((ranks > 1)); then
-    mpirun --oversubscribe -np "$ranks" "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >/dev/null
+    mpirun --oversubscribe -np "$ranks" "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >"$work/$1.log"
   else
-    "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >/dev/null
+    "$bin/dns/run-dns" "$work/$1.toml" --out "$work/out_$1" >"$work/$1.log"
   fi
   t1=$(date +%s.%N)
   /usr/bin/python3 -c "print($t1 - $t0)"
@@ -107,6 +116,7 @@ once() {  # once NORMAL LUBRICATION: particle-steps/s of one rheobed measurement
   scene many "$steps" "$1" "$2"
   local t1 tn
   t1=$(seconds one) tn=$(seconds many)
+  sed -n 's/.* \([0-9]*\) contacts, .*/\1/p' "$work/many.log" | tail -1 >"$work/contacts_$1_$2"
   /usr/bin/python3 -c "print($n * ($steps - 1) / max($tn - $t1, 1e-9))"
 }
 median() { printf '%s\n' "$@" | sort -g | sed -n "$(( ($# + 1) / 2 ))p"; }
@@ -134,6 +144,9 @@ fix wall1 all wall/gran model hertz tangential history primitive type 1 yplane $
 group mobile type 1
 fix integr mobile nve/sphere
 fix grav all gravity 9.81 vector 0.0 -1.0 0.0
+compute cn all contact/atom
+compute contacts all reduce sum c_cn
+thermo_style custom step atoms c_contacts
 thermo $steps
 run $steps
 LIG
@@ -145,6 +158,8 @@ liggghts_once() {
   fi
   loop=$(sed -n 's/^Loop time of \([0-9.e+-]*\) on.*/\1/p' "$work/lig.out" | tail -1)
   [[ -n $loop ]] || { echo "dem-bed.sh: LIGGGHTS failed:" >&2; tail -5 "$work/lig.out" >&2; exit 1; }
+  # contact/atom counts each pair contact on both spheres
+  awk -v s="$steps" '$1 == s && NF == 3 { printf "%d\n", $3 / 2 }' "$work/lig.out" | tail -1 >"$work/contacts_liggghts"
   /usr/bin/python3 -c "print($n * $steps / $loop)"
 }
 # The two codes in turn, three times (the machine is shared and its speed drifts): medians of 3.
@@ -158,6 +173,14 @@ done
 rheobed=$(median "${rh[@]}") adaptive=$(median "${ad[@]}") lubricated=$(median "${lu[@]}")
 liggghts_rate=$(median "${lig[@]}")
 ratio=$(/usr/bin/python3 -c "print('%.3f' % ($rheobed / $liggghts_rate))")
+# Both codes must have run the same resting bed: the contacts at the end agree (rheobed's count includes
+# the few sphere-wall contacts, LIGGGHTS's does not).
+c_rh=$(cat "$work/contacts_hertz_0") c_lig=$(cat "$work/contacts_liggghts")
+printf '# contacts after %d steps: rheobed %s, LIGGGHTS %s\n' "$steps" "$c_rh" "$c_lig"
+/usr/bin/python3 -c "import sys; sys.exit(abs($c_rh - $c_lig) > 0.03 * $c_rh)" || {
+  echo "dem-bed.sh: the two codes ended with different contact counts ($c_rh, $c_lig): not the same bed at rest" >&2
+  exit 1
+}
 printf '# runs (particle-steps/s, in turn): rheobed %s; LIGGGHTS %s\n' \
   "$(printf '%.3g ' "${rh[@]}")" "$(printf '%.3g ' "${lig[@]}")"
 printf '# rheobed (%d rank(s), %s-slabs): Hertz material law %.3g, adaptive law %.3g, Hertz + lubrication %.3g particle-steps/s\n' \
