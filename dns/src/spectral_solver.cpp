@@ -57,6 +57,18 @@ SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, 
   n_[0] = t[2].n;
   n_[1] = t[1].n;
   n_[2] = t[0].n;
+  const unsigned flags = planning == FftPlanning::kMeasure ? FFTW_MEASURE : FFTW_ESTIMATE;
+  if (!d.wall(0) && d.wall(1) && !d.wall(2)) {
+    channel_ = true;
+    neumann_y_ = var == kPressure;
+    end_diag_ =
+        var == kPressure
+            ? -1.0
+            : (var == 1 ? -2.0 : -3.0);  // p mirrored; v = 0 on the wall face; u, w mirrored with sign change
+    inv_l2_ = 1.0 / (d.spacing * d.spacing);
+    plan_channel(slab, flags);
+    return;
+  }
   ptrdiff_t local_n0 = 0, local_0_start = 0;
   const ptrdiff_t block0 = slab.ranks > 1 ? slab.nz : n_[0];
   const ptrdiff_t alloc =
@@ -65,7 +77,6 @@ SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, 
   if (local_n0 != count_[2] || local_0_start != (slab.ranks > 1 ? slab.z_begin : 0))
     throw std::logic_error("SpectralSolver: FFTW's slab distribution differs from the domain's");
   buffer_ = fftw_alloc_real(static_cast<std::size_t>(std::max<ptrdiff_t>(alloc, 1)));
-  const unsigned flags = planning == FftPlanning::kMeasure ? FFTW_MEASURE : FFTW_ESTIMATE;
   // FFTW_MEASURE overwrites the buffer while planning: plan before any data is in it (always the case here).
   const fftw_r2r_kind fwd[3] = {t[2].forward, t[1].forward, t[0].forward};
   const fftw_r2r_kind bwd[3] = {t[2].backward, t[1].backward, t[0].backward};
@@ -77,10 +88,123 @@ SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, 
   if (!forward_ || !backward_) throw std::runtime_error("SpectralSolver: FFTW could not plan the transforms");
 }
 
+void SpectralSolver::plan_channel(const Slab& slab, unsigned flags) {
+  const ptrdiff_t nx = count_[0], m = count_[1], nzl = count_[2], nz = n_[0], nk = nx / 2 + 1;
+  const ptrdiff_t block0 = slab.ranks > 1 ? slab.nz : nz;
+  const ptrdiff_t dims[2] = {nz, nk};
+  ptrdiff_t local_n0 = 0, local_0_start = 0;
+  // The transpose moves [z][kx] blocks of 2m doubles (a y column of complex values).
+  const ptrdiff_t alloc =
+      fftw_mpi_local_size_many_transposed(2, dims, 2 * m, block0, FFTW_MPI_DEFAULT_BLOCK, slab.comm,
+                                          &local_n0, &local_0_start, &kx_count_, &kx_begin_);
+  if (local_n0 != nzl || local_0_start != (slab.ranks > 1 ? slab.z_begin : 0))
+    throw std::logic_error("SpectralSolver: FFTW's slab distribution differs from the domain's");
+  buffer_ = fftw_alloc_real(static_cast<std::size_t>(std::max<ptrdiff_t>(nx * m * nzl, 1)));
+  work_ = fftw_alloc_real(static_cast<std::size_t>(std::max<ptrdiff_t>(alloc, 1)));
+  auto* w = reinterpret_cast<fftw_complex*>(work_);
+  // r2c along x: real [z][y][x] -> complex [z][kx][y] (y innermost: the transpose's unit).
+  const fftw_iodim64 x_dim{nx, 1, m};
+  const fftw_iodim64 x_loops[2] = {{nzl, nx * m, nk * m}, {m, nx, 1}};
+  r2c_ = fftw_plan_guru64_dft_r2c(1, &x_dim, 2, x_loops, buffer_, w, flags);
+  to_k_ = fftw_mpi_plan_many_transpose(nz, nk, 2 * m, block0, FFTW_MPI_DEFAULT_BLOCK, work_, work_, slab.comm,
+                                       flags);
+  if (kx_count_ > 0) {  // [kx][z][y]: DFT along z, for every local kx and y
+    const fftw_iodim64 z_dim{nz, m, m};
+    const fftw_iodim64 z_loops[2] = {{kx_count_, nz * m, nz * m}, {m, 1, 1}};
+    dft_z_ = fftw_plan_guru64_dft(1, &z_dim, 2, z_loops, w, w, FFTW_FORWARD, flags);
+    idft_z_ = fftw_plan_guru64_dft(1, &z_dim, 2, z_loops, w, w, FFTW_BACKWARD, flags);
+  }
+  from_k_ = fftw_mpi_plan_many_transpose(nk, nz, 2 * m, FFTW_MPI_DEFAULT_BLOCK, block0, work_, work_,
+                                         slab.comm, flags);
+  const fftw_iodim64 r_dim{nx, m, 1};
+  const fftw_iodim64 r_loops[2] = {{nzl, nk * m, nx * m}, {m, 1, nx}};
+  c2r_ = fftw_plan_guru64_dft_c2r(1, &r_dim, 2, r_loops, w, buffer_, flags);
+  sweep_.assign(static_cast<std::size_t>(m * nz), 0.0);
+  if (neumann_y_) {  // the singular k = 0 column, by the DCT of the table
+    column_.assign(static_cast<std::size_t>(m), 0.0);
+    dct_ = fftw_plan_r2r_1d(static_cast<int>(m), column_.data(), column_.data(), FFTW_REDFT10, flags);
+    idct_ = fftw_plan_r2r_1d(static_cast<int>(m), column_.data(), column_.data(), FFTW_REDFT01, flags);
+  }
+  if (!r2c_ || !to_k_ || !from_k_ || !c2r_ || (kx_count_ > 0 && (!dft_z_ || !idft_z_)) ||
+      (neumann_y_ && (!dct_ || !idct_)))
+    throw std::runtime_error("SpectralSolver: FFTW could not plan the transforms");
+}
+
+void SpectralSolver::solve_channel(double c, bool poisson) {
+  const ptrdiff_t nx = count_[0], m = count_[1], nz = n_[0];
+  fftw_execute(r2c_);
+  fftw_execute(to_k_);
+  if (dft_z_) fftw_execute(dft_z_);
+  // Per (kx, kz): (alpha + beta L_y) y = scale f, L_y the 3-point operator with the mirror-ghost end rows,
+  // alpha = sigma, beta = 1 (Poisson) or alpha = 1 - c sigma, beta = -c (Helmholtz), sigma = lx + lz.
+  // Diagonally dominant (strictly but for the singular column), so Thomas needs no pivoting. The sweep
+  // runs along y for all kz at once (independent recurrences: no latency chain).
+  const double scale = 1.0 / static_cast<double>(nx * nz);
+  const double beta = poisson ? 1.0 : -c, off = beta * inv_l2_;
+  const double g = end_diag_ + 2.0;  // the end rows' change of the interior diagonal -2
+  const auto& ez = eig_[2];
+  double* sw = sweep_.data();
+  for (ptrdiff_t i = 0; i < kx_count_; ++i) {
+    const ptrdiff_t kx = kx_begin_ + i;
+    const double lx = eig_[0][static_cast<std::size_t>(kx)];
+    double* base = work_ + 2 * i * nz * m;
+    const bool singular = poisson && neumann_y_ && kx == 0;
+    const ptrdiff_t kz0 = singular ? 1 : 0;
+    for (ptrdiff_t j = 0; j < m; ++j) {
+      const double dj = -2.0 + (j == 0 ? g : 0.0) + (j == m - 1 ? g : 0.0);
+      double* swj = sw + j * nz;
+      const double* swp = sw + (j - 1) * nz;
+      for (ptrdiff_t kz = kz0; kz < nz; ++kz) {
+        const double sigma = lx + ez[static_cast<std::size_t>(kz)];
+        const double diag = (poisson ? sigma : 1.0 - c * sigma) + beta * dj * inv_l2_;
+        double* f = base + 2 * (kz * m + j);
+        if (j == 0) {
+          const double q = 1.0 / diag;
+          swj[kz] = off * q;
+          f[0] *= scale * q;
+          f[1] *= scale * q;
+        } else {
+          const double q = 1.0 / (diag - off * swp[kz]);
+          swj[kz] = off * q;
+          f[0] = (scale * f[0] - off * f[-2]) * q;
+          f[1] = (scale * f[1] - off * f[-1]) * q;
+        }
+      }
+    }
+    for (ptrdiff_t j = m - 2; j >= 0; --j) {
+      const double* swj = sw + j * nz;
+      for (ptrdiff_t kz = kz0; kz < nz; ++kz) {
+        double* f = base + 2 * (kz * m + j);
+        f[0] -= swj[kz] * f[2];
+        f[1] -= swj[kz] * f[3];
+      }
+    }
+    if (singular) {  // kz = 0: the DCT along y, the mean mode set to zero
+      const auto& ey = eig_[1];
+      const double s = scale / (2.0 * static_cast<double>(m));
+      for (int part = 0; part < 2; ++part) {
+        for (ptrdiff_t j = 0; j < m; ++j) column_[static_cast<std::size_t>(j)] = base[2 * j + part];
+        fftw_execute(dct_);
+        for (ptrdiff_t j = 0; j < m; ++j) {
+          const double e = ey[static_cast<std::size_t>(j)];
+          column_[static_cast<std::size_t>(j)] =
+              e == 0.0 ? 0.0 : column_[static_cast<std::size_t>(j)] * s / e;
+        }
+        fftw_execute(idct_);
+        for (ptrdiff_t j = 0; j < m; ++j) base[2 * j + part] = column_[static_cast<std::size_t>(j)];
+      }
+    }
+  }
+  if (idft_z_) fftw_execute(idft_z_);
+  fftw_execute(from_k_);
+  fftw_execute(c2r_);
+}
+
 SpectralSolver::~SpectralSolver() {
-  if (forward_) fftw_destroy_plan(forward_);
-  if (backward_) fftw_destroy_plan(backward_);
+  for (fftw_plan p : {forward_, backward_, r2c_, to_k_, dft_z_, idft_z_, from_k_, c2r_, dct_, idct_})
+    if (p) fftw_destroy_plan(p);
   if (buffer_) fftw_free(buffer_);
+  if (work_) fftw_free(work_);
 }
 
 void SpectralSolver::solve_poisson(const Field& f, Field& x) {
@@ -106,8 +230,12 @@ void SpectralSolver::solve(const Field& f, Field& x, double c, bool poisson) {
 }
 
 void SpectralSolver::solve_input(Field& x, double c, bool poisson) {
-  const int nx = count_[0], ny = count_[1], nz = count_[2];
-  const int fx = first_[0], fy = first_[1], fz = first_[2];
+  if (channel_) {
+    solve_channel(c, poisson);
+    scatter(x);
+    return;
+  }
+  const int nx = count_[0];
   fftw_execute(forward_);
   // Transposed layout: [y (local)][z][x].
   const double scale = 1.0 / norm_;
@@ -131,6 +259,12 @@ void SpectralSolver::solve_input(Field& x, double c, bool poisson) {
     }
   }
   fftw_execute(backward_);
+  scatter(x);
+}
+
+void SpectralSolver::scatter(Field& x) const {
+  const int nx = count_[0], ny = count_[1], nz = count_[2];
+  const int fx = first_[0], fy = first_[1], fz = first_[2];
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j) {
       const double* src = buffer_ + (static_cast<ptrdiff_t>(k) * ny + j) * nx;

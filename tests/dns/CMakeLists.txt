@@ -16,10 +16,11 @@ find_program(MPIEXEC_BIN NAMES mpirun mpiexec REQUIRED)
 add_test(NAME dns_mpi_one_vs_two_ranks
          COMMAND ${MPIEXEC_BIN} --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:test_dns_mpi>)
 set_tests_properties(dns_mpi_one_vs_two_ranks PROPERTIES LABELS mpi TIMEOUT 300)
-# The DEM's slabs on 3 ranks: distinct lower and upper neighbours (on 2 they are the same rank).
+# The DEM's slabs on 3 ranks: distinct lower and upper neighbours (on 2 they are the same rank); the
+# channel solver with a rank that holds no x wavenumber.
 add_test(NAME dns_mpi_dem_three_ranks
          COMMAND ${MPIEXEC_BIN} --allow-run-as-root --oversubscribe -np 3 $<TARGET_FILE:test_dns_mpi>
-                 --gtest_filter=DemMpi.*)
+                 --gtest_filter=DemMpi.*:MpiSolver.*)
 set_tests_properties(dns_mpi_dem_three_ranks PROPERTIES LABELS mpi TIMEOUT 300)
 
 add_test(NAME run_dns_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_dns_cli_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${MPIEXEC_BIN})

@@ -73,3 +73,45 @@ TEST(SpectralSolver, EveryBoundaryCombinationAndVariable) {
     }
   }
 }
+
+// The channel (x, z periodic, walls in y) has its own path (r2c and DFT in x, z, Thomas along y): odd and
+// even sizes, the thinnest wall-normal grid (two cells: one interior face for v), a Helmholtz coefficient
+// from the Stokes limit (c/l^2 = 1e4) to a tiny one.
+TEST(SpectralSolver, ChannelPathOddEvenThinAndStiff) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (const std::array<int, 3> cells : {std::array<int, 3>{7, 9, 6}, {8, 2, 3}, {5, 12, 1}}) {
+    Domain d;
+    d.cells = cells;
+    d.spacing = 0.1;
+    d.boundary = {Boundary::kPeriodic, Boundary::kWall, Boundary::kPeriodic};
+    const Slab s = decompose(d, MPI_COMM_SELF);
+    for (Variable var : {kPressure, 0, 1, 2}) {
+      SpectralSolver solver(d, s, var);
+      Field f(d.cells[0], d.cells[1], d.cells[2]), x = f;
+      const auto& first = solver.first();
+      const auto& count = solver.count();
+      double mean = 0;
+      for (int k = first[2]; k < first[2] + count[2]; ++k)
+        for (int j = first[1]; j < first[1] + count[1]; ++j)
+          for (int i = first[0]; i < first[0] + count[0]; ++i) mean += (f(i, j, k) = U(rng));
+      if (var == kPressure) {
+        mean /= count[0] * count[1] * count[2];
+        for (int k = first[2]; k < first[2] + count[2]; ++k)
+          for (int j = first[1]; j < first[1] + count[1]; ++j)
+            for (int i = first[0]; i < first[0] + count[0]; ++i) f(i, j, k) -= mean;
+      }
+      double nf = 0;
+      solver.solve_poisson(f, x);
+      const double rp = residual(d, s, var, x, f, 0, true, solver, nf);  // (sets nf)
+      EXPECT_LT(rp, 1e-12 * nf) << cells[0] << "x" << cells[1] << "x" << cells[2] << " var " << var;
+      for (double c : {1e-8, 0.37, 1e2}) {
+        Field h = f;
+        solver.solve_helmholtz(f, h, c);
+        const double rh = residual(d, s, var, h, f, c, false, solver, nf);
+        EXPECT_LT(rh, 1e-12 * nf) << cells[0] << "x" << cells[1] << "x" << cells[2] << " var " << var << " c "
+                                  << c;
+      }
+    }
+  }
+}

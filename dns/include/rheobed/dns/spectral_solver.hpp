@@ -11,9 +11,15 @@
 // N - 1 interior faces has the eigenvalue above, checked by the residual test.)
 //
 // Set up once per variable (plans with FFTW_ESTIMATE: deterministic, so runs and restarts repeat bit for
-// bit); solve() transforms, divides by the eigenvalues and transforms back. The mean mode of a singular
-// (all periodic/Neumann) Poisson problem is set to zero. Boundary values are the caller's: a moving wall
-// enters the right-hand side (lifting), the solvers themselves are homogeneous.
+// bit); solve() transforms, divides by the eigenvalues and transforms back.
+//
+// The channel (x and z periodic, walls in y) takes a faster path with the same result to round-off:
+// r2c along x and a complex DFT along z (FFTW's SIMD codelets; its r2r kinds have none), then per
+// wavenumber pair the tridiagonal system along y by the Thomas algorithm (the y operator the DCT/DST of
+// the table diagonalises: the same mirror-ghost rows), with the one singular column of the pressure
+// (k_x = k_z = 0, Neumann) by the DCT as above. Measured on 128 x 192 x 64: see docs/dns.md. The mean mode of
+// a singular (all periodic/Neumann) Poisson problem is set to zero. Boundary values are the caller's: a
+// moving wall enters the right-hand side (lifting), the solvers themselves are homogeneous.
 #pragma once
 
 #include <fftw3-mpi.h>
@@ -30,7 +36,7 @@ namespace rheobed::dns {
 // How plans are made. Both are deterministic for a given FFTW wisdom: kEstimate always; kMeasure times
 // candidate plans unless wisdom for the size is already loaded (run-dns stores it beside the checkpoint and
 // loads it on restart, so a restarted run uses the same plans and repeats bit for bit). Measured here on
-// 128 x 192 x 64: 44 ms per Poisson solve with kEstimate, 30 ms with kMeasure.
+// 128 x 192 x 64 (the channel path, 1 rank): 17 ms per solve with either; 2 ranks: 12 and 9 ms.
 enum class FftPlanning { kEstimate, kMeasure };
 
 // -1: pressure (and any cell-centred scalar with Neumann walls); 0, 1, 2: velocity component.
@@ -68,6 +74,9 @@ class SpectralSolver {
  private:
   void solve(const Field& f, Field& x, double c, bool poisson);
   void solve_input(Field& x, double c, bool poisson);
+  void plan_channel(const Slab& slab, unsigned flags);
+  void solve_channel(double c, bool poisson);
+  void scatter(Field& x) const;
 
   std::array<int, 3> first_{}, count_{};    // unknowns: [first, first + count) per axis (z: local)
   std::array<std::vector<double>, 3> eig_;  // eigenvalues per axis (global index)
@@ -76,6 +85,18 @@ class SpectralSolver {
   ptrdiff_t local_n1_ = 0, local_1_start_ = 0;
   double* buffer_ = nullptr;
   fftw_plan forward_ = nullptr, backward_ = nullptr;
+  // The channel path: buffer_ (real, [z][y][x]) -> r2c -> work_ (complex, [z][kx][y]) -> transpose ->
+  // [kx (local)][z][y] -> DFT along z -> Thomas along y, and back.
+  bool channel_ = false;
+  bool neumann_y_ = false;  // the pressure's mirror walls (the k = 0 column is singular)
+  double end_diag_ = 0;     // the y operator's first and last diagonal entries, times l^2
+  double inv_l2_ = 0;       // 1/l^2
+  ptrdiff_t kx_count_ = 0;  // local kx range [kx_begin_, kx_begin_ + kx_count_) of nx/2 + 1
+  ptrdiff_t kx_begin_ = 0;
+  double* work_ = nullptr;
+  std::vector<double> sweep_, column_;  // Thomas coefficients [y][z]; the singular column's scratch
+  fftw_plan r2c_ = nullptr, to_k_ = nullptr, dft_z_ = nullptr, idft_z_ = nullptr, from_k_ = nullptr,
+            c2r_ = nullptr, dct_ = nullptr, idct_ = nullptr;
 };
 
 // FFTW wisdom (collective over comm): load from `path` on rank 0 and broadcast (false if no file), or
