@@ -1,5 +1,6 @@
-// dem-scaling: the DEM's cost per particle-step against N (issue 6: linear in N from 1e3 to 1e5).
-//   dem-scaling [--steps S]
+// dem-scaling: the DEM's cost per particle-step against N (issue 6: linear in N from 1e3 to 1e5; 3e5 shows
+// where the out-of-cache cost levels off).
+//   dem-scaling [--steps S] [--sizes N...]
 // Each N is a box of spheres released from a jittered simple-cubic lattice at spacing 1.05 d_p with random
 // velocities of a few cm/s (contacts form and break, every sphere has neighbours in its Verlet list),
 // 1 mm spheres of 2100 kg/m^3, adaptive Hertz law with tangential history, dt = 2e-6 s.
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <vector>
 
 #include "rheobed/dns/dem.hpp"
 
@@ -20,10 +22,12 @@ int main(int argc, char** argv) {
   CLI::App app{"dem-scaling: DEM cost per particle-step against the number of spheres"};
   int steps = 200;
   app.add_option("--steps", steps, "steps per size (after 100 warm-up steps)")->check(CLI::PositiveNumber);
+  std::vector<int> sizes{1000, 3000, 10000, 30000, 100000, 300000};
+  app.add_option("--sizes", sizes, "target numbers of spheres")->check(CLI::Range(20, 100000000));
   CLI11_PARSE(app, argc, argv);
   const double d = 1e-3, a = 1.05 * d;
   std::printf("%10s %12s %14s %10s\n", "N", "s_per_step", "ns_per_p_step", "contacts");
-  for (int target : {1000, 3000, 10000, 30000, 100000}) {
+  for (int target : sizes) {
     const int layers = 20;
     const int side = static_cast<int>(std::lround(std::sqrt(target / static_cast<double>(layers))));
     DemOptions o;
