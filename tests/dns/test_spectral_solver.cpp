@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "rheobed/dns/halo.hpp"
 #include "rheobed/dns/spectral_solver.hpp"
@@ -34,11 +35,45 @@ double residual(const Domain& d, const Slab& s, Variable var, Field x, const Fie
   return std::sqrt(r2);
 }
 
+// A random right-hand side at the unknowns of `solver`, with zero mean when the Poisson problem is singular.
+Field random_rhs(const Domain& d, const SpectralSolver& solver, bool zero_mean, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> U(-1, 1);
+  Field f(d.cells[0], d.cells[1], d.cells[2]);
+  const auto& first = solver.first();
+  const auto& count = solver.count();
+  double mean = 0;
+  for (int k = first[2]; k < first[2] + count[2]; ++k)
+    for (int j = first[1]; j < first[1] + count[1]; ++j)
+      for (int i = first[0]; i < first[0] + count[0]; ++i) mean += (f(i, j, k) = U(rng));
+  if (zero_mean) {
+    mean /= count[0] * count[1] * count[2];
+    for (int k = first[2]; k < first[2] + count[2]; ++k)
+      for (int j = first[1]; j < first[1] + count[1]; ++j)
+        for (int i = first[0]; i < first[0] + count[0]; ++i) f(i, j, k) -= mean;
+  }
+  return f;
+}
+
+// Poisson and the Helmholtz problems for each c in `cs`: residual < 1e-12 |f|.
+void expect_solved(const Domain& d, const Slab& s, Variable var, SpectralSolver& solver, const Field& f,
+                   std::initializer_list<double> cs, const std::string& what) {
+  double nf = 0;
+  Field x = f;
+  solver.solve_poisson(f, x);
+  const double rp = residual(d, s, var, x, f, 0, true, solver, nf);  // (sets nf)
+  EXPECT_LT(rp, 1e-12 * nf) << what << " var " << var << " Poisson";
+  for (double c : cs) {
+    Field h = f;
+    solver.solve_helmholtz(f, h, c);
+    const double rh = residual(d, s, var, h, f, c, false, solver, nf);
+    EXPECT_LT(rh, 1e-12 * nf) << what << " var " << var << " c " << c;
+  }
+}
+
 }  // namespace
 
 TEST(SpectralSolver, EveryBoundaryCombinationAndVariable) {
   std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> U(-1, 1);
   for (int combo = 0; combo < 8; ++combo) {
     Domain d;
     d.cells = {6, 5, 4};  // even and odd sizes
@@ -47,29 +82,10 @@ TEST(SpectralSolver, EveryBoundaryCombinationAndVariable) {
     const Slab s = decompose(d, MPI_COMM_SELF);
     for (Variable var : {kPressure, 0, 1, 2}) {
       SpectralSolver solver(d, s, var);
-      Field f(d.cells[0], d.cells[1], d.cells[2]), x = f;
-      const auto& first = solver.first();
-      const auto& count = solver.count();
-      double mean = 0;
-      for (int k = first[2]; k < first[2] + count[2]; ++k)
-        for (int j = first[1]; j < first[1] + count[1]; ++j)
-          for (int i = first[0]; i < first[0] + count[0]; ++i) mean += (f(i, j, k) = U(rng));
       // Singular Poisson problems (no Dirichlet axis) need a zero-mean right-hand side.
       const bool singular = var == kPressure || !(d.wall(0) || d.wall(1) || d.wall(2));
-      if (singular) {
-        mean /= count[0] * count[1] * count[2];
-        for (int k = first[2]; k < first[2] + count[2]; ++k)
-          for (int j = first[1]; j < first[1] + count[1]; ++j)
-            for (int i = first[0]; i < first[0] + count[0]; ++i) f(i, j, k) -= mean;
-      }
-      double nf = 0;
-      solver.solve_poisson(f, x);
-      const double rp = residual(d, s, var, x, f, 0, true, solver, nf);
-      EXPECT_LT(rp, 1e-12 * nf) << "combo " << combo << " var " << var;
-      Field h = f;
-      solver.solve_helmholtz(f, h, 0.37);
-      const double rh = residual(d, s, var, h, f, 0.37, false, solver, nf);
-      EXPECT_LT(rh, 1e-12 * nf) << "combo " << combo << " var " << var;
+      expect_solved(d, s, var, solver, random_rhs(d, solver, singular, rng), {0.37},
+                    "combo " + std::to_string(combo));
     }
   }
 }
@@ -79,7 +95,6 @@ TEST(SpectralSolver, EveryBoundaryCombinationAndVariable) {
 // from the Stokes limit (c/l^2 = 1e4) to a tiny one.
 TEST(SpectralSolver, ChannelPathOddEvenThinAndStiff) {
   std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> U(-1, 1);
   for (const std::array<int, 3> cells : {std::array<int, 3>{7, 9, 6}, {8, 2, 3}, {5, 12, 1}}) {
     Domain d;
     d.cells = cells;
@@ -88,30 +103,9 @@ TEST(SpectralSolver, ChannelPathOddEvenThinAndStiff) {
     const Slab s = decompose(d, MPI_COMM_SELF);
     for (Variable var : {kPressure, 0, 1, 2}) {
       SpectralSolver solver(d, s, var);
-      Field f(d.cells[0], d.cells[1], d.cells[2]), x = f;
-      const auto& first = solver.first();
-      const auto& count = solver.count();
-      double mean = 0;
-      for (int k = first[2]; k < first[2] + count[2]; ++k)
-        for (int j = first[1]; j < first[1] + count[1]; ++j)
-          for (int i = first[0]; i < first[0] + count[0]; ++i) mean += (f(i, j, k) = U(rng));
-      if (var == kPressure) {
-        mean /= count[0] * count[1] * count[2];
-        for (int k = first[2]; k < first[2] + count[2]; ++k)
-          for (int j = first[1]; j < first[1] + count[1]; ++j)
-            for (int i = first[0]; i < first[0] + count[0]; ++i) f(i, j, k) -= mean;
-      }
-      double nf = 0;
-      solver.solve_poisson(f, x);
-      const double rp = residual(d, s, var, x, f, 0, true, solver, nf);  // (sets nf)
-      EXPECT_LT(rp, 1e-12 * nf) << cells[0] << "x" << cells[1] << "x" << cells[2] << " var " << var;
-      for (double c : {1e-8, 0.37, 1e2}) {
-        Field h = f;
-        solver.solve_helmholtz(f, h, c);
-        const double rh = residual(d, s, var, h, f, c, false, solver, nf);
-        EXPECT_LT(rh, 1e-12 * nf) << cells[0] << "x" << cells[1] << "x" << cells[2] << " var " << var << " c "
-                                  << c;
-      }
+      expect_solved(
+          d, s, var, solver, random_rhs(d, solver, var == kPressure, rng), {1e-8, 0.37, 1e2},
+          std::to_string(cells[0]) + "x" + std::to_string(cells[1]) + "x" + std::to_string(cells[2]));
     }
   }
 }
