@@ -36,9 +36,12 @@ Fluid::Fluid(const Domain& d, const Slab& s, const FluidOptions& o)
   p = Field(nx, ny, nz);
   div_ = Field(nx, ny, nz);
   phi_ = Field(nx, ny, nz);
-  poisson_ = std::make_unique<SpectralSolver>(d, s, kPressure, o.fft_planning);
+  // The solves run one after another: one complex work array serves all four solvers.
+  const auto workspace = std::make_shared<FftWorkspace>();
+  poisson_ = std::make_unique<SpectralSolver>(d, s, kPressure, o.fft_planning, workspace);
   if (o.diffusion == Diffusion::kCrankNicolson)
-    for (int c = 0; c < 3; ++c) helmholtz_[c] = std::make_unique<SpectralSolver>(d, s, c, o.fft_planning);
+    for (int c = 0; c < 3; ++c)
+      helmholtz_[c] = std::make_unique<SpectralSolver>(d, s, c, o.fft_planning, workspace);
 }
 
 void Fluid::fill_ghosts(Field& f, Variable var) const {

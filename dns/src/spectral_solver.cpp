@@ -43,7 +43,13 @@ std::once_flag fftw_mpi_once;
 
 }  // namespace
 
-SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, FftPlanning planning) {
+FftWorkspace::~FftWorkspace() {
+  if (data) fftw_free(data);
+}
+
+SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, FftPlanning planning,
+                               std::shared_ptr<FftWorkspace> workspace)
+    : workspace_(std::move(workspace)) {
   std::call_once(fftw_mpi_once, [] { fftw_mpi_init(); });
   AxisTransform t[3] = {axis_transform(d, 0, var), axis_transform(d, 1, var), axis_transform(d, 2, var)};
   for (int a = 0; a < 3; ++a) {
@@ -66,7 +72,7 @@ SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, 
             ? -1.0
             : (var == 1 ? -2.0 : -3.0);  // p mirrored; v = 0 on the wall face; u, w mirrored with sign change
     inv_l2_ = 1.0 / (d.spacing * d.spacing);
-    plan_channel(slab, flags);
+    plan_channel(slab, flags, d.cells[1]);
     return;
   }
   ptrdiff_t local_n0 = 0, local_0_start = 0;
@@ -88,19 +94,30 @@ SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, 
   if (!forward_ || !backward_) throw std::runtime_error("SpectralSolver: FFTW could not plan the transforms");
 }
 
-void SpectralSolver::plan_channel(const Slab& slab, unsigned flags) {
+void SpectralSolver::plan_channel(const Slab& slab, unsigned flags, int cells_y) {
   const ptrdiff_t nx = count_[0], m = count_[1], nzl = count_[2], nz = n_[0], nk = nx / 2 + 1;
   const ptrdiff_t block0 = slab.ranks > 1 ? slab.nz : nz;
   const ptrdiff_t dims[2] = {nz, nk};
   ptrdiff_t local_n0 = 0, local_0_start = 0;
-  // The transpose moves [z][kx] blocks of 2m doubles (a y column of complex values).
-  const ptrdiff_t alloc =
-      fftw_mpi_local_size_many_transposed(2, dims, 2 * m, block0, FFTW_MPI_DEFAULT_BLOCK, slab.comm,
-                                          &local_n0, &local_0_start, &kx_count_, &kx_begin_);
+  // The transpose moves [z][kx] blocks of 2 m doubles (a y column of complex values); the work array is
+  // sized for the largest m of the grid (cells_y, the cell-centred variables), so that one serves all.
+  auto work_doubles = [&](ptrdiff_t rows) {
+    return fftw_mpi_local_size_many_transposed(2, dims, 2 * rows, block0, FFTW_MPI_DEFAULT_BLOCK, slab.comm,
+                                               &local_n0, &local_0_start, &kx_count_, &kx_begin_);
+  };
+  const ptrdiff_t largest = work_doubles(cells_y);
+  const ptrdiff_t alloc = work_doubles(m);
   if (local_n0 != nzl || local_0_start != (slab.ranks > 1 ? slab.z_begin : 0))
     throw std::logic_error("SpectralSolver: FFTW's slab distribution differs from the domain's");
+  if (!workspace_) workspace_ = std::make_shared<FftWorkspace>();
+  if (!workspace_->data) {
+    workspace_->size = std::max(std::max(largest, alloc), ptrdiff_t{1});
+    workspace_->data = fftw_alloc_real(static_cast<std::size_t>(workspace_->size));
+  } else if (workspace_->size < alloc) {
+    throw std::logic_error("SpectralSolver: the shared workspace is smaller than this grid needs");
+  }
+  work_ = workspace_->data;
   buffer_ = fftw_alloc_real(static_cast<std::size_t>(std::max<ptrdiff_t>(nx * m * nzl, 1)));
-  work_ = fftw_alloc_real(static_cast<std::size_t>(std::max<ptrdiff_t>(alloc, 1)));
   auto* w = reinterpret_cast<fftw_complex*>(work_);
   // r2c along x: real [z][y][x] -> complex [z][kx][y] (y innermost: the transpose's unit).
   const fftw_iodim64 x_dim{nx, 1, m};
@@ -204,7 +221,6 @@ SpectralSolver::~SpectralSolver() {
   for (fftw_plan p : {forward_, backward_, r2c_, to_k_, dft_z_, idft_z_, from_k_, c2r_, dct_, idct_})
     if (p) fftw_destroy_plan(p);
   if (buffer_) fftw_free(buffer_);
-  if (work_) fftw_free(work_);
 }
 
 void SpectralSolver::solve_poisson(const Field& f, Field& x) {

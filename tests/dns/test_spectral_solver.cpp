@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "rheobed/dns/halo.hpp"
 #include "rheobed/dns/spectral_solver.hpp"
@@ -108,4 +110,45 @@ TEST(SpectralSolver, ChannelPathOddEvenThinAndStiff) {
           std::to_string(cells[0]) + "x" + std::to_string(cells[1]) + "x" + std::to_string(cells[2]));
     }
   }
+}
+
+// Solvers of one grid sharing their work array, as the fluid's four do: created in any order (v, whose
+// system is one row shorter, first), every right-hand side written into the inputs before any solve.
+// A workspace sized for a smaller grid is refused.
+TEST(SpectralSolver, SharedWorkspace) {
+  std::mt19937_64 rng(11);
+  Domain d;
+  d.cells = {6, 7, 4};
+  d.spacing = 0.1;
+  d.boundary = {Boundary::kPeriodic, Boundary::kWall, Boundary::kPeriodic};
+  const Slab s = decompose(d, MPI_COMM_SELF);
+  const auto workspace = std::make_shared<FftWorkspace>();
+  std::vector<std::unique_ptr<SpectralSolver>> solvers;
+  std::vector<Field> rhs;
+  const Variable vars[4] = {1, kPressure, 0, 2};
+  for (Variable var : vars) {
+    solvers.push_back(std::make_unique<SpectralSolver>(d, s, var, FftPlanning::kEstimate, workspace));
+    rhs.push_back(random_rhs(d, *solvers.back(), var == kPressure, rng));
+  }
+  for (std::size_t n = 0; n < 4; ++n) {  // the inputs, all written first (zero-copy use)
+    const auto in = solvers[n]->input_layout();
+    const auto& first = solvers[n]->first();
+    const auto& count = solvers[n]->count();
+    for (int k = first[2]; k < first[2] + count[2]; ++k)
+      for (int j = first[1]; j < first[1] + count[1]; ++j)
+        for (int i = first[0]; i < first[0] + count[0]; ++i)
+          in.data[in.offset + i + j * in.stride_y + k * in.stride_z] = rhs[n](i, j, k);
+  }
+  for (std::size_t n = 0; n < 4; ++n) {
+    Field h = rhs[n];
+    solvers[n]->solve_helmholtz_input(h, 0.37);
+    double nf = 0;
+    const double r = residual(d, s, vars[n], h, rhs[n], 0.37, false, *solvers[n], nf);
+    EXPECT_LT(r, 1e-12 * nf) << "var " << vars[n];
+  }
+  Domain bigger = d;
+  bigger.cells = {6, 9, 4};
+  EXPECT_THROW(
+      SpectralSolver(bigger, decompose(bigger, MPI_COMM_SELF), kPressure, FftPlanning::kEstimate, workspace),
+      std::logic_error);
 }

@@ -25,6 +25,7 @@
 #include <fftw3-mpi.h>
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -43,10 +44,22 @@ enum class FftPlanning { kEstimate, kMeasure };
 using Variable = int;
 inline constexpr Variable kPressure = -1;
 
+// Scratch that solvers of one grid, used one after another, can share: the channel path's complex work
+// array (8 bytes per cell). The first solver allocates it at the size every variable of its grid needs.
+struct FftWorkspace {
+  double* data = nullptr;
+  std::ptrdiff_t size = 0;  // doubles
+  FftWorkspace() = default;
+  FftWorkspace(const FftWorkspace&) = delete;
+  FftWorkspace& operator=(const FftWorkspace&) = delete;
+  ~FftWorkspace();
+};
+
 class SpectralSolver {
  public:
+  // `workspace`: shared scratch (see FftWorkspace); none: the solver has its own.
   SpectralSolver(const Domain& domain, const Slab& slab, Variable variable,
-                 FftPlanning planning = FftPlanning::kEstimate);
+                 FftPlanning planning = FftPlanning::kEstimate, std::shared_ptr<FftWorkspace> workspace = {});
   ~SpectralSolver();
   SpectralSolver(const SpectralSolver&) = delete;
   SpectralSolver& operator=(const SpectralSolver&) = delete;
@@ -74,7 +87,7 @@ class SpectralSolver {
  private:
   void solve(const Field& f, Field& x, double c, bool poisson);
   void solve_input(Field& x, double c, bool poisson);
-  void plan_channel(const Slab& slab, unsigned flags);
+  void plan_channel(const Slab& slab, unsigned flags, int cells_y);
   void solve_channel(double c, bool poisson);
   void scatter(Field& x) const;
 
@@ -93,7 +106,8 @@ class SpectralSolver {
   double inv_l2_ = 0;       // 1/l^2
   ptrdiff_t kx_count_ = 0;  // local kx range [kx_begin_, kx_begin_ + kx_count_) of nx/2 + 1
   ptrdiff_t kx_begin_ = 0;
-  double* work_ = nullptr;
+  std::shared_ptr<FftWorkspace> workspace_;
+  double* work_ = nullptr;              // workspace_->data
   std::vector<double> sweep_, column_;  // Thomas coefficients [y][z]; the singular column's scratch
   fftw_plan r2c_ = nullptr, to_k_ = nullptr, dft_z_ = nullptr, idft_z_ = nullptr, from_k_ = nullptr,
             c2r_ = nullptr, dct_ = nullptr, idct_ = nullptr;
