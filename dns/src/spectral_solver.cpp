@@ -67,10 +67,9 @@ SpectralSolver::SpectralSolver(const Domain& d, const Slab& slab, Variable var, 
   if (!d.wall(0) && d.wall(1) && !d.wall(2)) {
     channel_ = true;
     neumann_y_ = var == kPressure;
-    end_diag_ =
-        var == kPressure
-            ? -1.0
-            : (var == 1 ? -2.0 : -3.0);  // p mirrored; v = 0 on the wall face; u, w mirrored with sign change
+    // The y operator's end rows: p mirrored (-1), v = 0 on the wall face (-2), u and w mirrored with a
+    // change of sign (-3).
+    end_diag_ = var == kPressure ? -1.0 : (var == 1 ? -2.0 : -3.0);
     inv_l2_ = 1.0 / (d.spacing * d.spacing);
     plan_channel(slab, flags, d.cells[1]);
     return;
