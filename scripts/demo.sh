@@ -7,7 +7,9 @@
 # (3) fit-rheology on the synthetic profiles of datasets/rheology (certified parameters in truth.json);
 # (4) run-dns on bundled scenes: a Poiseuille channel, and the reduced bed generated on 2 MPI ranks;
 # (5) immersed boundaries: Zick & Homsy's array at phi = 0.125 and ten Cate's settling sphere E4, coarse;
-# (6) the coupled engine: the reduced bed sheared by a viscous layer, 30 steps on 2 ranks.
+# (6) the coupled engine: the reduced bed sheared by a viscous layer, 30 steps on 2 ranks, and
+# dns-profiles on its snapshots: the depth profiles, both stress balances and their figures (a start-up
+# transient of 0.03 s, not a steady state: the reference runs whose profiles feed fit-rheology are issue 16).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}
@@ -50,6 +52,9 @@ OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe
 # on 2 ranks (~20 s; out/dns/sheared_bed/particles.xmf and snapshots.xmf for ParaView).
 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np 2 \
   "$bin/dns/run-dns" datasets/scenes/sheared_bed_reduced.toml --set time.max_steps=30 --set output.progress_every=0 \
-  --out "$out/dns/sheared_bed" 2>/dev/null
+  --set output.snapshot_every=10 --out "$out/dns/sheared_bed" 2>/dev/null
+"$bin/dns/analysis/dns-profiles" "$out/dns/sheared_bed" --from 0 --to 1 --out "$out/dns/sheared_bed_profile.h5" \
+  --csv "$out/dns/sheared_bed_profile.csv" --summary "$out/dns/sheared_bed_profile.json" \
+  --plots "$out/dns/sheared_bed_profile"
 echo "demo: results in $out/ (correlations/, experiments/, fits/, dns/); certified values in $data/truth.json," \
   "frame truths in datasets/frames/*/truth.json"

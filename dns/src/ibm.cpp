@@ -40,16 +40,6 @@ Mapped map_index(const Domain& d, int i, int axis, int c) {
 
 }  // namespace
 
-double roma_delta(double r) {
-  r = std::abs(r);
-  if (r <= 0.5) return (1.0 + std::sqrt(1.0 - 3.0 * r * r)) / 3.0;
-  if (r <= 1.5) {
-    const double q = 1.0 - r;
-    return (5.0 - 3.0 * r - std::sqrt(std::max(0.0, 1.0 - 3.0 * q * q))) / 6.0;
-  }
-  return 0.0;
-}
-
 MarkerShell sphere_markers(double radius, double spacing, double retraction) {
   MarkerShell s;
   s.radius = radius - retraction * spacing;

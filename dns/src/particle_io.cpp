@@ -80,6 +80,10 @@ void write_particle_snapshot(const std::filesystem::path& path, const ParticleSe
   base::write_particle_snapshot(path, info, to_records(particles));
 }
 
+void write_particle_group(hid_t file, const ParticleSet& particles) {
+  base::write_particle_records(file, to_records(particles));
+}
+
 ParticleSet read_particles(const std::filesystem::path& path) {
   h5::QuietErrors quiet;
   h5::Handle file = open(path, "a particle file");

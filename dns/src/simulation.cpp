@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "rheobed/base/atomic_file.hpp"
@@ -46,9 +47,9 @@ std::vector<base::TimeSeries::Column> series_columns(bool particles) {
   return c;
 }
 
-std::string particle_snap_name(std::int64_t step) {
+std::string snap_name(std::int64_t step) {
   char b[40];
-  std::snprintf(b, sizeof b, "particles_%08lld.h5", static_cast<long long>(step));
+  std::snprintf(b, sizeof b, "snap_%08lld.h5", static_cast<long long>(step));
   return b;
 }
 
@@ -384,26 +385,20 @@ void Simulation::write_series() const {
 void Simulation::write_snapshot() {
   std::vector<double> fields[4];
   for (Variable v : {0, 1, 2, kPressure}) fields[v + 1] = gather(v);
+  // One file per output time (DESIGN.md §3): with particles, /particles (forces averaged over the step)
+  // beside /fluid, under the header of the particle schema (gravity included).
+  std::optional<ParticleSet> particles;
+  if (dem_) particles = coupling_->step_averaged();
   if (slab_.rank != 0) return;
   const Domain& d = scene_.domain;
-  char name[64];
-  std::snprintf(name, sizeof name, "snap_%08lld.h5", static_cast<long long>(step_));
+  const std::string name = snap_name(step_);
   const std::vector<hsize_t> dims = {static_cast<hsize_t>(d.cells[2]), static_cast<hsize_t>(d.cells[1]),
                                      static_cast<hsize_t>(d.cells[0])};
-  base::SnapshotHeader header;
-  header.time_s = time_;
-  header.step = step_;
-  header.domain_m = {d.length(0), d.length(1), d.length(2)};
-  header.cells = {d.cells[0], d.cells[1], d.cells[2]};
-  header.periodic = {!d.wall(0), !d.wall(1), !d.wall(2)};
-  header.gravity_m_s2 = {0, 0, 0};
-  header.fluid_density = scene_.fluid.density;
-  header.fluid_viscosity = scene_.fluid.viscosity;
-  header.body_force_x = fluid_->forcing();
-  header.provenance = provenance();
+  const base::SnapshotHeader header = snapshot_info();
   base::write_hdf5_atomically(out_ / "snapshots" / name, [&](hid_t file) {
     base::write_snapshot_header(file, header);
     h5::write_attribute(file, "scene", to_toml(scene_));
+    if (particles) write_particle_group(file, *particles);
     h5::Handle group = h5::create_group(file, "fluid");
     const std::vector<double> offsets[4] = {{0.5, 0.5, 0.5}, {0, 0.5, 0.5}, {0.5, 0, 0.5}, {0.5, 0.5, 0}};
     for (Variable v : {0, 1, 2, kPressure}) {
@@ -418,16 +413,12 @@ void Simulation::write_snapshot() {
   });
   snapshots_.emplace_back(step_, time_);
   write_xdmf();
-  if (dem_) write_particle_snapshot_file();
+  if (particles) write_particle_xdmf(particles->size());
 }
 
-void Simulation::write_particle_snapshot_file() {
-  const ParticleSet averaged = coupling_->step_averaged();
-  if (slab_.rank != 0) return;
-  write_particle_snapshot(out_ / "snapshots" / particle_snap_name(step_), averaged, snapshot_info());
+void Simulation::write_particle_xdmf(std::size_t count) const {
   std::vector<base::xdmf::Step> steps;
-  for (const auto& [s, t] : snapshots_)
-    steps.push_back({s, t, "snapshots/" + particle_snap_name(s), averaged.size()});
+  for (const auto& [s, t] : snapshots_) steps.push_back({s, t, "snapshots/" + snap_name(s), count});
   base::write_text_atomically(
       out_ / "particles.xmf",
       base::xdmf::point_series("particles", steps, "/particles/x", particle_xdmf_fields()));

@@ -35,3 +35,12 @@ set_tests_properties(run_dns_kill_resume PROPERTIES LABELS unit TIMEOUT 600)
 # Immersed boundaries against Zick & Homsy and ten Cate (published data): minutes, so label validation.
 add_test(NAME ibm_validation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ibm_validation.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(ibm_validation PROPERTIES LABELS validation TIMEOUT 1800)
+
+# dns/analysis (dns-profiles): kernels, lattices, balances.
+add_executable(test_dns_analysis test_analysis.cpp)
+target_link_libraries(test_dns_analysis PRIVATE rheobed::dns_analysis GSL::gsl GTest::gtest_main)
+target_compile_definitions(test_dns_analysis PRIVATE RHEOBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+rheobed_warnings(test_dns_analysis)
+rheobed_discover(test_dns_analysis unit)
+add_test(NAME dns_profiles_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dns_profiles_cli_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(dns_profiles_cli PROPERTIES LABELS unit TIMEOUT 600)

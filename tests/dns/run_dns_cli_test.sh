@@ -141,14 +141,14 @@ run "$dns" "$src/datasets/scenes/sheared_bed_reduced.toml" --set time.max_steps=
 check "coupled scene runs" rc 0
 check "coupled: says particles and contacts" grep -q "445 particles" "$tmp/out"
 check "coupled: particle snapshot + xdmf" test -s "$tmp/sheared/particles.xmf"
-check "coupled: snapshot has F_hydro" bash -c "h5ls '$tmp/sheared/snapshots/particles_00000003.h5/particles' | grep -q F_hydro"
+check "coupled: snapshot has F_hydro" bash -c "h5ls '$tmp/sheared/snapshots/snap_00000003.h5/particles' | grep -q F_hydro"
 run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$src/datasets/scenes/sheared_bed_reduced.toml" \
   --set time.max_steps=3 --out "$tmp/sheared2"
 check "coupled scene on 2 ranks runs" rc 0
 check "coupled: 2 ranks agree with 1 to 1e-10 of the largest speed" /usr/bin/python3 -c "
 import h5py, numpy as np, sys
-a = h5py.File('$tmp/sheared/snapshots/particles_00000003.h5')['particles']
-b = h5py.File('$tmp/sheared2/snapshots/particles_00000003.h5')['particles']
+a = h5py.File('$tmp/sheared/snapshots/snap_00000003.h5')['particles']
+b = h5py.File('$tmp/sheared2/snapshots/snap_00000003.h5')['particles']
 du = np.abs(a['u'][...] - b['u'][...]).max(); dx = np.abs(a['x'][...] - b['x'][...]).max()
 umax = np.abs(a['u'][...]).max()
 print('2 vs 1 rank: dx', dx, 'du', du, 'umax', umax)

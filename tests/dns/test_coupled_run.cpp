@@ -158,10 +158,11 @@ TEST(CoupledRun, OutputsAndRestartBitForBit) {
       stage_substeps(15, h5::read_vector(series, "dt_s").back(), a.dem()->lubrication_step_limit());
   EXPECT_EQ(h5::read_vector(series, "dem_substeps").back(), n[0] + n[1] + n[2]);
   EXPECT_GT(n[0] + n[1] + n[2], 15);
-  // Particle snapshots beside the fluid's, with the step-averaged forces; ParaView's series of them.
-  EXPECT_TRUE(fs::exists(dir.path / "a" / "snapshots" / "particles_00000040.h5"));
+  // /particles in the fluid's snapshot (one file per output time), with the step-averaged forces; ParaView's
+  // series of them.
+  EXPECT_TRUE(fs::exists(dir.path / "a" / "snapshots" / "snap_00000040.h5"));
   EXPECT_TRUE(fs::exists(dir.path / "a" / "particles.xmf"));
-  const ParticleSet snap = read_particles(dir.path / "a" / "snapshots" / "particles_00000040.h5");
+  const ParticleSet snap = read_particles(dir.path / "a" / "snapshots" / "snap_00000040.h5");
   ASSERT_EQ(snap.size(), 3u);
   EXPECT_GT(std::abs(snap.f_hydro[2].x), 0.0);  // the shear drags the upper sphere
   // The tracks: every step of both tracked spheres, continued across the restart bit for bit, and their last

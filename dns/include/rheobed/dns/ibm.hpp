@@ -35,15 +35,15 @@
 #include <utility>
 #include <vector>
 
+#include "rheobed/base/roma_delta.hpp"
 #include "rheobed/dns/contact.hpp"
 #include "rheobed/dns/domain.hpp"
 #include "rheobed/dns/field.hpp"
 
 namespace rheobed::dns {
 
-// Roma et al. (1999): (1 + sqrt(1 - 3 r^2))/3 for |r| <= 1/2, (5 - 3|r| - sqrt(1 - 3 (1 - |r|)^2))/6 for
-// 1/2 < |r| <= 3/2, 0 beyond; r in cells.
-double roma_delta(double r);
+// Roma et al. (1999), r in cells: base/roma_delta.hpp (shared with the analysis' coarse graining).
+using base::roma_delta;
 
 // Marker directions (unit vectors) and the volume dV_l each marker carries, for a sphere of radius `radius`
 // [m] on a grid of spacing [m], markers retracted by `retraction` cells.

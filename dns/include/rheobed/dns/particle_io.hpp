@@ -27,6 +27,8 @@ using SnapshotInfo = base::SnapshotHeader;
 
 void write_particle_snapshot(const std::filesystem::path& path, const ParticleSet& particles,
                              const SnapshotInfo& info);
+// The group /particles of the schema into an open file (a coupled snapshot adds /fluid beside it).
+void write_particle_group(hid_t file, const ParticleSet& particles);
 // Reads /particles of a snapshot, bed or checkpoint.
 ParticleSet read_particles(const std::filesystem::path& path);
 

@@ -10,9 +10,9 @@
 //   scene.toml           the resolved scene
 // With particles in the fluid (a coupled scene, scene.hpp; the DEM replicated on every rank) the DEM and the
 // immersed boundaries join the fluid (coupling.hpp), and DIR also holds
-//   snapshots/particles_NNNNNNNN.h5 + particles.xmf   the particles (base/particle_snapshot.hpp) with the
-//                        hydrodynamic force and torque averaged over the step's stages and the contact
-//                        forces over its sub-steps
+//   the group /particles in each snapshot (base/particle_snapshot.hpp; DESIGN.md §3: one file per
+//                        output time), with the hydrodynamic force and torque averaged over the step's
+//                        stages and the contact forces over its sub-steps, and particles.xmf indexing them
 //   tracks.h5            with [output] track = [ids]: those particles every step (tracks.hpp)
 // the series gains particle_kinetic_energy_j, contacts, max_particle_speed_m_s and dem_substeps, and the
 // checkpoint is a particle checkpoint (particle_io.hpp: the particles with their forces and contact
@@ -88,7 +88,7 @@ class Simulation {
   void open_outputs();
   void build_particles(const std::filesystem::path& scene_dir);
   SnapshotInfo snapshot_info() const;
-  void write_particle_snapshot_file();
+  void write_particle_xdmf(std::size_t count) const;
   void record_series(double dt, const FluidDiagnostics& g);
   void write_series() const;
   void write_xdmf() const;

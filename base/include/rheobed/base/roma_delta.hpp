@@ -1,0 +1,57 @@
+// The Roma, Peskin & Berger (1999) three-point delta function, defined once for the immersed boundaries
+// (dns/ibm.hpp: interpolation and spreading over a 3-cell stencil) and the coarse graining of the analysis
+// (dns/analysis: the kernel W of Goldhirsch 2010 / Weinhart et al. 2012, DESIGN.md §5 "Analysis").
+//
+//   delta(r) = (1 + sqrt(1 - 3 r^2))/3                      |r| <= 1/2
+//            = (5 - 3|r| - sqrt(1 - 3 (1 - |r|)^2))/6        1/2 < |r| <= 3/2
+//            = 0                                            beyond,            r in units of the width h.
+// Its moments: integral 1, first moment 0, and the partition of unity sum_j delta(r - j) = 1 for every r.
+//
+// roma_delta_cdf(r) = integral_{-inf}^{r} delta(s) ds in closed form, with
+//   G(t) = integral_0^t sqrt(1 - 3 s^2) ds = t sqrt(1 - 3 t^2)/2 + asin(sqrt(3) t)/(2 sqrt(3)):
+//   for 0 <= a <= 1/2:   integral_0^a delta = a/3 + G(a)/3
+//   for 1/2 < a <= 3/2:  integral_0^a delta = I(1/2) + [5(a - 1/2) - 3/2 (a^2 - 1/4) - G(1/2) + G(1 - a)]/6
+// (the outer piece with t = 1 - s), and cdf(r) = 1/2 + sign(r) integral_0^|r| delta by symmetry. The
+// analysis integrates coarse-grained force densities from y to the top wall with it, exactly (no
+// quadrature of the kernel): tests/dns/test_analysis.cpp checks it against GSL's adaptive quadrature.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+namespace rheobed::base {
+
+inline double roma_delta(double r) {
+  r = std::abs(r);
+  if (r <= 0.5) return (1.0 + std::sqrt(1.0 - 3.0 * r * r)) / 3.0;
+  if (r <= 1.5) {
+    const double q = 1.0 - r;
+    return (5.0 - 3.0 * r - std::sqrt(std::max(0.0, 1.0 - 3.0 * q * q))) / 6.0;
+  }
+  return 0.0;
+}
+
+namespace detail {
+// integral_0^t sqrt(1 - 3 s^2) ds for |t| <= 1/sqrt(3).
+inline double roma_g(double t) {
+  const double s3 = std::sqrt(3.0);
+  const double u = std::clamp(s3 * t, -1.0, 1.0);
+  return 0.5 * t * std::sqrt(std::max(0.0, 1.0 - 3.0 * t * t)) + std::asin(u) / (2.0 * s3);
+}
+// integral_0^a delta for a >= 0.
+inline double roma_half_integral(double a) {
+  if (a <= 0.5) return a / 3.0 + roma_g(a) / 3.0;
+  const double inner = 0.5 / 3.0 + roma_g(0.5) / 3.0;
+  if (a >= 1.5) return 0.5;
+  return inner + (5.0 * (a - 0.5) - 1.5 * (a * a - 0.25) - roma_g(0.5) + roma_g(1.0 - a)) / 6.0;
+}
+}  // namespace detail
+
+inline double roma_delta_cdf(double r) {
+  if (r <= -1.5) return 0.0;
+  if (r >= 1.5) return 1.0;
+  const double half = detail::roma_half_integral(std::abs(r));
+  return r >= 0 ? 0.5 + half : 0.5 - half;
+}
+
+}  // namespace rheobed::base

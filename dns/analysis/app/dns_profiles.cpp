@@ -1,0 +1,187 @@
+// dns-profiles: a run-dns output directory -> coarse-grained, double-averaged depth profiles and stress
+// balances -> a rheology Profile for fit-rheology (DESIGN.md §3, §5 "Analysis"; the paper's §3-4).
+//
+//   dns-profiles DIR --from T0 --to T1 --out profile.h5 [--csv profile.csv] [--summary s.json]
+//                [--plots DIR] [--kernel-width-d-p 1.5] [--dy-d-p 0.1] [--blocks N]
+//                [--y-ref-m Y] [--exclude-below-y-ref 0.68] [--interface-phi 0.05]
+// The snapshots DIR/snapshots/snap_*.h5 with T0 <= time_s <= T1 are averaged with equal weights (the
+// method: depth_profiles.hpp, docs/dns-profiles.md). --blocks N also cuts them into N consecutive blocks of
+// (nearly) equal snapshot counts and writes each as its own Profile, OUT with ".block_K" before the
+// extension (profile.block_1.h5, ...; the CSV likewise): independent replicates of one run for
+// `fit-rheology profile.block_*.h5 --scheme replicates`. Time blocks rather than running statistics in
+// run-dns: the blocks need no change of the engine or its checkpoints, any window can be re-cut after the
+// run, and a block longer than the flow's correlation time is an honest replicate.
+// Exit 0 on success, 2 on bad input (one line naming the file and the field), 1 on an internal failure.
+// Outputs are written atomically after the whole window was read.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "rheobed/base/atomic_file.hpp"
+#include "rheobed/base/error.hpp"
+#include "rheobed/base/paths.hpp"
+#include "rheobed/base/program.hpp"
+#include "rheobed/base/provenance.hpp"
+#include "rheobed/base/reporter.hpp"
+#include "rheobed/dns/analysis/depth_profiles.hpp"
+#include "rheobed/rheology/profile_io.hpp"
+
+namespace fs = std::filesystem;
+namespace da = rheobed::dns::analysis;
+namespace rr = rheobed::rheology;
+
+namespace {
+
+fs::path block_path(const fs::path& p, int k) {
+  fs::path out = p;
+  out.replace_filename(p.stem().string() + ".block_" + std::to_string(k) + p.extension().string());
+  return out;
+}
+
+void write_outputs(const rr::Profile& profile, const fs::path& out, const fs::path& csv,
+                   const fs::path& summary) {
+  rr::write_profile_hdf5(profile, out);
+  if (!csv.empty()) rr::write_profile_csv(profile, csv);
+  if (!summary.empty()) rr::write_profile_summary_json(profile, summary);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "dns-profiles: run-dns snapshots -> coarse-grained depth profiles and stress balances -> "
+      "rheology profile"};
+  fs::path dir, out, csv, summary, plots;
+  double t0 = 0, t1 = 0;
+  int blocks = 1;
+  da::AnalysisOptions options;
+  app.add_option("DIR", dir, "a run-dns output directory (scene.toml, snapshots/)");
+  app.add_option("--from", t0, "the window's first time [s] (snapshots with time_s >= T0)");
+  app.add_option("--to", t1, "the window's last time [s] (snapshots with time_s <= T1)");
+  app.add_option("--out", out, "the Profile (HDF5, .h5)");
+  app.add_option("--csv", csv, "also write the Profile as CSV");
+  app.add_option("--summary", summary, "also write the JSON summary (scalars)");
+  app.add_option("--plots", plots,
+                 "write the stress balances and flow profiles (PNG, PDF) and the data behind them here");
+  app.add_option("--kernel-width-d-p", options.kernel_width_d_p,
+                 "coarse-graining kernel's half support in particle diameters (the paper: 1.5)");
+  app.add_option("--dy-d-p", options.dy_d_p, "output spacing in particle diameters");
+  app.add_option("--blocks", blocks, "also write N time-block Profiles (replicates for fit-rheology)");
+  app.add_option("--y-ref-m", options.y_ref_m, "reference length y_ref [m] (default L_y/3, the paper's)");
+  app.add_option("--exclude-below-y-ref", options.exclude_below_y_ref,
+                 "leave out the rows below this times y_ref (the paper: 0.68; 0 keeps all)");
+  app.add_option("--interface-phi", options.interface_phi, "h_p where phi falls through this value");
+  return rheobed::base::run_program("dns-profiles", app, argc, argv, [&] {
+    using rheobed::base::UsageError;
+    if (dir.empty()) throw UsageError("DIR", "is required (see --help)");
+    if (out.empty()) throw UsageError("--out", "is required (see --help)");
+    if (app.count("--from") == 0 || app.count("--to") == 0)
+      throw UsageError("--from/--to", "are required: the averaging window [s]");
+    if (!(std::isfinite(t0) && std::isfinite(t1) && t1 >= t0))
+      throw UsageError("--from/--to", "expected finite times with T0 <= T1");
+    if (blocks < 1) throw UsageError("--blocks", "expected an integer >= 1");
+    if (!(options.exclude_below_y_ref >= 0))
+      throw UsageError("--exclude-below-y-ref", "expected a number >= 0");
+    if (!(options.y_ref_m >= 0)) throw UsageError("--y-ref-m", "expected a length >= 0 (0: L_y/3)");
+    if (!(options.interface_phi > 0 && options.interface_phi < 1))
+      throw UsageError("--interface-phi", "expected a number in (0, 1)");
+
+    const std::vector<da::SnapshotEntry> all = da::list_snapshots(dir);
+    std::vector<da::SnapshotEntry> window;
+    for (const auto& e : all)
+      if (e.time_s >= t0 && e.time_s <= t1) window.push_back(e);
+    if (window.empty()) {
+      std::ostringstream span;
+      if (all.empty())
+        span << "the run has no snapshots";
+      else
+        span << "its snapshots span " << all.front().time_s << " to " << all.back().time_s << " s";
+      throw rheobed::base::InputError(dir.string(), "--from/--to",
+                                      "expected snapshots with T0 <= time_s <= T1 (" + span.str() + ")");
+    }
+    if (static_cast<std::size_t>(blocks) > window.size())
+      throw UsageError("--blocks", "expected at most " + std::to_string(window.size()) +
+                                       " blocks (the window's snapshots)");
+    std::vector<fs::path> inputs = {dir / "scene.toml"};
+    for (const auto& e : window) inputs.push_back(e.path);
+    std::vector<rheobed::base::OutputPath> outputs = {
+        {"--out", out}, {"--csv", csv}, {"--summary", summary}, {"--plots", plots, true}};
+    if (blocks > 1)
+      for (int k = 1; k <= blocks; ++k) {
+        outputs.push_back({"--blocks", block_path(out, k)});
+        if (!csv.empty()) outputs.push_back({"--blocks", block_path(csv, k)});
+      }
+    rheobed::base::check_outputs(outputs, inputs);
+
+    // One pass over the window: every snapshot goes to the whole-window average and to its block's.
+    rheobed::base::StderrReporter reporter("dns-profiles");
+    const auto start = std::chrono::steady_clock::now();
+    auto last_report = start;
+    std::optional<da::WindowAverage> whole;
+    std::vector<std::optional<da::WindowAverage>> parts(static_cast<std::size_t>(blocks));
+    const std::size_t n = window.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const da::Snapshot s = da::read_snapshot(window[i].path);
+      if (!whole) whole.emplace(s, options);
+      whole->add(s);
+      if (blocks > 1) {
+        auto& part = parts[i * static_cast<std::size_t>(blocks) / n];
+        if (!part) part.emplace(s, options);
+        part->add(s);
+      }
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_report > std::chrono::seconds(2) && i + 1 < n) {
+        const double spent = std::chrono::duration<double>(now - start).count();
+        std::ostringstream line;
+        line.precision(3);
+        line << "snapshot " << i + 1 << "/" << n << " (t = " << s.header.time_s << " s), ETA "
+             << spent / static_cast<double>(i + 1) * static_cast<double>(n - i - 1) << " s";
+        reporter.progress(line.str());
+        last_report = now;
+      }
+    }
+    std::ostringstream config;
+    config << "from=" << t0 << " to=" << t1 << " kernel_width_d_p=" << options.kernel_width_d_p
+           << " dy_d_p=" << options.dy_d_p << " blocks=" << blocks << " y_ref_m=" << options.y_ref_m
+           << " exclude_below_y_ref=" << options.exclude_below_y_ref
+           << " interface_phi=" << options.interface_phi;
+    const rr::Provenance provenance = rheobed::base::make_provenance("dns-profiles", config.str(), inputs);
+    rr::Profile profile = whole->profile();
+    profile.provenance = provenance;
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    profile.scalars["seconds"] = seconds;
+    for (const fs::path& f : {out, csv, summary})
+      if (!f.empty() && f.has_parent_path()) rheobed::base::create_output_directory(f.parent_path());
+    write_outputs(profile, out, csv, summary);
+    if (blocks > 1)
+      for (int k = 1; k <= blocks; ++k) {
+        rr::Profile b = parts[static_cast<std::size_t>(k - 1)]->profile();
+        b.provenance = provenance;
+        b.scalars["block"] = k;
+        b.scalars["blocks"] = blocks;
+        write_outputs(b, block_path(out, k), csv.empty() ? fs::path() : block_path(csv, k), fs::path());
+      }
+    if (!plots.empty()) {
+      rheobed::base::create_output_directory(plots);
+      rr::Profile full = whole->full_profile();
+      full.provenance = provenance;
+      rr::write_profile_csv(full, plots / "depth_profiles.csv");
+      const std::string script = std::string(RHEOBED_SCRIPT_DIR) + "/plot_dns_profiles.py";
+      const std::string cmd = "/usr/bin/python3 '" + script + "' '" + plots.string() + "' > /dev/null";
+      if (std::system(cmd.c_str()) != 0)
+        throw std::runtime_error("plotting failed: " + cmd + " (needs Debian's python3-matplotlib)");
+    }
+    const auto& sc = profile.scalars;
+    std::cout << "dns-profiles: " << n << " snapshots, t = " << sc.at("t0") << " to " << sc.at("t1")
+              << " s, h_p = " << sc.at("h_p_m") << " m, sigma_ref = " << sc.at("sigma_ref_pa")
+              << " Pa, x-balance residual max = " << sc.at("tau_residual_max_pa") << " Pa ("
+              << sc.at("tau_residual_max_over_sigma_ref") << " sigma_ref), " << profile.size() << " rows, "
+              << seconds << " s -> " << out.string() << "\n";
+    return 0;
+  });
+}

@@ -1,0 +1,126 @@
+// Double-averaged depth profiles and stress balances of a run-dns output (DESIGN.md §5 "Analysis"; the
+// paper's §3-4: eq:cg_general, eq:averaging_operator, eq:fx_stress, eq:py_stress, eq:particle_pressure),
+// turned into a rheology Profile (DESIGN.md §3) that fit-rheology reads.
+//
+// Particles (every snapshot): coarse grained with the mirrored Roma kernel of depth_kernel.hpp, averaged
+// over x and z exactly (sums over particles of the 1-D kernel) and over the snapshots of the window with
+// equal weights:
+//   phi        point-particle coarse graining sum_p V_p W(y - y_p)/(L_x L_z) (the paper's eq:cg_general):
+//              the Profile's phi, the interface h_p (at phi = interface_phi, 0.05 after Biegert 2017) and
+//              p_p use it, so that p_p = (rho_p - rho_f)|g| integral_y^L phi exactly;
+//   phi_slice  the exact sphere slices pi(R^2 - (y - y_p)^2)/(L_x L_z) smoothed by the same kernel: the
+//              same integral, a variance larger by R^2/5 per sphere (tests/dns/test_analysis.cpp);
+//   u_p        <phi u_x>/<phi> (all particles, the fixed ones at rest included);
+//   integrals  integral_y^L <F^cg> dy = sum_p F_p above(y; y_p)/(L_x L_z), in closed form.
+// Fluid (snapshots with /fluid, on the staggered grid): plane averages on the grid's rows (u) and faces
+// (the shear stress at the xy-edges, where du/dy and dv/dx both live), with the indicator gamma (1 outside
+// every sphere, 0 inside) at those points; then smoothed onto the output grid by the same kernel (the
+// paper smooths its grid data with the coarse-graining radius too), so that every term of the balance is
+// filtered alike.
+//
+// x-balance (forces ON particles; control volume from y to the top wall; derived in docs/dns-profiles.md,
+// the paper's signs corrected as DESIGN.md says):
+//   tau_ext = eta <du/dy>|_L + f_x (L - y)                                        (tau_pa)
+//           = tau_viscous + tau_viscous_interior + tau_convective + tau_fluid_acceleration
+//             + tau_lubrication + tau_contact + tau_particle_acceleration + tau_fixed_hydro + tau_residual
+//   tau_viscous            eta <gamma (du/dy + dv/dx)>           (the fluid phase; the paper's)
+//   tau_viscous_interior   eta <(1 - gamma)(du/dy + dv/dx)>      (inside the spheres: the IBM interior term)
+//   tau_convective         -rho_f <u v>
+//   tau_fluid_acceleration rho_f d/dt integral_y^L <u> dy        (last minus first snapshot of the window)
+//   tau_lubrication        -integral_y^L <F_l,x^cg>              (mobile particles)
+//   tau_contact            -integral_y^L <(F_n + F_t)_x^cg>      (mobile particles)
+//   tau_particle_acceleration  integral_y^L <((1 - rho_f/rho_p) m a_x)^cg>, m a = F_h + F_c + F_l from the
+//                          snapshot's forces (the inner fluid moving with the sphere removed)
+//   tau_fixed_hydro        integral_y^L <F_h,x^cg> over the fixed particles (momentum they take out)
+//   tau_hydro_pa = tau_viscous + tau_lubrication (the paper's "hydrodynamic stress").
+// y-balance (mobile particles): p_p = -integral_y^L <F_g,y^cg> (the submerged bed weight; F_g includes the
+// buoyancy) = p_contact + p_hydro + p_lubrication + p_residual, with p_residual the particles' acceleration.
+// A dry run (no /fluid) has no fluid terms: u_f is NaN, gamma_dot = du_p/dy, tau = tau_contact +
+// tau_lubrication.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rheobed/base/particle_snapshot.hpp"
+#include "rheobed/dns/analysis/depth_kernel.hpp"
+#include "rheobed/rheology/profile.hpp"
+
+namespace rheobed::dns::analysis {
+
+// The /fluid group of a snapshot: u at (i dx, (j+1/2) dy, (k+1/2) dz), v at ((i+1/2) dx, j dy, (k+1/2) dz),
+// arrays of cells[2] x cells[1] x cells[0] values, x fastest; v at j = 0 is the bottom wall.
+struct FluidField {
+  std::array<std::int64_t, 3> cells{0, 0, 0};
+  std::array<double, 3> spacing{0, 0, 0};
+  std::vector<double> u, v;
+};
+
+struct Snapshot {
+  std::filesystem::path path;
+  base::SnapshotHeader header;
+  base::ParticleRecords particles;  // empty when the snapshot has no /particles
+  std::optional<FluidField> fluid;
+};
+// InputError naming the file and the field for anything that does not follow the schema.
+Snapshot read_snapshot(const std::filesystem::path& path);
+
+struct AnalysisOptions {
+  double kernel_width_d_p = 1.5;      // the kernel's half support in particle diameters (the paper's |r|)
+  double dy_d_p = 0.1;                // output spacing in particle diameters
+  double interface_phi = 0.05;        // h_p where phi crosses it from above (Biegert 2017)
+  double exclude_below_y_ref = 0.68;  // Profile rows below this times y_ref are left out (the paper)
+  double y_ref_m = 0.0;               // reference length; 0: L_y/3 (the paper's y_ref = 10 d_p = L_y/3)
+};
+
+// Averages the snapshots of one window. The first snapshot fixes the domain; every later one must match it
+// (and have /fluid if the first has it).
+class WindowAverage {
+ public:
+  WindowAverage(const Snapshot& first, const AnalysisOptions& options);
+  void add(const Snapshot& snapshot);
+  std::size_t snapshots() const { return count_; }
+  // The full-depth profile: every column and scalar above, every row of the output grid.
+  rheology::Profile full_profile() const;
+  // full_profile() without the rows below exclude_below_y_ref y_ref: the Profile fit-rheology reads.
+  rheology::Profile profile() const;
+  const DepthKernel& kernel() const { return kernel_; }
+  const std::vector<double>& y() const { return y_; }
+
+ private:
+  void add_particles(const base::ParticleRecords& p);
+  void add_fluid(const FluidField& f, const base::ParticleRecords& p);
+
+  AnalysisOptions options_;
+  base::SnapshotHeader header_;
+  double d_p_ = 0, area_ = 0, length_ = 0;
+  DepthKernel kernel_;
+  std::vector<double> y_;
+  std::size_t count_ = 0;
+  double t_first_ = 0, t_last_ = 0, body_force_sum_ = 0, rho_p_ = 0;
+  // Particle sums over snapshots, on the output grid (not yet divided by area or count).
+  std::vector<double> phi_, phi_slice_, phi_u_;
+  enum Integral { kWeight, kContactX, kLubX, kAccelX, kFixedHydroX, kContactY, kHydroY, kLubY, kIntegrals };
+  std::array<std::vector<double>, kIntegrals> above_;
+  // Fluid sums over snapshots on the grid's rows (ny) and faces (ny + 1).
+  bool fluid_ = false;
+  std::vector<double> rows_gamma_, rows_gamma_u_, faces_shear_fluid_, faces_shear_all_, faces_uv_;
+  std::vector<double> first_u_, last_u_;  // <u> on the rows at the window's first and last snapshots
+  std::int64_t ny_ = 0;
+  double dy_grid_ = 0;
+};
+
+// The snapshots of a run directory: DIR/snapshots/snap_*.h5 by step, with their times (InputError for a
+// directory that is not a run: no scene.toml or no snapshots/).
+struct SnapshotEntry {
+  std::filesystem::path path;
+  double time_s;
+  std::int64_t step;
+};
+std::vector<SnapshotEntry> list_snapshots(const std::filesystem::path& run_dir);
+
+}  // namespace rheobed::dns::analysis

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# Command-line contract of dns-profiles on a short coupled run (the reduced sheared bed, 20 steps): the
+# Profile, CSV, summary, figures and time blocks; fit-rheology reads the blocks as replicates; bad inputs
+# exit 2 with one line and write nothing.
+# usage: dns_profiles_cli_test.sh BUILD_DIR SOURCE_DIR
+set -u
+build=$1 src=$2
+dns=$build/dns/run-dns prof=$build/dns/analysis/dns-profiles fit=$build/fits/fit-rheology
+source "$src/tests/cli_lib.sh"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+
+run "$prof" --help;   check "help exits 0" rc 0
+(cd "$src/datasets/scenes" && "$dns" sheared_bed_reduced.toml --out "$tmp/run" --set time.max_steps=20 \
+   --set output.snapshot_every=5 >"$tmp/run.log" 2>&1)
+check "run-dns: the coupled run" test -e "$tmp/run/snapshots/snap_00000020.h5"
+
+run "$prof" "$tmp/run" --from 0 --to 1 --out "$tmp/p/p.h5" --csv "$tmp/p/p.csv" --summary "$tmp/p/s.json" \
+    --blocks 2 --plots "$tmp/p/plots"
+check "profiles: exit 0" rc 0
+for f in p.h5 p.csv s.json p.block_1.h5 p.block_2.h5 p.block_1.csv plots/fig_bed_momx.png \
+         plots/fig_bed_momy.pdf plots/fig_bed_flow.png plots/depth_profiles.csv; do
+  check "profiles: writes $f" test -s "$tmp/p/$f"
+done
+check "profiles: the summary has h_p and sigma_ref" grep -q '"sigma_ref_pa"' "$tmp/p/s.json"
+check "profiles: the balance columns" grep -q '^y_m,.*,tau_residual_pa' "$tmp/p/p.csv"
+/usr/bin/python3 - "$tmp/p" <<'PY' >"$tmp/py.out" 2>&1
+import sys, h5py, numpy as np
+d = sys.argv[1]
+f = h5py.File(d + "/p.h5")
+y = f["profile/y_m"][:]
+assert y[0] >= 0.68 * f.attrs["y_ref_m"], "rows below 0.68 y_ref are excluded"
+assert f.attrs["snapshots"] == 4 and np.isclose(f.attrs["t0"], 0.005) and np.isclose(f.attrs["t1"], 0.02)
+b1, b2 = h5py.File(d + "/p.block_1.h5"), h5py.File(d + "/p.block_2.h5")
+assert b1.attrs["snapshots"] == 2 and b2.attrs["snapshots"] == 2 and np.isclose(b2.attrs["t0"], 0.015)
+# The whole window is the mean of its two equal blocks (every column is linear in the snapshots but u_p,
+# u_f and the rates, which are ratios).
+for c in ("phi", "p_p_pa", "tau_contact_pa", "tau_viscous_pa"):
+    assert np.allclose(f["profile/" + c][:], 0.5 * (b1["profile/" + c][:] + b2["profile/" + c][:]), rtol=1e-12, atol=1e-15), c
+PY
+echo $? >"$tmp/rc"
+check "profiles: the window, its blocks and the exclusion (h5py)" rc 0
+[ "$(cat "$tmp/rc")" = 0 ] || cat "$tmp/py.out"
+
+if [ -x "$fit" ]; then
+  run "$fit" "$tmp/p/p.block_1.h5" "$tmp/p/p.block_2.h5" --scheme replicates --bootstrap 50 --out "$tmp/fit.json"
+  check "fit-rheology reads the blocks as replicates" rc 0
+  check "fit-rheology: replicates scheme" grep -q "replicates bootstrap" "$tmp/fit.json"
+fi
+
+# Bad inputs: exit 2, one line, nothing written.
+run "$prof" "$tmp/nothing" --from 0 --to 1 --out "$tmp/bad/p.h5"
+check "not a run: 2" rc 2; check "not a run: one line" one_line_err; check "not a run: says so" err_has "run-dns output directory"
+run "$prof" "$tmp/run" --from 5 --to 6 --out "$tmp/bad/p.h5"
+check "empty window: 2" rc 2; check "empty window: one line" one_line_err; check "empty window: the span" err_has "span 0.005 to 0.02"
+run "$prof" "$tmp/run" --from 0 --to 1 --out "$tmp/bad/p.h5" --blocks 9
+check "too many blocks: 2" rc 2; check "too many blocks: names it" err_has "blocks"
+run "$prof" "$tmp/run" --from 0 --to 1 --out "$tmp/bad/p.h5" --kernel-width-d-p 50
+check "kernel wider than the channel: 2" rc 2; check "kernel: names the option" err_has "kernel-width-d-p"
+cp -r "$tmp/run" "$tmp/other"
+/usr/bin/python3 -c "import h5py; h5py.File('$tmp/other/snapshots/snap_00000010.h5', 'r+').attrs['schema_version'] = 99"
+run "$prof" "$tmp/other" --from 0 --to 1 --out "$tmp/bad/p.h5"
+check "another schema: 2" rc 2; check "another schema: one line" one_line_err; check "another schema: names the file" err_has "snap_00000010.h5"
+check "bad inputs write nothing" test ! -e "$tmp/bad"
+finish dns_profiles_cli
