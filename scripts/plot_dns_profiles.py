@@ -114,7 +114,7 @@ def main(directory):
     ax.plot(c["tau_hydro_pa"] / sig, y, "b", label="hydrodynamic")
     ax.plot(c["tau_contact_pa"] / sig, y, "r", label="contact")
     for name, style in (("tau_viscous_interior_pa", "c:"), ("tau_fluid_acceleration_pa", "g--"),
-                        ("tau_particle_acceleration_pa", "m:"), ("tau_fixed_hydro_pa", "y:"),
+                        ("tau_particle_acceleration_pa", "m:"), ("tau_fixed_hydro_pa", "y:"), ("tau_hydro_moments_pa", "b:"),
                         ("tau_convective_pa", "g:")):
         if name in c:
             ax.plot(c[name] / sig, y, style, label=name[len("tau_"):-len("_pa")].replace("_", " "))

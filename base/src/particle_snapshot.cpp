@@ -1,6 +1,7 @@
 #include "rheobed/base/particle_snapshot.hpp"
 
 #include <cmath>
+#include <tuple>
 
 #include "rheobed/base/atomic_file.hpp"
 #include "rheobed/base/error.hpp"
@@ -75,7 +76,18 @@ void write_particle_records(hid_t file, const ParticleRecords& p) {
       throw std::invalid_argument("particle column " + std::string(c.name) + " has " +
                                   std::to_string(column.size()) + " rows, id has " + std::to_string(n));
   });
+  if (!p.d_hydro.empty() && p.d_hydro.size() != n)
+    throw std::invalid_argument("particle column D_hydro has " + std::to_string(p.d_hydro.size()) +
+                                " rows, id has " + std::to_string(n));
   h5::Handle g = h5::create_group(file, "particles");
+  if (!p.d_hydro.empty())
+    h5::write_dataset(g, "D_hydro", {static_cast<hsize_t>(n), 9}, p.d_hydro.front().data(), "N m");
+  for (auto [name, column, unit] : {std::tuple{"Q_hydro_yy", &p.q_hydro_yy, "N m^2"}}) {
+    if (column->empty()) continue;
+    if (column->size() != n)
+      throw std::invalid_argument(std::string("particle column ") + name + " has the wrong length");
+    h5::write_dataset(g, name, {static_cast<hsize_t>(n), 3}, column->front().data(), unit);
+  }
   for_each_column(p, [&](const ParticleColumn& c, const auto& column) {
     using V = typename std::decay_t<decltype(column)>::value_type;
     const std::string name(c.name), unit(c.unit);
@@ -181,11 +193,98 @@ ParticleRecords read_particle_records(hid_t file, const std::string& source) {
           source, field,
           "expected " + std::to_string(n) + " rows (as /particles/id), got " + std::to_string(column.size()));
   });
+  if (h5::exists(g, "D_hydro")) {
+    std::vector<hsize_t> dims;
+    std::vector<double> flat;
+    try {
+      flat = h5::read_dataset<double>(g, "D_hydro", &dims);
+    } catch (const h5::Error& e) {
+      throw InputError(source, "/particles/D_hydro",
+                       std::string("expected a numeric dataset (") + e.what() + ")");
+    }
+    if (dims.size() != 2 || dims[0] != n || dims[1] != 9)
+      throw InputError(source, "/particles/D_hydro",
+                       "expected an N x 9 dataset (N = " + std::to_string(n) + ")");
+    p.d_hydro.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < 9; ++k) {
+        p.d_hydro[i][k] = flat[9 * i + k];
+        if (!std::isfinite(p.d_hydro[i][k]))
+          throw InputError(source, "/particles/D_hydro", "expected finite values");
+      }
+  }
+  for (auto [name, column] : {std::pair{"Q_hydro_yy", &p.q_hydro_yy}}) {
+    if (!h5::exists(g, name)) continue;
+    const std::string field = std::string("/particles/") + name;
+    std::vector<hsize_t> dims;
+    std::vector<double> flat;
+    try {
+      flat = h5::read_dataset<double>(g, name, &dims);
+    } catch (const h5::Error& e) {
+      throw InputError(source, field, std::string("expected a numeric dataset (") + e.what() + ")");
+    }
+    if (dims.size() != 2 || dims[0] != n || dims[1] != 3)
+      throw InputError(source, field, "expected an N x 3 dataset (N = " + std::to_string(n) + ")");
+    column->resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      (*column)[i] = {flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]};
+      for (double v : (*column)[i])
+        if (!std::isfinite(v)) throw InputError(source, field, "expected finite values");
+    }
+  }
   for (double r : p.radius)
     if (!(r > 0)) throw InputError(source, "/particles/radius", "expected radii > 0 [m]");
   for (double d : p.density)
     if (!(d > 0)) throw InputError(source, "/particles/density", "expected densities > 0 [kg/m^3]");
   return p;
+}
+
+void write_contact_records(hid_t file, const ContactRecords& c) {
+  const std::size_t m = c.size();
+  for (const auto* v : {&c.branch, &c.f_normal, &c.f_tangential, &c.f_lubrication})
+    if (v->size() != m) throw std::invalid_argument("contact records differ in length");
+  if (c.second.size() != m) throw std::invalid_argument("contact records differ in length");
+  h5::Handle g = h5::create_group(file, "contacts");
+  h5::write_dataset(g, "first", {static_cast<hsize_t>(m)}, c.first.data(), "1");
+  h5::write_dataset(g, "second", {static_cast<hsize_t>(m)}, c.second.data(), "1");
+  for (auto [name, v, unit] : {std::tuple{"branch", &c.branch, "m"},
+                               {"F_normal", &c.f_normal, "N"},
+                               {"F_tangential", &c.f_tangential, "N"},
+                               {"F_lubrication", &c.f_lubrication, "N"}})
+    h5::write_dataset(g, name, {static_cast<hsize_t>(m), 3}, v->empty() ? nullptr : v->front().data(), unit);
+}
+
+std::optional<ContactRecords> read_contact_records(hid_t file, const std::string& source) {
+  if (!h5::exists(file, "contacts")) return std::nullopt;
+  ContactRecords c;
+  try {
+    h5::Handle g = h5::open_group(file, "contacts");
+    std::vector<hsize_t> dims;
+    c.first = h5::read_dataset<std::int64_t>(g, "first", &dims);
+    c.second = h5::read_dataset<std::int64_t>(g, "second", &dims);
+    const std::size_t m = c.first.size();
+    if (c.second.size() != m)
+      throw InputError(source, "/contacts/second", "expected as many rows as /contacts/first");
+    for (auto [name, v] : {std::pair{"branch", &c.branch},
+                           {"F_normal", &c.f_normal},
+                           {"F_tangential", &c.f_tangential},
+                           {"F_lubrication", &c.f_lubrication}}) {
+      const std::vector<double> flat = h5::read_dataset<double>(g, name, &dims);
+      if (flat.size() != 3 * m)
+        throw InputError(source, std::string("/contacts/") + name,
+                         "expected " + std::to_string(m) + " x 3 values");
+      v->resize(m);
+      for (std::size_t i = 0; i < m; ++i) {
+        (*v)[i] = {flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]};
+        for (double x : (*v)[i])
+          if (!std::isfinite(x))
+            throw InputError(source, std::string("/contacts/") + name, "expected finite values");
+      }
+    }
+  } catch (const h5::Error& e) {
+    throw InputError(source, "/contacts", std::string("expected the contact records (") + e.what() + ")");
+  }
+  return c;
 }
 
 ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path) {

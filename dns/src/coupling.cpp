@@ -43,6 +43,7 @@ ParticleCoupling::ParticleCoupling(Fluid& fluid, ImmersedBoundary& ibm, Dem& dem
   state_.angular_increment.assign(n, {});
   hydro_force_.assign(n, {});
   hydro_torque_.assign(n, {});
+  hydro_moment_.assign(n, {});
   contacts_.clear(n);
   ParticleSet& p = dem_.particles();
   for (std::size_t i = 0; i < n; ++i) p.f_hydro[i] = p.t_hydro[i] = {};
@@ -80,6 +81,7 @@ void ParticleCoupling::end_of_stage(int stage, double alpha, double dt) {
   if (stage == 0) {
     std::fill(hydro_force_.begin(), hydro_force_.end(), Vec3{});
     std::fill(hydro_torque_.begin(), hydro_torque_.end(), Vec3{});
+    std::fill(hydro_moment_.begin(), hydro_moment_.end(), std::array<double, 12>{});
     contacts_.clear(n);
     evaluations_ = 0;
   }
@@ -89,6 +91,11 @@ void ParticleCoupling::end_of_stage(int stage, double alpha, double dt) {
     const Vec3 torque = (rho_f / w) * ((angular[i] - state_.angular[i]) - ibm_.angular_impulse()[i]);
     hydro_force_[i] += (2.0 * alpha) * force;  // the stages' weights 2 alpha_k sum to 1
     hydro_torque_[i] += (2.0 * alpha) * torque;
+    // The markers' force on the sphere is -rho_f impulse/w; the stage's weight is 2 alpha.
+    const double c = 2.0 * alpha * rho_f / w;
+    for (std::size_t k = 0; k < 9; ++k) hydro_moment_[i][k] -= c * ibm_.moment_impulse()[i][k];
+    const Vec3& q = ibm_.moment_yy_impulse()[i];
+    hydro_moment_[i][9] -= c * q.x, hydro_moment_[i][10] -= c * q.y, hydro_moment_[i][11] -= c * q.z;
     const double m_f = rho_f * 4.0 / 3.0 * kPi * p.radius[i] * p.radius[i] * p.radius[i];
     const double i_f = 0.4 * m_f * p.radius[i] * p.radius[i];
     p.f_hydro[i] = force + (c_v * m_f / w) * state_.increment[i];
@@ -127,6 +134,18 @@ ParticleSet ParticleCoupling::step_averaged() const {
     out.f_lubrication[o] = inv * contacts_.lubrication[i];
     out.t_contact[o] = inv * contacts_.torque[i];
   }
+  return out;
+}
+
+std::vector<std::array<double, 12>> ParticleCoupling::step_averaged_moments() const {
+  const ParticleSet& p = dem_.particles();
+  const std::size_t n = dem_.owned();
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  std::vector<std::array<double, 12>> out;
+  out.reserve(n);
+  for (std::size_t i : order) out.push_back(hydro_moment_[i]);
   return out;
 }
 

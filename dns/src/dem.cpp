@@ -641,33 +641,36 @@ void Dem::pair_forces(double dt) {
     // g = u_a - u_b + omega_a x (R_a n) + omega_b x (R_b n), one cross product.
     const Vec3 g = (u[a] - u[b]) + cross(ra * om[a] + rb * om[b], n);
     const double gn = dot(g, n);  // > 0: approaching
+    Vec3 fl{};
     if (kLubrication) {
-      const Vec3 fl = lubrication_force(eta, ra * rb / touch, -overlap,
-                                        o_.min_gap_fraction * std::min(ra, rb), o_.lubrication_range, gn * n);
+      fl = lubrication_force(eta, ra * rb / touch, -overlap, o_.min_gap_fraction * std::min(ra, rb),
+                             o_.lubrication_range, gn * n);
       flub[a] += fl;
       flub[b] -= fl;
     }
-    if (overlap <= 0) {
-      release(slot);  // the contact (if any) has ended
+    const bool record = record_ && a < owned_;
+    if (overlap <= 0 || (!slot.active && !(gn > 0))) {
+      if (overlap <= 0) release(slot);  // the contact (if any) has ended; a touching, receding pair waits
+      if (record && (fl.x != 0 || fl.y != 0 || fl.z != 0))
+        contact_forces_.push_back({p_.id[a], p_.id[b], d, Vec3{}, Vec3{}, fl});
       continue;
     }
-    if (!slot.active) {  // a contact starts only while approaching
-      if (!(gn > 0)) continue;
-      start_pair(slot, a, b, gn);
-    }
+    if (!slot.active) start_pair(slot, a, b, gn);  // a contact starts only while approaching
     // Along n: fn = -(k delta^3/2 + d g_n) n, so |fn| needs no square root.
     const double fn_along = slot.normal.stiffness * overlap * std::sqrt(overlap) + slot.normal.damping * gn;
     const Vec3 fn = -fn_along * n;
     fnorm[a] += fn;
     fnorm[b] -= fn;
+    Vec3 ft{};
     if (kFriction) {
-      const Vec3 ft = tangential_force(slot.spring, slot.tangential, mu, mu_s, fn_along, n, g - gn * n, dt);
+      ft = tangential_force(slot.spring, slot.tangential, mu, mu_s, fn_along, n, g - gn * n, dt);
       ftan[a] += ft;
       ftan[b] -= ft;
       const Vec3 nxf = cross(n, ft);  // R n x F_t on both spheres
       torque[a] += ra * nxf;
       torque[b] += rb * nxf;
     }
+    if (record) contact_forces_.push_back({p_.id[a], p_.id[b], d, fn, ft, fl});
   }
 }
 
@@ -679,26 +682,71 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
   const double gn = dot(g, n);
   const Vec3 g_n = gn * n, g_t = g - g_n;
   const double m = p_.mass(a);
-  if (o_.lubrication_viscosity)
-    p_.f_lubrication[a] += lubrication_force(*o_.lubrication_viscosity, r, -overlap, o_.min_gap_fraction * r,
-                                             o_.lubrication_range, g_n);
+  Vec3 fl{}, fn{}, ft{};
+  if (o_.lubrication_viscosity) {
+    fl = lubrication_force(*o_.lubrication_viscosity, r, -overlap, o_.min_gap_fraction * r,
+                           o_.lubrication_range, g_n);
+    p_.f_lubrication[a] += fl;
+  }
   if (overlap <= 0) {
     release(wall_contacts_[wall][a]);
-    return;
+  } else {
+    const double floor = impact_speed_floor(p_.density[a], 2 * r);
+    Contact* found = find_or_start(wall_contacts_[wall][a], gn > 0, m, r, std::max(gn, floor),
+                                   Floor{submerged_weight(a), r});
+    if (found) {
+      Contact& c = *found;
+      fn = normal_force(c.normal, overlap, n, g_n);
+      p_.f_normal[a] += fn;
+      if (o_.friction) {
+        ft = tangential_force(c.spring, c.tangential, *o_.friction, o_.static_friction.value_or(*o_.friction),
+                              norm(fn), n, g_t, dt);
+        p_.f_tangential[a] += ft;
+        p_.t_contact[a] += cross(r * n, ft);
+      }
+    }
   }
-  const double floor = impact_speed_floor(p_.density[a], 2 * r);
-  Contact* found = find_or_start(wall_contacts_[wall][a], gn > 0, m, r, std::max(gn, floor),
-                                 Floor{submerged_weight(a), r});
-  if (!found) return;
-  Contact& c = *found;
-  const Vec3 fn = normal_force(c.normal, overlap, n, g_n);
-  p_.f_normal[a] += fn;
-  if (o_.friction) {
-    const Vec3 ft = tangential_force(c.spring, c.tangential, *o_.friction,
-                                     o_.static_friction.value_or(*o_.friction), norm(fn), n, g_t, dt);
-    p_.f_tangential[a] += ft;
-    p_.t_contact[a] += cross(r * n, ft);
+  if (record_ && (overlap > 0 || fl.x != 0 || fl.y != 0 || fl.z != 0)) {
+    const Vec3 branch = wall == 0 ? Vec3{0, -y, 0} : Vec3{0, o_.height - y, 0};
+    contact_forces_.push_back({p_.id[a], -1 - wall, branch, fn, ft, fl});
   }
+}
+
+std::vector<Dem::ContactForce> Dem::gather_contacts() const {
+  std::vector<ContactForce> all;
+  if (ranks_ == 1) {
+    all = contact_forces_;
+  } else {
+    constexpr int kWords = 14;
+    std::vector<double> mine;
+    mine.reserve(kWords * contact_forces_.size());
+    for (const ContactForce& c : contact_forces_)
+      for (double v : {static_cast<double>(c.first), static_cast<double>(c.second), c.branch.x, c.branch.y,
+                       c.branch.z, c.normal.x, c.normal.y, c.normal.z, c.tangential.x, c.tangential.y,
+                       c.tangential.z, c.lubrication.x, c.lubrication.y, c.lubrication.z})
+        mine.push_back(v);
+    int count = static_cast<int>(mine.size());
+    std::vector<int> counts(static_cast<std::size_t>(ranks_)), offsets(static_cast<std::size_t>(ranks_));
+    MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+    int total = 0;
+    for (int r = 0; r < ranks_; ++r) offsets[r] = total, total += counts[r];
+    std::vector<double> flat(static_cast<std::size_t>(total));
+    MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, flat.data(), counts.data(), offsets.data(), MPI_DOUBLE,
+                   comm_);
+    for (std::size_t i = 0; i + kWords <= flat.size(); i += kWords) {
+      const double* w = flat.data() + i;
+      all.push_back({static_cast<std::int64_t>(w[0]),
+                     static_cast<std::int64_t>(w[1]),
+                     {w[2], w[3], w[4]},
+                     {w[5], w[6], w[7]},
+                     {w[8], w[9], w[10]},
+                     {w[11], w[12], w[13]}});
+    }
+  }
+  std::sort(all.begin(), all.end(), [](const ContactForce& a, const ContactForce& b) {
+    return a.first != b.first ? a.first < b.first : a.second < b.second;
+  });
+  return all;
 }
 
 Dem::Contact* Dem::find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed,
@@ -731,6 +779,7 @@ void Dem::compute_forces(double dt, bool owned_cleared) {
   for (std::size_t i = owned_cleared ? owned_ : 0; i < n; ++i)
     p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
   ++evaluation_;
+  if (record_) contact_forces_.clear();
   if (o_.lubrication_viscosity)
     o_.friction ? pair_forces<true, true>(dt) : pair_forces<true, false>(dt);
   else

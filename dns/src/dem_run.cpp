@@ -78,6 +78,7 @@ DemRun::DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::
     check_slabs(given);
     try {
       dem_ = std::make_unique<Dem>(given, p.dem, comm_);
+      dem_->record_contacts(true);  // /contacts in the snapshots
     } catch (const std::invalid_argument& e) {
       throw SceneError(scene_.source, "particles.spheres", e.what());
     }
@@ -116,6 +117,7 @@ DemRun::DemRun(const Scene& scene, const std::filesystem::path& scene_dir, std::
   try {
     dem_ =
         state ? std::make_unique<Dem>(*state, p.dem, comm_) : std::make_unique<Dem>(particles, p.dem, comm_);
+    dem_->record_contacts(true);              // /contacts in the snapshots
   } catch (const std::invalid_argument& e) {  // the particles do not fit the box, the ranks or each other
     throw SceneError(file.string(), "particles.initial", e.what());
   }
@@ -197,7 +199,9 @@ void DemRun::write_xdmf() const {
 
 void DemRun::write_snapshot() {
   const ParticleSet all = dem_->gather();
-  if (rank_ == 0) write_particle_snapshot(out_ / "snapshots" / snap_name(step_), all, snapshot_info());
+  const std::vector<Dem::ContactForce> contacts = dem_->gather_contacts();
+  if (rank_ == 0)
+    write_particle_snapshot(out_ / "snapshots" / snap_name(step_), all, snapshot_info(), &contacts);
   if (snapshots_.empty() || snapshots_.back().step != step_) snapshots_.push_back({step_, time_, all.size()});
   write_xdmf();
 }

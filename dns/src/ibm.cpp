@@ -109,6 +109,8 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
   const int nz_global = domain_.cells[2];
   impulse_.resize(bodies.size());
   angular_impulse_.resize(bodies.size());
+  moment_impulse_.resize(bodies.size());
+  moment_yy_impulse_.resize(bodies.size());
   const double l = domain_.spacing;
   // Storage strides of a Field of this slab's shape (one ghost layer: index (i + 1) + (j + 1) s_y + ...).
   const std::ptrdiff_t stride[3] = {
@@ -262,17 +264,24 @@ void ImmersedBoundary::add_z_ghosts(Field& f) const {
 void ImmersedBoundary::sum_impulses() {
   if (!split_) return;
   // Reduce then broadcast: every rank gets rank 0's bits (an all-reduce need not give all ranks the same).
+  constexpr std::size_t kWords = 18;  // impulse, angular impulse, first moment, second moment in y
   std::vector<double> flat;
-  flat.reserve(6 * impulse_.size());
-  for (std::size_t b = 0; b < impulse_.size(); ++b)
+  flat.reserve(kWords * impulse_.size());
+  for (std::size_t b = 0; b < impulse_.size(); ++b) {
     flat.insert(flat.end(), {impulse_[b].x, impulse_[b].y, impulse_[b].z, angular_impulse_[b].x,
                              angular_impulse_[b].y, angular_impulse_[b].z});
+    flat.insert(flat.end(), moment_impulse_[b].begin(), moment_impulse_[b].end());
+    flat.insert(flat.end(), {moment_yy_impulse_[b].x, moment_yy_impulse_[b].y, moment_yy_impulse_[b].z});
+  }
   std::vector<double> sum(flat.size());
   MPI_Reduce(flat.data(), sum.data(), static_cast<int>(flat.size()), MPI_DOUBLE, MPI_SUM, 0, slab_.comm);
   MPI_Bcast(sum.data(), static_cast<int>(sum.size()), MPI_DOUBLE, 0, slab_.comm);
   for (std::size_t b = 0; b < impulse_.size(); ++b) {
-    impulse_[b] = {sum[6 * b], sum[6 * b + 1], sum[6 * b + 2]};
-    angular_impulse_[b] = {sum[6 * b + 3], sum[6 * b + 4], sum[6 * b + 5]};
+    const double* s = sum.data() + kWords * b;
+    impulse_[b] = {s[0], s[1], s[2]};
+    angular_impulse_[b] = {s[3], s[4], s[5]};
+    std::copy(s + 6, s + 15, moment_impulse_[b].begin());
+    moment_yy_impulse_[b] = {s[15], s[16], s[17]};
   }
 }
 
@@ -289,6 +298,9 @@ void ImmersedBoundary::force(Field& source, int c, double weight, Field& target)
     const Vec3 dj = Vec3::along(c, j);
     impulse_[marker_body_[m]] += dj;
     angular_impulse_[marker_body_[m]] += cross(r, dj);
+    double* moment = moment_impulse_[marker_body_[m]].data() + 3 * c;
+    moment[0] += j * r.x, moment[1] += j * r.y, moment[2] += j * r.z;
+    moment_yy_impulse_[marker_body_[m]] += (r.y * r.y) * dj;
   }
   spread(scratch_, c, weight, target);
 }
@@ -312,6 +324,8 @@ double ImmersedBoundary::max_slip(std::array<Field, 3>& u) {
 void ImmersedBoundary::clear_impulse() {
   for (Vec3& v : impulse_) v = {};
   for (Vec3& v : angular_impulse_) v = {};
+  for (auto& m : moment_impulse_) m = {};
+  for (Vec3& v : moment_yy_impulse_) v = {};
 }
 
 }  // namespace rheobed::dns

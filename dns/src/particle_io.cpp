@@ -75,13 +75,37 @@ h5::Handle open(const std::filesystem::path& path, const char* what) {
 
 }  // namespace
 
-void write_particle_snapshot(const std::filesystem::path& path, const ParticleSet& particles,
-                             const SnapshotInfo& info) {
-  base::write_particle_snapshot(path, info, to_records(particles));
+base::ContactRecords to_contact_records(const std::vector<Dem::ContactForce>& contacts) {
+  base::ContactRecords r;
+  for (const Dem::ContactForce& c : contacts) {
+    r.first.push_back(c.first), r.second.push_back(c.second);
+    r.branch.push_back({c.branch.x, c.branch.y, c.branch.z});
+    r.f_normal.push_back({c.normal.x, c.normal.y, c.normal.z});
+    r.f_tangential.push_back({c.tangential.x, c.tangential.y, c.tangential.z});
+    r.f_lubrication.push_back({c.lubrication.x, c.lubrication.y, c.lubrication.z});
+  }
+  return r;
 }
 
-void write_particle_group(hid_t file, const ParticleSet& particles) {
-  base::write_particle_records(file, to_records(particles));
+void write_particle_group(hid_t file, const ParticleSet& particles,
+                          const std::vector<Dem::ContactForce>* contacts,
+                          const std::vector<std::array<double, 12>>* moments) {
+  base::ParticleRecords records = to_records(particles);
+  if (moments)
+    for (const auto& m : *moments) {
+      records.d_hydro.push_back({m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]});
+      records.q_hydro_yy.push_back({m[9], m[10], m[11]});
+    }
+  base::write_particle_records(file, records);
+  if (contacts) base::write_contact_records(file, to_contact_records(*contacts));
+}
+
+void write_particle_snapshot(const std::filesystem::path& path, const ParticleSet& particles,
+                             const SnapshotInfo& info, const std::vector<Dem::ContactForce>* contacts) {
+  base::write_hdf5_atomically(path, [&](hid_t file) {
+    base::write_snapshot_header(file, info);
+    write_particle_group(file, particles, contacts);
+  });
 }
 
 ParticleSet read_particles(const std::filesystem::path& path) {

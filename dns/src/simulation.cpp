@@ -156,6 +156,7 @@ void Simulation::build_particles(const std::filesystem::path& scene_dir) {
   for (int a : {0, 2})
     if (scene_.domain.wall(a)) side_walls_.push_back(a);
   check_side_walls();
+  dem_->record_contacts(true);  // /contacts in the snapshots (the last DEM sub-step's)
   ibm_ = std::make_unique<ImmersedBoundary>(scene_.domain, slab_, scene_.ibm->ibm);
   coupling_ = std::make_unique<ParticleCoupling>(*fluid_, *ibm_, *dem_, scene_.ibm->coupling);
 }
@@ -388,7 +389,15 @@ void Simulation::write_snapshot() {
   // One file per output time (DESIGN.md §3): with particles, /particles (forces averaged over the step)
   // beside /fluid, under the header of the particle schema (gravity included).
   std::optional<ParticleSet> particles;
-  if (dem_) particles = coupling_->step_averaged();
+  std::vector<Dem::ContactForce> contacts;
+  std::vector<std::array<double, 12>> moments;
+  if (dem_)
+    particles = coupling_->step_averaged(), contacts = dem_->gather_contacts(),
+    moments = coupling_->step_averaged_moments();
+  // Every rank keeps the list: run() decides from it whether the last step still needs a snapshot, and a
+  // list on rank 0 alone left the other ranks in a gather rank 0 never joined (a hang at the end of a run
+  // whose last step was a snapshot step).
+  snapshots_.emplace_back(step_, time_);
   if (slab_.rank != 0) return;
   const Domain& d = scene_.domain;
   const std::string name = snap_name(step_);
@@ -398,7 +407,7 @@ void Simulation::write_snapshot() {
   base::write_hdf5_atomically(out_ / "snapshots" / name, [&](hid_t file) {
     base::write_snapshot_header(file, header);
     h5::write_attribute(file, "scene", to_toml(scene_));
-    if (particles) write_particle_group(file, *particles);
+    if (particles) write_particle_group(file, *particles, &contacts, &moments);
     h5::Handle group = h5::create_group(file, "fluid");
     const std::vector<double> offsets[4] = {{0.5, 0.5, 0.5}, {0, 0.5, 0.5}, {0.5, 0, 0.5}, {0.5, 0.5, 0}};
     for (Variable v : {0, 1, 2, kPressure}) {
@@ -411,7 +420,6 @@ void Simulation::write_snapshot() {
       h5::write_attribute(set, "offset_cells", offsets[v + 1]);
     }
   });
-  snapshots_.emplace_back(step_, time_);
   write_xdmf();
   if (particles) write_particle_xdmf(particles->size());
 }

@@ -38,9 +38,12 @@ set_tests_properties(ibm_validation PROPERTIES LABELS validation TIMEOUT 1800)
 
 # dns/analysis (dns-profiles): kernels, lattices, balances.
 add_executable(test_dns_analysis test_analysis.cpp)
-target_link_libraries(test_dns_analysis PRIVATE rheobed::dns_analysis GSL::gsl GTest::gtest_main)
+target_link_libraries(test_dns_analysis PRIVATE rheobed::dns_analysis rheobed::dns GSL::gsl GTest::gtest_main)
 target_compile_definitions(test_dns_analysis PRIVATE RHEOBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 rheobed_warnings(test_dns_analysis)
 rheobed_discover(test_dns_analysis unit)
 add_test(NAME dns_profiles_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dns_profiles_cli_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(dns_profiles_cli PROPERTIES LABELS unit TIMEOUT 600)
+# The x-balance closure and p_p on the coupled sheared bed (issue 14): minutes, so label validation.
+add_test(NAME dns_profiles_validation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dns_profiles_validation.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${MPIEXEC_BIN})
+set_tests_properties(dns_profiles_validation PROPERTIES LABELS validation TIMEOUT 3600)

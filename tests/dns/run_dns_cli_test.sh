@@ -142,9 +142,12 @@ check "coupled scene runs" rc 0
 check "coupled: says particles and contacts" grep -q "445 particles" "$tmp/out"
 check "coupled: particle snapshot + xdmf" test -s "$tmp/sheared/particles.xmf"
 check "coupled: snapshot has F_hydro" bash -c "h5ls '$tmp/sheared/snapshots/snap_00000003.h5/particles' | grep -q F_hydro"
-run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$src/datasets/scenes/sheared_bed_reduced.toml" \
-  --set time.max_steps=3 --out "$tmp/sheared2"
-check "coupled scene on 2 ranks runs" rc 0
+# The last step a snapshot step (snapshot_every = 3): rank 0 alone used to know it was written, and the other
+# rank waited in the final snapshot's gather for ever (timeout: a hang fails, it does not block the suite).
+run timeout 300 "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$src/datasets/scenes/sheared_bed_reduced.toml" \
+  --set time.max_steps=3 --set output.snapshot_every=3 --out "$tmp/sheared2"
+check "coupled scene on 2 ranks runs (and ends after a snapshot step)" rc 0
+check "coupled: /contacts in the snapshot" bash -c "h5ls '$tmp/sheared2/snapshots/snap_00000003.h5/contacts' | grep -q F_normal"
 check "coupled: 2 ranks agree with 1 to 1e-10 of the largest speed" /usr/bin/python3 -c "
 import h5py, numpy as np, sys
 a = h5py.File('$tmp/sheared/snapshots/snap_00000003.h5')['particles']

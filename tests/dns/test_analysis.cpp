@@ -12,6 +12,8 @@
 
 #include "rheobed/base/roma_delta.hpp"
 #include "rheobed/dns/analysis/depth_profiles.hpp"
+#include "rheobed/dns/dem.hpp"
+#include "rheobed/dns/particle_io.hpp"
 
 namespace {
 
@@ -72,9 +74,20 @@ TEST(DepthKernel, MirroredKernelIntegratesToOneOverTheChannel) {
     EXPECT_NEAR(q, 1.0, 1e-12) << s;  // mutation tried: no bottom image -> fails
     EXPECT_NEAR(k.above(0, s), 1.0, 1e-14) << s;
     EXPECT_NEAR(k.above(L, s), 0.0, 1e-14) << s;
-    for (double y : {3e-4, 1.1e-3, 4.9e-3, 9.9e-3})
+    for (double y : {3e-4, 1.1e-3, 4.9e-3, 9.9e-3}) {
       EXPECT_NEAR(k.above(y, s), quad([&](double t) { return k.weight(t, s); }, y, L), 1e-12)
           << s << " " << y;
+      // The source derivatives of the multipole terms, against central differences (mutation tried: the
+      // bottom image's sign in above_slope -> fails).
+      const double e = 1e-7;
+      if (s < e || s > L - e) continue;
+      EXPECT_NEAR(k.above_slope(y, s), (k.above(y, s + e) - k.above(y, s - e)) / (2 * e), 1e-4 / w)
+          << s << " " << y;
+      const double curvature = k.above_curvature(y, s);
+      EXPECT_NEAR(curvature, (k.above_slope(y, s + e) - k.above_slope(y, s - e)) / (2 * e),
+                  1e-3 * std::abs(curvature) + 1e-4 / (w * w))
+          << s << " " << y;
+    }
   }
 }
 
@@ -194,6 +207,69 @@ TEST(DepthProfiles, DrySettledBedCarriesItsWeightByContacts) {
     EXPECT_NEAR(slope, -drho_g * phi[j], 2e-3 * drho_g) << y[j];
   }
   (void)res;
+}
+
+TEST(DepthProfiles, BranchVectorContactStressEqualsTheParticleForceIntegrals) {
+  // The bundled bed with its contact history, one DEM step with per-contact recording: the records sum to
+  // every sphere's contact and lubrication forces (Newton's third law and the bookkeeping of the DEM), and
+  // the branch-vector integrals of the contacts equal the mobile spheres' force integrals above the fixed
+  // layer's kernel -- two data paths, one answer.
+  using namespace rheobed::dns;
+  const std::string file = std::string(RHEOBED_SOURCE_DIR) + "/datasets/scenes/bed_reduced.h5";
+  std::int64_t step = 0;
+  double time = 0;
+  DemState state = read_dem_checkpoint(file, step, time);
+  DemOptions o;
+  o.length_x = 0.01, o.height = 0.04, o.length_z = 0.005;
+  o.collision_time = 4e-4;
+  Dem dem(state, o);
+  dem.record_contacts(true);
+  dem.advance(2e-5, 1);
+  const ParticleSet all = dem.gather();
+  const std::vector<Dem::ContactForce> contacts = dem.gather_contacts();
+  ASSERT_GT(contacts.size(), all.size());
+  std::vector<Vec3> fn(all.size()), ft(all.size());
+  for (const auto& c : contacts) {
+    fn[static_cast<std::size_t>(c.first)] += c.normal, ft[static_cast<std::size_t>(c.first)] += c.tangential;
+    if (c.second >= 0)
+      fn[static_cast<std::size_t>(c.second)] -= c.normal,
+          ft[static_cast<std::size_t>(c.second)] -= c.tangential;
+  }
+  double scale = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) scale = std::max(scale, norm(all.f_gravity[i]));
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    ASSERT_EQ(all.id[i], static_cast<std::int64_t>(i));
+    if (all.fixed[i]) continue;  // the DEM computes no forces on fixed spheres
+    EXPECT_NEAR(norm(fn[i] - all.f_normal[i]), 0.0, 1e-12 * scale)
+        << i;  // mutation tried: pair records with -F_n -> fails
+    EXPECT_NEAR(norm(ft[i] - all.f_tangential[i]), 0.0, 1e-12 * scale) << i;
+  }
+  Snapshot s = read_snapshot(file);
+  const auto tmp = std::filesystem::temp_directory_path() / "rheobed_branch_snapshot.h5";
+  SnapshotInfo info = s.header;
+  write_particle_snapshot(tmp, all, info, &contacts);
+  s = read_snapshot(tmp);
+  std::filesystem::remove(tmp);
+  ASSERT_TRUE(s.contacts.has_value());
+  ASSERT_EQ(s.contacts->size(), contacts.size());
+  AnalysisOptions opt;
+  opt.exclude_below_y_ref = 0;
+  WindowAverage avg(s, opt);
+  avg.add(s);
+  const auto p = avg.full_profile();
+  const auto y = p.column("y_m"), pc = p.column("p_contact_pa"), pb = p.column("p_contact_branch_pa"),
+             tc = p.column("tau_contact_pa"), tb = p.column("tau_contact_branch_pa"), pp = p.column("p_p_pa");
+  double top_fixed = 0;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (all.fixed[i]) top_fixed = std::max(top_fixed, all.x[i].y);
+  int checked = 0;
+  for (std::size_t j = 0; j < y.size(); ++j) {
+    if (y[j] < top_fixed + avg.kernel().half_width()) continue;
+    ++checked;
+    EXPECT_NEAR(pb[j], pc[j], 1e-9 * pp.front()) << y[j];  // mutation tried: branch sign flipped -> fails
+    EXPECT_NEAR(tb[j], tc[j], 1e-9 * pp.front()) << y[j];
+  }
+  EXPECT_GT(checked, 100);
 }
 
 // The steady discrete channel flow of the solver's scheme (second differences, no slip by a ghost value

@@ -179,6 +179,35 @@ TEST(Ibm, SpreadingConservesAndIsTheAdjoint) {
   }
 }
 
+// The markers' force moments (dns-profiles' multipole terms): the antisymmetric part of the first moment is
+// the angular impulse, and for a sphere moving uniformly through fluid at rest (every marker forces the same
+// velocity) the second moment in y is the shell's r_y^2 = R_m^2/3 times the impulse, up to the shell's
+// quasi-uniformity. Mutation tried: r.x for r.y in the first moment -> fails.
+TEST(Ibm, ForceMomentsMatchTheTorqueAndTheShell) {
+  const Domain d = box();
+  Slab slab;
+  slab.nz = d.cells[2];
+  ImmersedBoundary ibm(d, slab, {});
+  const double R = 1.3;
+  ibm.place({{{2.9, 2.4, 1.9}, {0.2, -0.1, 0.05}, {0.3, -0.2, 0.5}, R}});
+  for (int c = 0; c < 3; ++c) {
+    Field u(d.cells[0], d.cells[1], d.cells[2]), target(d.cells[0], d.cells[1], d.cells[2]);
+    ibm.force(u, c, 1.0, target);
+  }
+  const Vec3 t = ibm.angular_impulse()[0];
+  const auto& m = ibm.moment_impulse()[0];
+  const double scale = norm(t);
+  EXPECT_NEAR(m[7] - m[5], t.x, 1e-12 * scale);  // (r x j)_x = r_y j_z - r_z j_y
+  EXPECT_NEAR(m[2] - m[6], t.y, 1e-12 * scale);
+  EXPECT_NEAR(m[3] - m[1], t.z, 1e-12 * scale);
+  ImmersedBoundary still(d, slab, {});
+  still.place({{{2.9, 2.4, 1.9}, {0.2, 0, 0}, {}, R}});
+  Field u(d.cells[0], d.cells[1], d.cells[2]), target(d.cells[0], d.cells[1], d.cells[2]);
+  still.force(u, 0, 1.0, target);
+  const double rm = sphere_markers(R, d.spacing).radius;
+  EXPECT_NEAR(still.moment_yy_impulse()[0].x / still.impulse()[0].x, rm * rm / 3, 0.03 * rm * rm / 3);
+}
+
 // The coupled solver on Zick & Homsy's simple cubic array at phi = 0.125 (K = 4.292): the drag from the
 // body force equals the IBM's force sum (steady momentum balance), and the error falls at least linearly
 // with d_p/lambda (measured at nu dt/lambda^2 = 2: +22.3 %, +11.1 %, +8.4 % at 7.4, 12.4, 15.5: order 1.3).

@@ -15,6 +15,7 @@
 // Outputs are written atomically after the whole window was read.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -93,8 +94,11 @@ int main(int argc, char** argv) {
 
     const std::vector<da::SnapshotEntry> all = da::list_snapshots(dir);
     std::vector<da::SnapshotEntry> window;
+    // Snapshot times are sums of steps: 1.55 may be stored as 1.5499999999999998. A window edge takes the
+    // snapshots within 1e-9 s (and 1e-12 relative) of it.
+    const double slack = 1e-9 + 1e-12 * std::max(std::abs(t0), std::abs(t1));
     for (const auto& e : all)
-      if (e.time_s >= t0 && e.time_s <= t1) window.push_back(e);
+      if (e.time_s >= t0 - slack && e.time_s <= t1 + slack) window.push_back(e);
     if (window.empty()) {
       std::ostringstream span;
       if (all.empty())

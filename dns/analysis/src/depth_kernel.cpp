@@ -39,6 +39,22 @@ double DepthKernel::above(double y, double s) const {
          roma_delta_cdf((2 * L - y - s) / h_);
 }
 
+double DepthKernel::above_slope(double y, double s) const {
+  using base::roma_delta;
+  const double L = length_;
+  return (roma_delta((L + s) / h_) + roma_delta((y - s) / h_) - roma_delta((y + s) / h_) -
+          roma_delta((2 * L - y - s) / h_)) /
+         h_;
+}
+
+double DepthKernel::above_curvature(double y, double s) const {
+  using base::roma_delta_derivative;
+  const double L = length_;
+  return (roma_delta_derivative((L + s) / h_) - roma_delta_derivative((y - s) / h_) -
+          roma_delta_derivative((y + s) / h_) + roma_delta_derivative((2 * L - y - s) / h_)) /
+         (h_ * h_);
+}
+
 double DepthKernel::slice_term(double c, double R) const {
   const double w = 1.5 * h_;
   const double lo = std::max(-R, c - w), hi = std::min(R, c + w);

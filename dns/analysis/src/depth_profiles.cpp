@@ -47,7 +47,10 @@ Snapshot read_snapshot(const fs::path& path) {
     }
   }();
   s.header = base::read_snapshot_header(file, source);
-  if (h5::exists(file, "particles")) s.particles = base::read_particle_records(file, source);
+  if (h5::exists(file, "particles")) {
+    s.particles = base::read_particle_records(file, source);
+    s.contacts = base::read_contact_records(file, source);
+  }
   if (h5::exists(file, "fluid")) {
     FluidField f;
     f.cells = s.header.cells;
@@ -131,6 +134,7 @@ WindowAverage::WindowAverage(const Snapshot& first, const AnalysisOptions& optio
   y_ = depth_grid(length_, options.dy_d_p * d_p_);
   const std::size_t n = y_.size();
   phi_.assign(n, 0), phi_slice_.assign(n, 0), phi_u_.assign(n, 0);
+  tau_branch_.assign(n, 0), p_branch_.assign(n, 0), dipole_.assign(n, 0);
   for (auto& a : above_) a.assign(n, 0);
   fluid_ = first.fluid.has_value();
   if (fluid_) {
@@ -154,6 +158,8 @@ void WindowAverage::add(const Snapshot& s) {
                            fluid_ ? "expected /fluid as the window's first snapshot has"
                                   : "expected no /fluid, as the window's first snapshot");
   add_particles(s.particles);
+  if (!s.particles.d_hydro.empty()) ++with_dipoles_;
+  if (s.contacts) add_contacts(*s.contacts, s.particles, source), ++with_contacts_;
   if (fluid_) add_fluid(*s.fluid, s.particles);
   body_force_sum_ += s.header.body_force_x;
   t_last_ = s.header.time_s;
@@ -196,6 +202,13 @@ void WindowAverage::add_particles(const base::ParticleRecords& p) {
       phi_u_[j] += V * p.u[i][0] * W;
       phi_slice_[j] += kernel_.slice(y_[j], ys, R);
     }
+    if (!p.d_hydro.empty()) {  // the markers' force moments: D_xy (row x, column y), then Q_yy,x
+      const double dxy = p.d_hydro[i][1], qx = p.q_hydro_yy.empty() ? 0.0 : p.q_hydro_yy[i][0];
+      const std::size_t d_lo = ys < w ? 0 : first_at_or_above(y_, ys - w);
+      const std::size_t d_hi = ys > L - w ? n : first_at_or_above(y_, ys + w);
+      for (std::size_t j = d_lo; j < d_hi; ++j)
+        dipole_[j] += dxy * kernel_.above_slope(y_[j], ys) + 0.5 * qx * kernel_.above_curvature(y_[j], ys);
+    }
     // Integrals from y to the top: 1 below the kernel, exact across it, 0 above it (up to the top image).
     const std::size_t a_lo = first_at_or_above(y_, ys - w);
     const std::size_t a_hi = ys > L - w ? n : first_at_or_above(y_, ys + w);
@@ -216,6 +229,33 @@ void WindowAverage::add_particles(const base::ParticleRecords& p) {
     for (std::size_t j = 0; j < n; ++j) above_[k][j] += (run += below[k][j]);
   }
   if (volume > 0 && rho_p_ == 0) rho_p_ = mass / volume;
+}
+
+void WindowAverage::add_contacts(const base::ContactRecords& c, const base::ParticleRecords& p,
+                                 const std::string& source) {
+  // The particles are sorted by id in snapshots; look the contacts' first spheres up by id.
+  std::vector<std::pair<std::int64_t, std::size_t>> by_id(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) by_id[i] = {p.id[i], i};
+  std::sort(by_id.begin(), by_id.end());
+  const double w = kernel_.half_width(), L = length_;
+  const std::size_t n = y_.size();
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const auto it = std::lower_bound(by_id.begin(), by_id.end(), std::pair{c.first[k], std::size_t{0}});
+    if (it == by_id.end() || it->first != c.first[k])
+      throw base::InputError(source, "/contacts/first",
+                             "expected ids of /particles/id (" + std::to_string(c.first[k]) + " is not)");
+    const double ya = p.x[it->second][1], ye = ya + c.branch[k][1];
+    const double fx = c.f_normal[k][0] + c.f_tangential[k][0], fy = c.f_normal[k][1] + c.f_tangential[k][1];
+    if (fx == 0 && fy == 0) continue;
+    const double lo = std::min(ya, ye), hi = std::max(ya, ye);
+    const std::size_t j0 = lo < w ? 0 : first_at_or_above(y_, lo - w);
+    const std::size_t j1 = hi > L - w ? n : first_at_or_above(y_, hi + w);
+    for (std::size_t j = j0; j < j1; ++j) {
+      const double dc = kernel_.above(y_[j], ya) - kernel_.above(y_[j], ye);
+      tau_branch_[j] -= fx * dc;
+      p_branch_[j] += fy * dc;
+    }
+  }
 }
 
 void WindowAverage::add_fluid(const FluidField& f, const base::ParticleRecords& p) {
@@ -366,12 +406,16 @@ rheology::Profile WindowAverage::full_profile() const {
     const std::size_t a = j == 0 ? 0 : j - 1, b = j + 1 < n ? j + 1 : j;
     gamma_dot[j] = b > a ? (u_for_rate[b] - u_for_rate[a]) / (y_[b] - y_[a]) : kNaN;
   }
+  const bool dipoles = fluid_ && with_dipoles_ == count_ && count_ > 0;
+  std::vector<double> dipole(n, 0.0);
+  if (dipoles)
+    for (std::size_t j = 0; j < n; ++j) dipole[j] = dipole_[j] * inv;
   std::vector<double> tau_hydro(n), residual(n);
   for (std::size_t j = 0; j < n; ++j) {
     if (!fluid_) tau[j] = tau_contact[j] + tau_lub[j];
     tau_hydro[j] = (fluid_ ? visc[j] : 0.0) + tau_lub[j];
     residual[j] = tau[j] - (fluid_ ? visc[j] + visc_in[j] + conv[j] + facc[j] : 0.0) - tau_lub[j] -
-                  tau_contact[j] - tau_accel[j] - tau_fixed[j];
+                  tau_contact[j] - tau_accel[j] - tau_fixed[j] - dipole[j];
   }
   const rheology::RheologyColumns rh =
       eta > 0 ? rheology::rheology_columns(tau, gamma_dot, p_p, eta)
@@ -405,11 +449,18 @@ rheology::Profile WindowAverage::full_profile() const {
   out.set_column("tau_lubrication_pa", tau_lub, "Pa");
   out.set_column("tau_particle_acceleration_pa", tau_accel, "Pa");
   out.set_column("tau_fixed_hydro_pa", tau_fixed, "Pa");
+  if (dipoles) out.set_column("tau_hydro_moments_pa", dipole, "Pa");
   out.set_column("tau_residual_pa", residual, "Pa");
   out.set_column("p_contact_pa", p_contact, "Pa");
   out.set_column("p_hydro_pa", p_hydro, "Pa");
   out.set_column("p_lubrication_pa", p_lub, "Pa");
   out.set_column("p_residual_pa", p_res, "Pa");
+  if (with_contacts_ == count_ && count_ > 0) {
+    std::vector<double> tb(n), pb(n);
+    for (std::size_t j = 0; j < n; ++j) tb[j] = tau_branch_[j] * inv, pb[j] = p_branch_[j] * inv;
+    out.set_column("tau_contact_branch_pa", tb, "Pa");
+    out.set_column("p_contact_branch_pa", pb, "Pa");
+  }
 
   // Scalars.
   auto& s = out.scalars;

@@ -6,8 +6,16 @@
 // (string); group /particles with N rows, one dataset per column of kParticleColumns, each with its `unit`
 // attribute: id (int64), fixed (uint8), radius, density (float64, N), and the N x 3 float64 vectors x, u,
 // omega, the forces on each particle F_hydro, F_contact_normal, F_contact_tangential, F_lubrication,
-// F_gravity (buoyancy included) and the torques T_hydro, T_contact. Other groups (/dem of a checkpoint,
-// /fluid) may follow; the reader ignores them.
+// F_gravity (buoyancy included) and the torques T_hydro, T_contact. Optional group /contacts (M rows, the
+// contacts and lubricated gaps of the last force evaluation, each once): first, second (int64 ids; second =
+// -1 for the wall y = 0, -2 for the wall y = L_y), branch (M x 3: from first's centre to second's, minimum
+// image, or to the contact point on the wall), F_normal, F_tangential, F_lubrication (M x 3, the forces on
+// `first`; second takes the opposite). An optional group keeps schema_version 1: readers of version 1
+// ignore it. Optional datasets /particles/D_hydro (N x 9, row-major (i, j), N m) and Q_hydro_yy (N x 3,
+// N m^2): the first moment sum_l r_l,j F_l,i and the second moment in y sum_l r_l,y^2 F_l,i of the
+// immersed-boundary markers' force on each sphere about its centre (coupled runs; ParticleRecords::d_hydro,
+// q_hydro_yy; not columns of kParticleColumns, so files without them stay valid). Other groups (/dem of a
+// checkpoint, /fluid) may follow; the reader ignores them.
 //
 // Reading fails with an InputError naming the file and the field: not an HDF5 file, another
 // schema_version, a missing attribute or dataset, wrong shapes or lengths, non-finite values, radius <= 0.
@@ -18,6 +26,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -47,6 +56,12 @@ struct ParticleRecords {
   Vec3Column x, u, omega;                                                                // [m], [m/s], [1/s]
   Vec3Column f_hydro, f_contact_normal, f_contact_tangential, f_lubrication, f_gravity;  // [N]
   Vec3Column t_hydro, t_contact;                                                         // [N m]
+  // Optional dataset D_hydro (N x 9, row-major (i, j)): the first moment sum_l r_l,j F_l,i of the
+  // immersed-boundary markers' force on each sphere about its centre [N m] (coupled runs; empty: absent).
+  // Not a column of kParticleColumns: files without it stay valid.
+  std::vector<std::array<double, 9>> d_hydro;
+  // Optional dataset Q_hydro_yy (N x 3): the second moment in y, sum_l r_l,y^2 F_l,i [N m^2] (with D_hydro).
+  Vec3Column q_hydro_yy;
 
   std::size_t size() const { return id.size(); }
   void resize(std::size_t n);
@@ -75,6 +90,14 @@ inline constexpr ParticleColumn kParticleColumns[] = {
     {"T_contact", "N m", 3, "float64"},
 };
 
+// The optional /contacts group: one row per contact (or lubricated gap) of the last force evaluation.
+struct ContactRecords {
+  std::vector<std::int64_t> first, second;                   // ids; second = -1 - wall (0: y = 0, 1: y = L_y)
+  Vec3Column branch, f_normal, f_tangential, f_lubrication;  // [m], [N] on `first`
+  std::size_t size() const { return first.size(); }
+};
+inline constexpr long long kBottomWall = -1, kTopWall = -2;  // `second` of a wall contact
+
 // Into an open file (checkpoints add their own groups after these).
 void write_snapshot_header(hid_t file, const SnapshotHeader& header);
 void write_particle_records(hid_t file, const ParticleRecords& particles);
@@ -89,6 +112,9 @@ struct ParticleSnapshot {
 // From an open file; `source` names it in errors.
 SnapshotHeader read_snapshot_header(hid_t file, const std::string& source);
 ParticleRecords read_particle_records(hid_t file, const std::string& source);
+void write_contact_records(hid_t file, const ContactRecords& contacts);
+// The /contacts group, or an empty optional when the file has none.
+std::optional<ContactRecords> read_contact_records(hid_t file, const std::string& source);
 ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path);
 
 }  // namespace rheobed::base

@@ -31,6 +31,18 @@ inline double roma_delta(double r) {
   return 0.0;
 }
 
+// d delta/dr: -r/sqrt(1 - 3 r^2) for |r| <= 1/2, sign(r) (-3 - 3 (1 - |r|)/sqrt(1 - 3 (1 - |r|)^2))/6 for
+// 1/2 < |r| <= 3/2 (continuous: -1 at |r| = 1/2 from both sides, 0 at 3/2), 0 beyond.
+inline double roma_delta_derivative(double r) {
+  const double a = std::abs(r), sign = r < 0 ? -1.0 : 1.0;
+  if (a <= 0.5) return -r / std::sqrt(1.0 - 3.0 * r * r);
+  if (a <= 1.5) {
+    const double q = 1.0 - a;
+    return sign * (-3.0 - 3.0 * q / std::sqrt(std::max(1e-300, 1.0 - 3.0 * q * q))) / 6.0;
+  }
+  return 0.0;
+}
+
 namespace detail {
 // integral_0^t sqrt(1 - 3 s^2) ds for |t| <= 1/sqrt(3).
 inline double roma_g(double t) {

@@ -64,6 +64,12 @@ class ParticleCoupling : public StageObserver {
   // torque averaged over the last step's stages (weights 2 alpha_k) and the contact forces and torque
   // averaged over its sub-steps: what snapshots carry for the stress balances.
   ParticleSet step_averaged() const;
+  // The first moment of the markers' force on each sphere, D_ij = sum_l r_l,j F_l,i [N m] (row-major, the
+  // spheres sorted by id as step_averaged()), averaged over the last step's stages like F_h: the force
+  // dipole the x-balance of dns-profiles needs (the inner fluid's moment is not included).
+  // The first moment D (9 entries, row-major) and then the second moment in y, sum_l r_l,y^2 F_l,i [N m^2]
+  // (3 entries): 12 per sphere.
+  std::vector<std::array<double, 12>> step_averaged_moments() const;
   CouplingState state() const { return state_; }
   void restore(const CouplingState& state);  // the same spheres, in the same order
   // The sub-steps of each stage of the last step (more than the options' when the lubrication limit binds).
@@ -81,8 +87,9 @@ class ParticleCoupling : public StageObserver {
   double lubrication_limit_;  // [s], Dem::lubrication_step_limit()
   CouplingState state_;
   std::vector<Vec3> hydro_force_, hydro_torque_;  // averaged over the stages of the current step
-  Dem::ContactSums contacts_;                     // summed over the sub-steps of the current step
-  int evaluations_ = 0;                           // sub-steps summed in contacts_
+  std::vector<std::array<double, 12>> hydro_moment_;
+  Dem::ContactSums contacts_;  // summed over the sub-steps of the current step
+  int evaluations_ = 0;        // sub-steps summed in contacts_
 };
 
 }  // namespace rheobed::dns

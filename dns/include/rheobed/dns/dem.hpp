@@ -167,6 +167,21 @@ class Dem {
   // Listed pairs of owned spheres whose surfaces are closer than `gap` [m] (the list holds every pair
   // within the skin plus the lubrication range): indices into particles().
   std::vector<std::pair<std::uint32_t, std::uint32_t>> close_pairs(double gap) const;
+  // Per-contact forces of the last force evaluation, when recording is on (the snapshot writers turn it on):
+  // every contact and lubricated gap of an owned sphere once (a pair on the rank that owns its lower-id
+  // sphere), the forces on `first` (second = -1 - wall for the walls y = 0 and y = L_y), and the branch
+  // from first's centre to second's (minimum image) or to the contact point on the wall.
+  struct ContactForce {
+    std::int64_t first = 0, second = 0;
+    Vec3 branch, normal, tangential, lubrication;
+  };
+  void record_contacts(bool on) {
+    record_ = on;
+    contact_forces_.clear();
+  }
+  const std::vector<ContactForce>& contact_forces() const { return contact_forces_; }
+  // Every rank's records on every rank, sorted by (first, second). Collective.
+  std::vector<ContactForce> gather_contacts() const;
   // This rank's spheres: the first owned() are its own, the rest ghost copies (whose forces mean nothing).
   // Callers set f_hydro and t_hydro of the owned ones.
   const ParticleSet& particles() const { return p_; }
@@ -265,6 +280,8 @@ class Dem {
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
   std::string pending_error_;  // found in the pair loop on this rank, thrown on all at the next reduction
+  bool record_ = false;
+  std::vector<ContactForce> contact_forces_;
 };
 
 }  // namespace rheobed::dns

@@ -104,6 +104,13 @@ class ImmersedBoundary {
   // the centre [m^5/s].
   const std::vector<Vec3>& impulse() const { return impulse_; }
   const std::vector<Vec3>& angular_impulse() const { return angular_impulse_; }
+  // Per body: the first moment sum of weight f_l,i r_l,j dV_l about the centre [m^5/s], row-major (i, j): the
+  // dipole of the markers' force distribution, which the stress balances of dns-profiles need (the torque is
+  // its antisymmetric part).
+  const std::vector<std::array<double, 9>>& moment_impulse() const { return moment_impulse_; }
+  // Per body: the second moment in y, sum of weight f_l,i r_l,y^2 dV_l [m^6/s] (i = x, y, z): the next term
+  // of the depth profiles' multipole expansion of the markers' force.
+  const std::vector<Vec3>& moment_yy_impulse() const { return moment_yy_impulse_; }
   void clear_impulse();
 
  private:
@@ -131,6 +138,8 @@ class ImmersedBoundary {
   void exchange_z_ghosts(Field& f);       // ghost planes -1 and nz from the neighbours' edge planes
   void add_z_ghosts(Field& f) const;      // ghost planes added into the neighbours' edge planes, then zeroed
   std::vector<Vec3> impulse_, angular_impulse_;
+  std::vector<std::array<double, 9>> moment_impulse_;
+  std::vector<Vec3> moment_yy_impulse_;
   mutable std::vector<double> scratch_;
   std::vector<MarkerShell> shells_;  // by radius, reused across place() calls (a bed has few radii)
   std::size_t excluded_ = 0;

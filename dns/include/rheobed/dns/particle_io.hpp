@@ -11,6 +11,7 @@
 
 #include <hdf5.h>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -25,10 +26,18 @@ namespace rheobed::dns {
 // Root attributes of a particle file (time, step, domain, gravity, fluid, provenance).
 using SnapshotInfo = base::SnapshotHeader;
 
+// With `contacts`, the snapshot also holds /contacts (base/particle_snapshot.hpp).
 void write_particle_snapshot(const std::filesystem::path& path, const ParticleSet& particles,
-                             const SnapshotInfo& info);
-// The group /particles of the schema into an open file (a coupled snapshot adds /fluid beside it).
-void write_particle_group(hid_t file, const ParticleSet& particles);
+                             const SnapshotInfo& info,
+                             const std::vector<Dem::ContactForce>* contacts = nullptr);
+// The group /particles of the schema (and /contacts) into an open file (a coupled snapshot adds /fluid).
+// `moments` (coupled runs, ParticleCoupling::step_averaged_moments(), in the order of `particles`) become
+// /particles/D_hydro (the first 9) and /particles/Q_hydro_yy (the last 3).
+void write_particle_group(hid_t file, const ParticleSet& particles,
+                          const std::vector<Dem::ContactForce>* contacts = nullptr,
+                          const std::vector<std::array<double, 12>>* moments = nullptr);
+// The schema's contact records of the DEM's.
+base::ContactRecords to_contact_records(const std::vector<Dem::ContactForce>& contacts);
 // Reads /particles of a snapshot, bed or checkpoint.
 ParticleSet read_particles(const std::filesystem::path& path);
 

@@ -30,6 +30,12 @@ class DepthKernel {
   // integral_y^L W_m(t; y_s) dt: the fraction of a source's coarse-grained density above y (1 at y = 0,
   // 0 at y = L), in closed form.
   double above(double y, double source) const;
+  // d above(y; y_s)/d y_s [1/m]: how the integral above y changes when the source moves up; W_m(y; y_s)
+  // away from the walls (the images enter with their signs). A force dipole D (a force f at y_s + r and -f at
+  // y_s, D = f r) adds D times this to an integral from y to the top.
+  double above_slope(double y, double source) const;
+  // d^2 above(y; y_s)/d y_s^2 [1/m^2]: a second moment Q = sum f r^2 adds Q/2 times this.
+  double above_curvature(double y, double source) const;
   // integral_{-R}^{R} pi (R^2 - t^2) W_m(y; y_s + t) dt [m^2]: the sphere's exact cross-section pi(R^2 - t^2)
   // at height y_s + t smoothed by the same kernel (Gauss-Legendre, 8 points on each smooth piece of the
   // Roma delta: exact to round-off for this integrand). Divided by L_x L_z it is the sphere's share of the

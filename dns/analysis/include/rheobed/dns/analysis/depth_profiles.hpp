@@ -32,9 +32,24 @@
 //   tau_particle_acceleration  integral_y^L <((1 - rho_f/rho_p) m a_x)^cg>, m a = F_h + F_c + F_l from the
 //                          snapshot's forces (the inner fluid moving with the sphere removed)
 //   tau_fixed_hydro        integral_y^L <F_h,x^cg> over the fixed particles (momentum they take out)
+//   tau_hydro_moments      sum_p (D_xy,p dC/dy_p + Q_yy,x,p/2 d2C/dy_p^2)/(L_x L_z) with the first moment
+//                          D_xy = sum_l r_l,y F_l,x and the second Q_yy,x = sum_l r_l,y^2 F_l,x of the
+//                          markers' force (snapshots with /particles/D_hydro, Q_hydro_yy; all particles): the
+//                          markers act on the sphere's surface, not at its centre, and the top layer of a
+//                          sheared bed takes its drag on its upper side. The next terms of the Taylor
+//                          expansion of C(y; y_p + r) in r; without them the residual carries them
+//                          (docs/dns-profiles.md)
 //   tau_hydro_pa = tau_viscous + tau_lubrication (the paper's "hydrodynamic stress").
 // y-balance (mobile particles): p_p = -integral_y^L <F_g,y^cg> (the submerged bed weight; F_g includes the
 // buoyancy) = p_contact + p_hydro + p_lubrication + p_residual, with p_residual the particles' acceleration.
+// Branch-vector cross-check (snapshots with /contacts): each contact's force f (normal + tangential, on
+// `first`, at y_a) with its branch to y_e (the partner's centre or the wall's contact point) adds
+// f [above(y; y_a) - above(y; y_e)]: the line integral of the kernel along the branch (Weinhart et al.
+// 2012), in closed form. tau_contact_branch_pa and p_contact_branch_pa, in the balance's signs, equal
+// tau_contact_pa and p_contact_pa above the fixed layer's kernel when the per-contact and the per-particle
+// forces agree; they include the contacts with fixed spheres and walls, which the mobile-particle sums
+// leave to the region below. (A coupled run records the last DEM sub-step's contacts, its particle forces
+// are averaged over the step's sub-steps: there the two agree to the sub-steps' fluctuation.)
 // A dry run (no /fluid) has no fluid terms: u_f is NaN, gamma_dot = du_p/dy, tau = tau_contact +
 // tau_lubrication.
 #pragma once
@@ -63,7 +78,8 @@ struct FluidField {
 struct Snapshot {
   std::filesystem::path path;
   base::SnapshotHeader header;
-  base::ParticleRecords particles;  // empty when the snapshot has no /particles
+  base::ParticleRecords particles;               // empty when the snapshot has no /particles
+  std::optional<base::ContactRecords> contacts;  // /contacts, when the snapshot has them
   std::optional<FluidField> fluid;
 };
 // InputError naming the file and the field for anything that does not follow the schema.
@@ -94,6 +110,7 @@ class WindowAverage {
  private:
   void add_particles(const base::ParticleRecords& p);
   void add_fluid(const FluidField& f, const base::ParticleRecords& p);
+  void add_contacts(const base::ContactRecords& c, const base::ParticleRecords& p, const std::string& source);
 
   AnalysisOptions options_;
   base::SnapshotHeader header_;
@@ -106,6 +123,10 @@ class WindowAverage {
   std::vector<double> phi_, phi_slice_, phi_u_;
   enum Integral { kWeight, kContactX, kLubX, kAccelX, kFixedHydroX, kContactY, kHydroY, kLubY, kIntegrals };
   std::array<std::vector<double>, kIntegrals> above_;
+  std::vector<double> tau_branch_, p_branch_;  // the branch-vector integrals (snapshots with /contacts)
+  std::size_t with_contacts_ = 0;
+  std::vector<double> dipole_;  // sum of D_xy dC/dy_p + Q/2 d2C/dy_p^2 (snapshots with D_hydro)
+  std::size_t with_dipoles_ = 0;
   // Fluid sums over snapshots on the grid's rows (ny) and faces (ny + 1).
   bool fluid_ = false;
   std::vector<double> rows_gamma_, rows_gamma_u_, faces_shear_fluid_, faces_shear_all_, faces_uv_;
