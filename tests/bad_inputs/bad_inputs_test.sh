@@ -19,6 +19,7 @@ if [ -n "${BAD_INPUTS_KEEP:-}" ]; then trap - EXIT; echo "scratch directory kept
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
 fit=$build/fits/fit-rheology mkd=$build/fits/make-rheology-datasets cor=$build/rheology/rheology-correlations
 rec=$build/reconstruct/reconstruct-images ren=$build/reconstruct/render-frames dns=$build/dns/run-dns
+prof=$build/dns/analysis/dns-profiles
 py=/usr/bin/python3
 # -q: without mpirun's own notices ("Primary job terminated normally, but 1 process returned ..."), so that
 # stderr is the program's.
@@ -618,6 +619,35 @@ new_row; scene_mut ''; : >"$R/file"; row $F "unwritable output" "--out under a r
 new_row; scene_mut ''; : >"$R/o"; row $F "unwritable output" "--out a regular file (a directory is expected)" "--out" -- dnsx
 new_row; scene_mut ''; row $F "missing option" "no --out" "--out" -- "$dns" "$R/scene.toml"
 new_row; scene_mut ''; row $F "unknown option" "--output DIR (not an option)" "--output" -- "$dns" "$R/scene.toml" --output "$R/o"
+
+# ---------------------------------------------------------------------------------------------------------
+# dns-profiles (on the one-step resting bed's run, $tmp/ck_rest: snapshots at t = 0 and 2e-5 s)
+F=dns-profiles
+control "dns-profiles on the resting bed" "$prof" "$tmp/ck_rest" --from 0 --to 1 --out "$tmp/ck_rest_profile.h5"
+run_copy() { cp -r "$tmp/ck_rest" "$R/run"; }  # run_copy: a copy of the run in $R/run, to spoil
+new_row; : >"$R/file"; row $F "wrong-schema file" "a regular file as the run directory" "file|run-dns output directory" -- "$prof" "$R/file" --from 0 --to 1 --out "$R/p.h5"
+new_row; run_copy; rm "$R/run/scene.toml"; row $F "wrong-schema file" "a run directory without scene.toml" "run|run-dns output directory" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
+new_row; run_copy; row $F "option out of range" "--from 5 --to 6 (no snapshot in the window)" "--from/--to|span" -- "$prof" "$R/run" --from 5 --to 6 --out "$R/p.h5"
+new_row; run_copy; row $F "option out of range" "--from 1 --to 0" "--from/--to" -- "$prof" "$R/run" --from 1 --to 0 --out "$R/p.h5"
+new_row; run_copy; row $F "non-finite option" "--to nan" "--from/--to" -- "$prof" "$R/run" --from 0 --to nan --out "$R/p.h5"
+new_row; run_copy; row $F "option out of range" "--blocks 0" "--blocks" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --blocks 0
+new_row; run_copy; row $F "option out of range" "--blocks 9 (more than the window's snapshots)" "--blocks" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --blocks 9
+new_row; run_copy; row $F "option out of range" "--dy-d-p 0" "--dy-d-p" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --dy-d-p 0
+new_row; run_copy; row $F "option out of range" "--kernel-width-d-p 100 (wider than half the channel)" "--kernel-width-d-p" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --kernel-width-d-p 100
+new_row; run_copy; row $F "option out of range" "--interface-phi 1.5" "--interface-phi" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --interface-phi 1.5
+new_row; run_copy; snap=$(ls "$R/run/snapshots"/snap_*.h5 | tail -1)
+"$py" -c "import h5py; h5py.File('$snap', 'r+').attrs['schema_version'] = 99"
+row $F "wrong-schema file" "a snapshot with schema_version = 99" "$(basename "$snap")|schema_version" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
+new_row; run_copy; snap=$(ls "$R/run/snapshots"/snap_*.h5 | tail -1); garbage "$snap"
+row $F "garbage file" "3000 random bytes as the last snapshot" "$(basename "$snap")" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
+new_row; run_copy; snap=$(ls "$R/run/snapshots"/snap_*.h5 | tail -1)
+"$py" -c "import h5py; del h5py.File('$snap', 'r+')['particles/radius']"
+row $F "missing key" "a snapshot without /particles/radius" "$(basename "$snap")|radius" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
+new_row; run_copy; snap=$(ls "$R/run/snapshots"/snap_*.h5 | tail -1)
+row $F "output equal to an input" "--out equal to a snapshot of the window" "--out|$(basename "$snap")" -- "$prof" "$R/run" --from 0 --to 1 --out "$snap"
+new_row; run_copy; row $F "missing option" "no --out" "--out" -- "$prof" "$R/run" --from 0 --to 1
+new_row; run_copy; row $F "missing option" "no --from/--to" "--from/--to" -- "$prof" "$R/run" --out "$R/p.h5"
+new_row; run_copy; : >"$R/file"; row $F "unwritable output" "--out under a regular file" "--out|file" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/file/p.h5"
 
 # ---------------------------------------------------------------------------------------------------------
 # rheology-correlations, make-rheology-datasets
