@@ -9,7 +9,8 @@
 # (5) immersed boundaries: Zick & Homsy's array at phi = 0.125 and ten Cate's settling sphere E4, coarse;
 # (6) the coupled engine: the reduced bed sheared by a viscous layer, 30 steps on 2 ranks, and
 # dns-profiles on its snapshots: the depth profiles, both stress balances and their figures (a start-up
-# transient of 0.03 s, not a steady state: the reference runs whose profiles feed fit-rheology are issue 16).
+# transient of 0.03 s, not a steady state); (7) fit-rheology on the bundled DNS run's time blocks
+# (datasets/dns/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}
@@ -56,5 +57,9 @@ OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe
 "$bin/dns/analysis/dns-profiles" "$out/dns/sheared_bed" --from 0 --to 1 --out "$out/dns/sheared_bed_profile.h5" \
   --csv "$out/dns/sheared_bed_profile.csv" --summary "$out/dns/sheared_bed_profile.json" \
   --plots "$out/dns/sheared_bed_profile"
+# (7) the bundled DNS run's profiles (datasets/dns/sheared_bed_reduced: the reduced sheared bed's steady window,
+# four time blocks) through fit-rheology as replicates of one run, beside the image method's fit of (2).
+"$bin/fits/fit-rheology" datasets/dns/sheared_bed_reduced/profile.block_*.h5 --scheme replicates \
+  --out "$out/fits/dns_sheared_bed_reduced.json" --plots "$out/fits/dns_sheared_bed_reduced"
 echo "demo: results in $out/ (correlations/, experiments/, fits/, dns/); certified values in $data/truth.json," \
   "frame truths in datasets/frames/*/truth.json"

@@ -69,6 +69,7 @@ def save(directory, name, fig):
         try:
             with os.fdopen(fd, "wb") as f:
                 fig.savefig(f, format=ext, dpi=150)
+            os.chmod(tmp, 0o644)  # mkstemp makes it 0600; the figures are for everyone
             os.replace(tmp, os.path.join(directory, f"{name}.{ext}"))
         except BaseException:
             if os.path.exists(tmp):
