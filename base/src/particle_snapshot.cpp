@@ -48,6 +48,40 @@ std::array<T, 3> attribute3(hid_t file, const char* name, const std::string& sou
   return {v[0], v[1], v[2]};
 }
 
+// The optional N x K datasets of /particles (D_hydro, Q_hydro_yy): written when not empty, read when present.
+template <std::size_t K>
+void write_optional_rows(hid_t group, const char* name, const std::vector<std::array<double, K>>& rows,
+                         std::size_t n, const char* unit) {
+  if (rows.empty()) return;
+  if (rows.size() != n)
+    throw std::invalid_argument(std::string("particle column ") + name + " has " +
+                                std::to_string(rows.size()) + " rows, id has " + std::to_string(n));
+  h5::write_dataset(group, name, {static_cast<hsize_t>(n), K}, rows.front().data(), unit);
+}
+
+template <std::size_t K>
+void read_optional_rows(hid_t group, const char* name, std::vector<std::array<double, K>>& rows,
+                        std::size_t n, const std::string& source) {
+  if (!h5::exists(group, name)) return;
+  const std::string field = std::string("/particles/") + name;
+  std::vector<hsize_t> dims;
+  std::vector<double> flat;
+  try {
+    flat = h5::read_dataset<double>(group, name, &dims);
+  } catch (const h5::Error& e) {
+    throw InputError(source, field, std::string("expected a numeric dataset (") + e.what() + ")");
+  }
+  if (dims.size() != 2 || dims[0] != n || dims[1] != K)
+    throw InputError(source, field,
+                     "expected an N x " + std::to_string(K) + " dataset (N = " + std::to_string(n) + ")");
+  rows.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < K; ++k) {
+      rows[i][k] = flat[K * i + k];
+      if (!std::isfinite(rows[i][k])) throw InputError(source, field, "expected finite values");
+    }
+}
+
 }  // namespace
 
 void ParticleRecords::resize(std::size_t n) {
@@ -76,18 +110,9 @@ void write_particle_records(hid_t file, const ParticleRecords& p) {
       throw std::invalid_argument("particle column " + std::string(c.name) + " has " +
                                   std::to_string(column.size()) + " rows, id has " + std::to_string(n));
   });
-  if (!p.d_hydro.empty() && p.d_hydro.size() != n)
-    throw std::invalid_argument("particle column D_hydro has " + std::to_string(p.d_hydro.size()) +
-                                " rows, id has " + std::to_string(n));
   h5::Handle g = h5::create_group(file, "particles");
-  if (!p.d_hydro.empty())
-    h5::write_dataset(g, "D_hydro", {static_cast<hsize_t>(n), 9}, p.d_hydro.front().data(), "N m");
-  for (auto [name, column, unit] : {std::tuple{"Q_hydro_yy", &p.q_hydro_yy, "N m^2"}}) {
-    if (column->empty()) continue;
-    if (column->size() != n)
-      throw std::invalid_argument(std::string("particle column ") + name + " has the wrong length");
-    h5::write_dataset(g, name, {static_cast<hsize_t>(n), 3}, column->front().data(), unit);
-  }
+  write_optional_rows(g, "D_hydro", p.d_hydro, n, "N m");
+  write_optional_rows(g, "Q_hydro_yy", p.q_hydro_yy, n, "N m^2");
   for_each_column(p, [&](const ParticleColumn& c, const auto& column) {
     using V = typename std::decay_t<decltype(column)>::value_type;
     const std::string name(c.name), unit(c.unit);
@@ -193,45 +218,8 @@ ParticleRecords read_particle_records(hid_t file, const std::string& source) {
           source, field,
           "expected " + std::to_string(n) + " rows (as /particles/id), got " + std::to_string(column.size()));
   });
-  if (h5::exists(g, "D_hydro")) {
-    std::vector<hsize_t> dims;
-    std::vector<double> flat;
-    try {
-      flat = h5::read_dataset<double>(g, "D_hydro", &dims);
-    } catch (const h5::Error& e) {
-      throw InputError(source, "/particles/D_hydro",
-                       std::string("expected a numeric dataset (") + e.what() + ")");
-    }
-    if (dims.size() != 2 || dims[0] != n || dims[1] != 9)
-      throw InputError(source, "/particles/D_hydro",
-                       "expected an N x 9 dataset (N = " + std::to_string(n) + ")");
-    p.d_hydro.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t k = 0; k < 9; ++k) {
-        p.d_hydro[i][k] = flat[9 * i + k];
-        if (!std::isfinite(p.d_hydro[i][k]))
-          throw InputError(source, "/particles/D_hydro", "expected finite values");
-      }
-  }
-  for (auto [name, column] : {std::pair{"Q_hydro_yy", &p.q_hydro_yy}}) {
-    if (!h5::exists(g, name)) continue;
-    const std::string field = std::string("/particles/") + name;
-    std::vector<hsize_t> dims;
-    std::vector<double> flat;
-    try {
-      flat = h5::read_dataset<double>(g, name, &dims);
-    } catch (const h5::Error& e) {
-      throw InputError(source, field, std::string("expected a numeric dataset (") + e.what() + ")");
-    }
-    if (dims.size() != 2 || dims[0] != n || dims[1] != 3)
-      throw InputError(source, field, "expected an N x 3 dataset (N = " + std::to_string(n) + ")");
-    column->resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      (*column)[i] = {flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]};
-      for (double v : (*column)[i])
-        if (!std::isfinite(v)) throw InputError(source, field, "expected finite values");
-    }
-  }
+  read_optional_rows(g, "D_hydro", p.d_hydro, n, source);
+  read_optional_rows(g, "Q_hydro_yy", p.q_hydro_yy, n, source);
   for (double r : p.radius)
     if (!(r > 0)) throw InputError(source, "/particles/radius", "expected radii > 0 [m]");
   for (double d : p.density)

@@ -73,8 +73,7 @@ h5::Handle open(const std::filesystem::path& path, const char* what) {
   }
 }
 
-}  // namespace
-
+// The schema's contact records of the DEM's.
 base::ContactRecords to_contact_records(const std::vector<Dem::ContactForce>& contacts) {
   base::ContactRecords r;
   for (const Dem::ContactForce& c : contacts) {
@@ -86,6 +85,8 @@ base::ContactRecords to_contact_records(const std::vector<Dem::ContactForce>& co
   }
   return r;
 }
+
+}  // namespace
 
 void write_particle_group(hid_t file, const ParticleSet& particles,
                           const std::vector<Dem::ContactForce>* contacts,

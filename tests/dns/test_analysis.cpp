@@ -188,7 +188,7 @@ TEST(DepthProfiles, DrySettledBedCarriesItsWeightByContacts) {
       weight -= r.f_gravity[i][1];
     }
   net /= area, weight /= area;
-  const auto p_p = p.column("p_p_pa"), pc = p.column("p_contact_pa"), res = p.column("p_residual_pa");
+  const auto p_p = p.column("p_p_pa"), pc = p.column("p_contact_pa");
   double worst = 0;
   for (std::size_t j = 0; j < p_p.size(); ++j) worst = std::max(worst, std::abs(p_p[j] - pc[j]));
   EXPECT_LE(worst, net * (1 + 1e-9));  // mutation tried: tangential forces left out of p_contact -> fails
@@ -206,7 +206,6 @@ TEST(DepthProfiles, DrySettledBedCarriesItsWeightByContacts) {
     const double slope = (p_p[j + 1] - p_p[j - 1]) / (y[j + 1] - y[j - 1]);
     EXPECT_NEAR(slope, -drho_g * phi[j], 2e-3 * drho_g) << y[j];
   }
-  (void)res;
 }
 
 TEST(DepthProfiles, BranchVectorContactStressEqualsTheParticleForceIntegrals) {

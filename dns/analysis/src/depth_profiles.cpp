@@ -24,6 +24,14 @@ std::size_t first_at_or_above(const std::vector<double>& grid, double y) {
   return static_cast<std::size_t>(std::lower_bound(grid.begin(), grid.end(), y) - grid.begin());
 }
 
+// The rows [first, last) where a source spanning [lo, hi] (a point: lo = hi) changes a profile through the
+// kernel of half width w. Its wall images need no extension: the bottom image of s >= 0 reaches up to
+// w - s <= s + w, the top one (non-empty only for s >= L - w) covers [2L - s - w, L] within [s - w, s + w].
+// Below the range an integral from y to the top is constant (1 per source), above it 0.
+std::pair<std::size_t, std::size_t> reach(const std::vector<double>& grid, double lo, double hi, double w) {
+  return {first_at_or_above(grid, lo - w), first_at_or_above(grid, hi + w)};
+}
+
 std::string describe(double x) {
   std::ostringstream s;
   s.precision(6);
@@ -145,7 +153,6 @@ WindowAverage::WindowAverage(const Snapshot& first, const AnalysisOptions& optio
     faces_shear_fluid_.assign(rows + 1, 0), faces_shear_all_.assign(rows + 1, 0),
         faces_uv_.assign(rows + 1, 0);
   }
-  t_first_ = first.header.time_s;
 }
 
 void WindowAverage::add(const Snapshot& s) {
@@ -168,7 +175,7 @@ void WindowAverage::add(const Snapshot& s) {
 }
 
 void WindowAverage::add_particles(const base::ParticleRecords& p) {
-  const double w = kernel_.half_width(), L = length_;
+  const double w = kernel_.half_width();
   const std::size_t n = y_.size();
   std::array<std::vector<double>, kIntegrals> below;  // difference arrays: +F on [0, i_lo)
   std::array<double, kIntegrals> q{};
@@ -195,7 +202,7 @@ void WindowAverage::add_particles(const base::ParticleRecords& p) {
       mass += rho_p * V, volume += V;
     }
     // Point kernel and slices.
-    const std::size_t lo = first_at_or_above(y_, ys - w - R), hi = first_at_or_above(y_, ys + w + R);
+    const auto [lo, hi] = reach(y_, ys - R, ys + R, w);
     for (std::size_t j = lo; j < hi; ++j) {
       const double W = kernel_.weight(y_[j], ys);
       phi_[j] += V * W;
@@ -204,14 +211,12 @@ void WindowAverage::add_particles(const base::ParticleRecords& p) {
     }
     if (!p.d_hydro.empty()) {  // the markers' force moments: D_xy (row x, column y), then Q_yy,x
       const double dxy = p.d_hydro[i][1], qx = p.q_hydro_yy.empty() ? 0.0 : p.q_hydro_yy[i][0];
-      const std::size_t d_lo = ys < w ? 0 : first_at_or_above(y_, ys - w);
-      const std::size_t d_hi = ys > L - w ? n : first_at_or_above(y_, ys + w);
+      const auto [d_lo, d_hi] = reach(y_, ys, ys, w);
       for (std::size_t j = d_lo; j < d_hi; ++j)
         dipole_[j] += dxy * kernel_.above_slope(y_[j], ys) + 0.5 * qx * kernel_.above_curvature(y_[j], ys);
     }
     // Integrals from y to the top: 1 below the kernel, exact across it, 0 above it (up to the top image).
-    const std::size_t a_lo = first_at_or_above(y_, ys - w);
-    const std::size_t a_hi = ys > L - w ? n : first_at_or_above(y_, ys + w);
+    const auto [a_lo, a_hi] = reach(y_, ys, ys, w);
     for (int k = 0; k < kIntegrals; ++k) {
       if (q[k] == 0) continue;
       if (below[k].empty()) below[k].assign(n + 1, 0);
@@ -237,8 +242,7 @@ void WindowAverage::add_contacts(const base::ContactRecords& c, const base::Part
   std::vector<std::pair<std::int64_t, std::size_t>> by_id(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) by_id[i] = {p.id[i], i};
   std::sort(by_id.begin(), by_id.end());
-  const double w = kernel_.half_width(), L = length_;
-  const std::size_t n = y_.size();
+  const double w = kernel_.half_width();
   for (std::size_t k = 0; k < c.size(); ++k) {
     const auto it = std::lower_bound(by_id.begin(), by_id.end(), std::pair{c.first[k], std::size_t{0}});
     if (it == by_id.end() || it->first != c.first[k])
@@ -247,9 +251,7 @@ void WindowAverage::add_contacts(const base::ContactRecords& c, const base::Part
     const double ya = p.x[it->second][1], ye = ya + c.branch[k][1];
     const double fx = c.f_normal[k][0] + c.f_tangential[k][0], fy = c.f_normal[k][1] + c.f_tangential[k][1];
     if (fx == 0 && fy == 0) continue;
-    const double lo = std::min(ya, ye), hi = std::max(ya, ye);
-    const std::size_t j0 = lo < w ? 0 : first_at_or_above(y_, lo - w);
-    const std::size_t j1 = hi > L - w ? n : first_at_or_above(y_, hi + w);
+    const auto [j0, j1] = reach(y_, std::min(ya, ye), std::max(ya, ye), w);
     for (std::size_t j = j0; j < j1; ++j) {
       const double dc = kernel_.above(y_[j], ya) - kernel_.above(y_[j], ye);
       tau_branch_[j] -= fx * dc;

@@ -36,8 +36,6 @@ void write_particle_snapshot(const std::filesystem::path& path, const ParticleSe
 void write_particle_group(hid_t file, const ParticleSet& particles,
                           const std::vector<Dem::ContactForce>* contacts = nullptr,
                           const std::vector<std::array<double, 12>>* moments = nullptr);
-// The schema's contact records of the DEM's.
-base::ContactRecords to_contact_records(const std::vector<Dem::ContactForce>& contacts);
 // Reads /particles of a snapshot, bed or checkpoint.
 ParticleSet read_particles(const std::filesystem::path& path);
 
