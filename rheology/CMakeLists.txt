@@ -4,6 +4,7 @@ add_library(rheobed_rheology
   src/quantities.cpp
   src/interpolation.cpp
   src/two_phase.cpp
+  src/bed_flow.cpp
   src/profile.cpp
   src/profile_io.cpp)
 add_library(rheobed::rheology ALIAS rheobed_rheology)

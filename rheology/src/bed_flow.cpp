@@ -1,0 +1,380 @@
+// The forward model of a sheared bed (bed_flow.hpp).
+#include "rheobed/rheology/bed_flow.hpp"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_integration.h>
+#include <gsl/gsl_odeiv2.h>
+#include <gsl/gsl_roots.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "rheobed/base/constants.hpp"
+
+namespace rheobed::rheology {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// p_p at the end of the top's quadrature, relative to tau_f.
+constexpr double kTopPressure = 1e-14;
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument("bed flow: " + message);
+}
+
+// GSL's default handler aborts; within a solve its errors are return codes instead.
+class GslErrorsAsCodes {
+ public:
+  GslErrorsAsCodes() : previous_(gsl_set_error_handler_off()) {}
+  ~GslErrorsAsCodes() { gsl_set_error_handler(previous_); }
+  GslErrorsAsCodes(const GslErrorsAsCodes&) = delete;
+  GslErrorsAsCodes& operator=(const GslErrorsAsCodes&) = delete;
+
+ private:
+  gsl_error_handler_t* previous_;
+};
+
+// Brent's method on [lo, hi] where f changes sign; relative tolerance `rel`.
+template <class F>
+double brent(const F& f, double lo, double hi, double rel, const char* what) {
+  gsl_function fn;
+  fn.function = [](double x, void* p) { return (*static_cast<const F*>(p))(x); };
+  fn.params = const_cast<F*>(&f);
+  std::unique_ptr<gsl_root_fsolver, decltype(&gsl_root_fsolver_free)> s(
+      gsl_root_fsolver_alloc(gsl_root_fsolver_brent), &gsl_root_fsolver_free);
+  if (gsl_root_fsolver_set(s.get(), &fn, lo, hi) != GSL_SUCCESS)
+    throw std::runtime_error(std::string("bed flow: no sign change bracketing ") + what);
+  for (int it = 0; it < 200; ++it) {
+    gsl_root_fsolver_iterate(s.get());
+    const double a = gsl_root_fsolver_x_lower(s.get()), b = gsl_root_fsolver_x_upper(s.get());
+    if (gsl_root_test_interval(a, b, 0.0, rel) == GSL_SUCCESS) return gsl_root_fsolver_root(s.get());
+  }
+  throw std::runtime_error(std::string("bed flow: Brent did not converge on ") + what);
+}
+
+// The bed for one (tau_f, G): state (p_p, A, C, D) in depth s with A = int gamma_dot ds, C = int (1 - phi)
+// ds, D = int (1 - phi) A ds, so that u_p(s) = U - A(s) with U = A(bottom) and the bed flux is U C - D.
+struct BedColumn {
+  const FrictionalLaw* law;
+  double tau_f, G, eta, weight;  // weight = delta_rho g
+  double p_floor;                // kTopPressure tau_f: the p_p where the integration starts
+
+  double tau(double s) const { return tau_f - G * s; }
+
+  struct Local {
+    double mu, J, phi, gamma_dot;
+  };
+  Local local(double s, double p) const {
+    const double mu = tau(s) / p;
+    const double J = law->viscous_number(mu);
+    return {mu, J, law->phi(J), J > 0 ? J * p / eta : 0.0};
+  }
+
+  static int rhs(double s, const double y[], double dyds[], void* params) {
+    const auto& c = *static_cast<const BedColumn*>(params);
+    if (!std::isfinite(y[0])) return GSL_EBADFUNC;
+    // p_p grows with depth, but a trial stage of a step (rk8pd has negative weights) may probe p_p <= 0
+    // next to the singular top: evaluate there at the smallest p_p of the solution; error control rejects
+    // the step if that matters.
+    const Local l = c.local(s, std::max(y[0], c.p_floor));
+    if (!std::isfinite(l.phi) || !std::isfinite(l.gamma_dot)) return GSL_EBADFUNC;
+    dyds[0] = c.weight * l.phi;
+    dyds[1] = l.gamma_dot;
+    dyds[2] = 1 - l.phi;
+    dyds[3] = (1 - l.phi) * y[1];
+    return GSL_SUCCESS;
+  }
+};
+
+struct Integration {
+  double U = 0, bed_flux = 0;
+  double top_depth = 0, top_gamma_dot = 0;
+  std::vector<std::array<double, 4>> states;  // at the requested depths
+};
+
+// Integrates from the top to `depths.back()` (depths increasing from 0), recording the state at each.
+Integration integrate(const BedColumn& c, const std::vector<double>& depths, double tolerance) {
+  Integration out;
+  const double p0 = c.p_floor;
+  // The top: s(p0) = int_0^p0 dp / (weight phi(J(tau_f / p))), tau ~ tau_f over these few nanometres.
+  {
+    struct Top {
+      const BedColumn* c;
+    } top{&c};
+    gsl_function fn;
+    fn.function = [](double p, void* q) {
+      const BedColumn& col = *static_cast<Top*>(q)->c;
+      if (!(p > 0)) return 0.0;  // the integrand's limit for phi ~ p^(1/2) is +inf; QAGS never samples 0
+      return 1.0 / (col.weight * col.law->phi(col.law->viscous_number(col.tau_f / p)));
+    };
+    fn.params = &top;
+    std::unique_ptr<gsl_integration_workspace, decltype(&gsl_integration_workspace_free)> w(
+        gsl_integration_workspace_alloc(200), &gsl_integration_workspace_free);
+    double result = 0, error = 0;
+    const int status = gsl_integration_qags(&fn, 0.0, p0, 0.0, 1e-8, 200, w.get(), &result, &error);
+    if (status != GSL_SUCCESS || !std::isfinite(result))
+      throw std::runtime_error(
+          "bed flow: the top layer's quadrature failed (phi(J) -> 0 too fast as J -> inf?)");
+    out.top_depth = result;
+  }
+  const BedColumn::Local l0 = c.local(out.top_depth, p0);
+  out.top_gamma_dot = l0.gamma_dot;
+  // Start: p0, and A, C, D from a constant gamma_dot and phi over the top's depth (errors ~ 1e-10 m).
+  double state[4] = {p0, l0.gamma_dot * out.top_depth, out.top_depth, 0.0};
+  gsl_odeiv2_system sys{&BedColumn::rhs, nullptr, 4, const_cast<BedColumn*>(&c)};
+  const double s_end = depths.back();
+  std::unique_ptr<gsl_odeiv2_driver, decltype(&gsl_odeiv2_driver_free)> d(
+      gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, 0.1 * out.top_depth, 0.0, tolerance),
+      &gsl_odeiv2_driver_free);
+  gsl_odeiv2_driver_set_hmax(d.get(), 0.02 * s_end);
+  double s = out.top_depth;
+  out.states.reserve(depths.size());
+  for (const double target : depths) {
+    if (target > s) {
+      const int status = gsl_odeiv2_driver_apply(d.get(), &s, target, state);
+      if (status != GSL_SUCCESS) {
+        std::ostringstream m;
+        m << "bed flow: the integrator failed at depth " << s << " m (status " << status << ")";
+        throw std::runtime_error(m.str());
+      }
+    }
+    out.states.push_back({state[0], state[1], state[2], state[3]});
+  }
+  out.U = state[1];
+  out.bed_flux = out.U * state[2] - state[3];
+  return out;
+}
+
+}  // namespace
+
+// --- the law -------------------------------------------------------------------------------------------
+
+FrictionalLaw FrictionalLaw::boyer(const Boyer2011& law) {
+  return {"Boyer et al. 2011", [law](double J) { return law.mu(J); }, [law](double J) { return law.phi(J); },
+          law.mu(0.0)};
+}
+
+FrictionalLaw FrictionalLaw::morris_boulay(const MorrisBoulay1999& law) {
+  return {"Morris & Boulay 1999", [law](double J) { return law.mu(J); },
+          [law](double J) { return law.phi(J); }, law.mu(0.0)};
+}
+
+double FrictionalLaw::viscous_number(double mu_value) const {
+  if (std::isnan(mu_value)) return base::kNaN;
+  if (mu_value <= mu_static) return 0.0;
+  if (mu_value == kInf) return kInf;
+  // Bracket in ln J: mu(J) - mu_value < 0 at J = 1e-300 (mu -> mu_static), then grow the upper end.
+  double lo = std::log(1e-300), hi = 0.0;
+  while (mu(std::exp(hi)) < mu_value) {
+    lo = hi;
+    hi += 8.0;
+    if (hi > 700) return kInf;
+  }
+  auto f = [&](double lnJ) { return mu(std::exp(lnJ)) - mu_value; };
+  if (f(lo) >= 0) return std::exp(lo);
+  GslErrorsAsCodes quiet;
+  // Relative accuracy in J of 1e-14 is an absolute one in ln J.
+  gsl_function fn;
+  fn.function = [](double x, void* p) { return (*static_cast<decltype(f)*>(p))(x); };
+  fn.params = &f;
+  std::unique_ptr<gsl_root_fsolver, decltype(&gsl_root_fsolver_free)> s(
+      gsl_root_fsolver_alloc(gsl_root_fsolver_brent), &gsl_root_fsolver_free);
+  gsl_root_fsolver_set(s.get(), &fn, lo, hi);
+  for (int it = 0; it < 300; ++it) {
+    gsl_root_fsolver_iterate(s.get());
+    const double a = gsl_root_fsolver_x_lower(s.get()), b = gsl_root_fsolver_x_upper(s.get());
+    if (b - a < 1e-14) break;
+  }
+  return std::exp(gsl_root_fsolver_root(s.get()));
+}
+
+// --- the solve -------------------------------------------------------------------------------------------
+
+BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const BedFlowOptions& options) {
+  require(static_cast<bool>(law.mu) && static_cast<bool>(law.phi), "the law needs mu(J) and phi(J)");
+  require(std::isfinite(law.mu_static) && law.mu_static > 0, "the law's mu_static must be finite and > 0");
+  require(std::isfinite(in.bed_height_m) && in.bed_height_m > 0, "bed_height_m: expected a finite h_p > 0");
+  require(std::isfinite(in.channel_height_m) && in.channel_height_m > in.bed_height_m,
+          "channel_height_m: expected L_y > h_p");
+  require(std::isfinite(in.flux_per_width_m2_s) && in.flux_per_width_m2_s >= 0,
+          "flux_per_width_m2_s: expected a finite q_f,exp >= 0");
+  require(std::isfinite(in.fluid_viscosity_pa_s) && in.fluid_viscosity_pa_s > 0,
+          "fluid_viscosity_pa_s: expected a finite eta_f > 0");
+  require(std::isfinite(in.density_difference_kg_m3) && in.density_difference_kg_m3 > 0,
+          "density_difference_kg_m3: expected a finite rho_p - rho_f > 0 (a bed that settles)");
+  require(std::isfinite(in.gravity_m_s2) && in.gravity_m_s2 > 0, "gravity_m_s2: expected a finite g > 0");
+  require(options.points >= 3, "points: expected >= 3");
+  require(options.tolerance > 0 && options.tolerance < 1e-3, "tolerance: expected in (0, 1e-3)");
+  const double phi_jammed = law.phi(0.0);
+  require(std::isfinite(phi_jammed) && phi_jammed > 0 && phi_jammed < 1,
+          "the law's phi(0) must be in (0, 1)");
+
+  GslErrorsAsCodes quiet;
+  const double hp = in.bed_height_m, hf = in.channel_height_m - hp, eta = in.fluid_viscosity_pa_s;
+  const double q = in.flux_per_width_m2_s, weight = in.density_difference_kg_m3 * in.gravity_m_s2;
+  const int n = options.points;
+  BedFlow out;
+  out.y.resize(n);
+  for (int k = 0; k < n; ++k) out.y[k] = hp * k / (n - 1);
+  out.y.back() = hp;
+
+  if (q == 0) {  // no flow: a static bed at phi(0), no stress
+    out.fluid = {0.0, 0.0, hp, in.channel_height_m, eta};
+    out.mobile_bottom_m = hp;
+    out.phi.assign(n, phi_jammed);
+    out.viscous_number.assign(n, 0.0);
+    out.mu.assign(n, 0.0);
+    out.tau.assign(n, 0.0);
+    out.shear_rate.assign(n, 0.0);
+    out.u_p.assign(n, 0.0);
+    out.is_static.assign(n, 1.0);
+    out.p_p.resize(n);
+    for (int k = 0; k < n; ++k) out.p_p[k] = weight * phi_jammed * (hp - out.y[k]);
+    return out;
+  }
+
+  const std::vector<double> bottom_only{hp};
+  auto run = [&](double tau_f, double G, const std::vector<double>& depths) {
+    ++out.ode_solves;
+    return integrate(BedColumn{&law, tau_f, G, eta, weight, kTopPressure * tau_f}, depths, options.tolerance);
+  };
+  // For a given G: tau_f = -G h_f/2 - eta U(tau_f)/h_f, in (0, -G h_f/2] since U >= 0 grows with tau_f.
+  // If even a vanishing tau_f leaves a bed velocity that exceeds what the interface condition allows,
+  // G alone shears the bed down to the wall: no root (MobileToWall).
+  struct MobileToWall {};
+  auto interface_stress_for = [&](double G) {
+    const double hi = -G * hf / 2;
+    auto f = [&](double tau_f) { return tau_f + G * hf / 2 + eta * run(tau_f, G, bottom_only).U / hf; };
+    if (f(1e-9 * hi) > 0) throw MobileToWall{};
+    return brent(f, 1e-9 * hi, hi, options.tolerance, "tau_f(h_p)");
+  };
+  // G from the flux: q_bed + q_f(U, G) - q, negative as G -> 0- and >= 0 at the Poiseuille G0 (a G that
+  // shears the bed to the wall counts as too strong).
+  auto flux_mismatch = [&](double G) {
+    try {
+      const double tau_f = interface_stress_for(G);
+      const Integration r = run(tau_f, G, bottom_only);
+      return r.bed_flux + r.U * hf / 2 - G * hf * hf * hf / (12 * eta) - q;
+    } catch (const MobileToWall&) {
+      return q;
+    }
+  };
+  const double G0 = -12 * eta * q / (hf * hf * hf);
+  const double G = brent(flux_mismatch, G0, 1e-9 * G0, options.tolerance, "the pressure gradient G");
+  double tau_f = 0;
+  try {
+    tau_f = interface_stress_for(G);
+  } catch (const MobileToWall&) {
+    std::ostringstream m;
+    m << "bed flow: the bed is mobile down to the bottom wall (G = " << G
+      << " Pa/m shears it even without an interface stress; mu(0) delta_rho g phi(0) = "
+      << law.mu_static * weight * phi_jammed
+      << " Pa/m): expected a static base (a smaller flow rate or viscosity, a larger density difference)";
+    throw std::invalid_argument(m.str());
+  }
+
+  std::vector<double> depths(n);
+  for (int k = 0; k < n; ++k) depths[k] = hp - out.y[n - 1 - k];  // 0 first
+  depths.front() = 0.0;
+  const BedColumn column{&law, tau_f, G, eta, weight, kTopPressure * tau_f};
+  const Integration r = run(tau_f, G, depths);
+
+  out.pressure_gradient = G;
+  out.interface_stress = tau_f;
+  out.interface_velocity = r.U;
+  out.bed_flux = r.bed_flux;
+  out.fluid = {G, r.U, hp, in.channel_height_m, eta};
+  out.clear_fluid_flux = out.fluid.flux();
+  for (auto* v : {&out.phi, &out.viscous_number, &out.mu, &out.tau, &out.p_p, &out.shear_rate, &out.u_p,
+                  &out.is_static})
+    v->resize(n);
+  for (int i = 0; i < n; ++i) {
+    const int k = n - 1 - i;  // row (bottom first) of depth index i
+    const double s = depths[i];
+    out.tau[k] = column.tau(s);
+    if (s < r.top_depth) {  // the surface row: p_p = 0
+      out.p_p[k] = 0;
+      out.mu[k] = kInf;
+      out.viscous_number[k] = kInf;
+      out.phi[k] = law.phi(kInf);
+      out.shear_rate[k] = r.top_gamma_dot;
+      out.u_p[k] = r.U;
+      out.is_static[k] = 0;
+      continue;
+    }
+    const auto& st = r.states[i];
+    const BedColumn::Local l = column.local(s, st[0]);
+    out.p_p[k] = st[0];
+    out.mu[k] = l.mu;
+    out.viscous_number[k] = l.J;
+    out.phi[k] = l.phi;
+    out.shear_rate[k] = l.gamma_dot;
+    out.u_p[k] = std::max(0.0, r.U - st[1]);
+    out.is_static[k] = l.mu <= law.mu_static ? 1.0 : 0.0;
+  }
+  // The bottom must be static: this model has no slip at the bottom wall.
+  if (out.is_static.front() == 0) {
+    std::ostringstream m;
+    m << "the bed is mobile down to the bottom wall (tau/p_p = " << out.mu.front()
+      << " > mu(0) = " << law.mu_static << " at y = 0; G = " << G
+      << " Pa/m, mu(0) delta_rho g phi(0) = " << law.mu_static * weight * phi_jammed
+      << " Pa/m): expected a static base (a smaller flow rate or viscosity, a deeper bed)";
+    throw std::invalid_argument("bed flow: " + m.str());
+  }
+  // h_c: mu - mu_static changes sign between the highest static row and the one above it.
+  int top_static = 0;
+  while (top_static + 1 < n && out.is_static[top_static + 1] != 0) ++top_static;
+  const int a = top_static, b = top_static + 1;
+  const double fa = out.mu[a] - law.mu_static, fb = out.mu[b] - law.mu_static;
+  out.mobile_bottom_m =
+      std::isfinite(fb) && fb != fa ? out.y[a] + (out.y[b] - out.y[a]) * fa / (fa - fb) : out.y[a];
+  return out;
+}
+
+Profile to_profile(const BedFlow& flow, const BedFlowInputs& inputs, const FrictionalLaw& law) {
+  std::vector<double> y, phi, u, gd, tau, p, J, mu, es, en;
+  for (std::size_t k = 0; k < flow.y.size(); ++k) {
+    const double j = flow.viscous_number[k];
+    if (!(j > 0) || !std::isfinite(j)) continue;
+    y.push_back(flow.y[k]);
+    phi.push_back(flow.phi[k]);
+    u.push_back(flow.u_p[k]);
+    gd.push_back(flow.shear_rate[k]);
+    tau.push_back(flow.tau[k]);
+    p.push_back(flow.p_p[k]);
+    J.push_back(j);
+    mu.push_back(flow.mu[k]);
+    es.push_back(flow.mu[k] / j);
+    en.push_back(1 / j);
+  }
+  Profile out;
+  out.set_column("y_m", y);
+  out.set_column("phi", phi);
+  out.set_column("u_p_m_s", u);
+  out.set_column("u_f_m_s", u);
+  out.set_column("gamma_dot_1_s", gd);
+  out.set_column("tau_pa", tau);
+  out.set_column("p_p_pa", p);
+  out.set_column("J", J);
+  out.set_column("mu", mu);
+  out.set_column("eta_s", es);
+  out.set_column("eta_n", en);
+  out.scalars["h_p_m"] = inputs.bed_height_m;
+  out.scalars["h_c_m"] = flow.mobile_bottom_m;
+  out.scalars["u_p_in_m_s"] = flow.interface_velocity;
+  out.scalars["dpdx_pa_m"] = flow.pressure_gradient;
+  out.scalars["tau_f_hp_pa"] = flow.interface_stress;
+  out.scalars["q_f_m2_s"] = flow.clear_fluid_flux;
+  out.scalars["q_bed_m2_s"] = flow.bed_flux;
+  out.scalars["mu_static"] = law.mu_static;
+  out.scalars["phi_jammed"] = law.phi(0.0);
+  return out;
+}
+
+}  // namespace rheobed::rheology
