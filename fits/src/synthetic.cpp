@@ -7,27 +7,13 @@
 #include <stdexcept>
 
 #include "rheobed/base/constants.hpp"
+#include "rheobed/rheology/bed_flow.hpp"
 #include "rheobed/rheology/quantities.hpp"
 
 namespace rheobed::fits {
 namespace {
 
 using rheobed::base::kNaN;
-
-// J with mu(J) = target for an increasing mu: 0 when target <= mu(0), bisection in ln J otherwise.
-double invert_mu(const Law& mu_of_j, double target) {
-  if (!(target > mu_of_j(0.0))) return 0.0;
-  double lo = -60.0, hi = 0.0;  // ln J
-  while (mu_of_j(std::exp(hi)) < target) {
-    hi += 5.0;
-    if (hi > 200) return std::numeric_limits<double>::infinity();
-  }
-  for (int it = 0; it < 200 && hi - lo > 1e-15 * std::max(1.0, std::abs(hi)); ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (mu_of_j(std::exp(mid)) < target ? lo : hi) = mid;
-  }
-  return std::exp(0.5 * (lo + hi));
-}
 
 void fill_rheology(rheology::Profile& p, std::vector<double> y, std::vector<double> phi,
                    std::vector<double> gd, std::vector<double> tau, std::vector<double> pp, double eta_f) {
@@ -51,55 +37,30 @@ void fill_rheology(rheology::Profile& p, std::vector<double> y, std::vector<doub
 
 rheology::Profile bed_profile(const BedSetup& s, const Law& mu_of_j, const Law& phi_of_j) {
   if (!(s.bin_spacing > 0 && s.bed_height > s.bottom && s.interface_stress > 0 && s.density_difference > 0 &&
-        s.gravity > 0 && s.fluid_viscosity > 0 && s.substeps >= 1))
+        s.gravity > 0 && s.fluid_viscosity > 0 && s.pressure_gradient <= 0))
     throw std::invalid_argument("bed_profile: non-physical set-up");
   const auto bins = static_cast<int>(std::floor((s.bed_height - s.bottom) / s.bin_spacing + 1e-9));
-  const double weight = s.density_difference * s.gravity;
-  auto tau_at = [&](double y) { return s.interface_stress - s.pressure_gradient * (s.bed_height - y); };
-  // dp/dy = -weight phi(J(tau/p)) in the depth d = h_p - y: dp/dd = weight phi(...).
-  auto rate = [&](double d, double p) {
-    if (!(p > 0)) return weight * phi_of_j(std::numeric_limits<double>::infinity());
-    return weight * phi_of_j(invert_mu(mu_of_j, tau_at(s.bed_height - d) / p));
-  };
-  const double phi_c = phi_of_j(0.0);
-  std::vector<double> y(bins + 1), pp(bins + 1);
-  // Rows at h_p - k bin_spacing, k = bins..0 (ascending y); integrate from the top.
-  double p = 0.0, d = 0.0;
-  pp[bins] = 0.0;
-  y[bins] = s.bed_height;
-  const double h = s.bin_spacing / s.substeps;
-  for (int k = 1; k <= bins; ++k) {
-    for (int j = 0; j < s.substeps; ++j) {
-      if (d == 0.0) {  // the first sub-step from the surface asymptote p ~ (weight phi_c d)^2/(4 tau_f)
-        d = h;
-        p = std::pow(weight * phi_c * d, 2) / (4.0 * s.interface_stress);
-        continue;
-      }
-      const double k1 = rate(d, p), k2 = rate(d + 0.5 * h, p + 0.5 * h * k1),
-                   k3 = rate(d + 0.5 * h, p + 0.5 * h * k2), k4 = rate(d + h, p + h * k3);
-      p += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
-      d += h;
-    }
-    y[bins - k] = s.bed_height - k * s.bin_spacing;
-    pp[bins - k] = p;
-  }
-  std::vector<double> tau(bins + 1), phi(bins + 1), gd(bins + 1);
-  double h_c = y.front();
-  for (int i = 0; i <= bins; ++i) {
-    tau[i] = tau_at(y[i]);
-    const double J = pp[i] > 0 ? invert_mu(mu_of_j, tau[i] / pp[i]) : std::numeric_limits<double>::infinity();
-    phi[i] = pp[i] > 0 ? phi_of_j(J) : 0.0;
-    gd[i] = pp[i] > 0 ? J * pp[i] / s.fluid_viscosity : kNaN;
-    if (J == 0.0) h_c = y[i];
-  }
+  if (bins < 2) throw std::invalid_argument("bed_profile: non-physical set-up (fewer than 3 rows)");
+  // The bed column of rheology/bed_flow.hpp under the prescribed tau_f and G, on rows h_p - k bin_spacing.
+  const rheology::FrictionalLaw law{"bed_profile", mu_of_j, phi_of_j, mu_of_j(0.0)};
+  rheology::BedFlowInputs in;
+  in.bed_height_m = s.bed_height;
+  in.fluid_viscosity_pa_s = s.fluid_viscosity;
+  in.density_difference_kg_m3 = s.density_difference;
+  in.gravity_m_s2 = s.gravity;
+  rheology::BedFlowOptions options;
+  options.points = bins + 1;
+  const rheology::BedFlow f = rheology::bed_under_stress(law, in, s.interface_stress, s.pressure_gradient,
+                                                         s.bed_height - bins * s.bin_spacing, options);
+  std::vector<double> gd = f.shear_rate;
   gd[bins] = gd[bins - 1];  // the surface row: gamma_dot continued from below (p_p = 0 there)
   rheology::Profile prof;
-  fill_rheology(prof, y, phi, gd, tau, pp, s.fluid_viscosity);
+  fill_rheology(prof, f.y, f.phi, gd, f.tau, f.p_p, s.fluid_viscosity);
   prof.scalars = {{"h_p_m", s.bed_height},
                   {"d_p_m", s.particle_diameter},
                   {"dpdx_pa_m", s.pressure_gradient},
                   {"tau_f_hp_pa", s.interface_stress},
-                  {"h_c_m", h_c}};
+                  {"h_c_m", f.mobile_bottom_m}};
   return prof;
 }
 

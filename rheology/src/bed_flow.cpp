@@ -151,6 +151,63 @@ Integration integrate(const BedColumn& c, const std::vector<double>& depths, dou
   return out;
 }
 
+// The bed of one (tau_f, G) on rows y (ascending, the last = h_p): p_p, phi, J, mu, gamma_dot, and u_p
+// relative to the lowest row (zero there), h_c the top of the static bed (the lowest row if none).
+BedFlow tabulate(const FrictionalLaw& law, const BedColumn& column, const std::vector<double>& y,
+                 double tolerance) {
+  const int n = static_cast<int>(y.size());
+  const double hp = y.back();
+  std::vector<double> depths(n);
+  for (int k = 0; k < n; ++k) depths[k] = hp - y[n - 1 - k];  // 0 first
+  depths.front() = 0.0;
+  const Integration r = integrate(column, depths, tolerance);
+  BedFlow out;
+  out.ode_solves = 1;
+  out.y = y;
+  out.pressure_gradient = column.G;
+  out.interface_stress = column.tau_f;
+  out.interface_velocity = r.U;
+  out.bed_flux = r.bed_flux;
+  for (auto* v : {&out.phi, &out.viscous_number, &out.mu, &out.tau, &out.p_p, &out.shear_rate, &out.u_p,
+                  &out.is_static})
+    v->resize(n);
+  for (int i = 0; i < n; ++i) {
+    const int k = n - 1 - i;  // row (bottom first) of depth index i
+    const double s = depths[i];
+    out.tau[k] = column.tau(s);
+    if (s < r.top_depth) {  // the surface row: p_p = 0
+      out.p_p[k] = 0;
+      out.mu[k] = kInf;
+      out.viscous_number[k] = kInf;
+      out.phi[k] = law.phi(kInf);
+      out.shear_rate[k] = r.top_gamma_dot;
+      out.u_p[k] = r.U;
+      out.is_static[k] = 0;
+      continue;
+    }
+    const auto& st = r.states[i];
+    const BedColumn::Local l = column.local(s, st[0]);
+    out.p_p[k] = st[0];
+    out.mu[k] = l.mu;
+    out.viscous_number[k] = l.J;
+    out.phi[k] = l.phi;
+    out.shear_rate[k] = l.gamma_dot;
+    out.u_p[k] = std::max(0.0, r.U - st[1]);
+    out.is_static[k] = l.mu <= law.mu_static ? 1.0 : 0.0;
+  }
+  // h_c: mu - mu_static changes sign between the highest static row (of those contiguous from the bottom)
+  // and the one above it.
+  out.mobile_bottom_m = y.front();
+  if (out.is_static.front() != 0) {
+    int a = 0;
+    while (a + 1 < n && out.is_static[a + 1] != 0) ++a;
+    const int b = std::min(a + 1, n - 1);
+    const double fa = out.mu[a] - law.mu_static, fb = out.mu[b] - law.mu_static;
+    out.mobile_bottom_m = std::isfinite(fb) && fb != fa ? y[a] + (y[b] - y[a]) * fa / (fa - fb) : y[a];
+  }
+  return out;
+}
+
 }  // namespace
 
 // --- the law -------------------------------------------------------------------------------------------
@@ -279,62 +336,50 @@ BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const 
     throw std::invalid_argument(m.str());
   }
 
-  std::vector<double> depths(n);
-  for (int k = 0; k < n; ++k) depths[k] = hp - out.y[n - 1 - k];  // 0 first
-  depths.front() = 0.0;
-  const BedColumn column{&law, tau_f, G, eta, weight, kTopPressure * tau_f};
-  const Integration r = run(tau_f, G, depths);
-
-  out.pressure_gradient = G;
-  out.interface_stress = tau_f;
-  out.interface_velocity = r.U;
-  out.bed_flux = r.bed_flux;
-  out.fluid = {G, r.U, hp, in.channel_height_m, eta};
-  out.clear_fluid_flux = out.fluid.flux();
-  for (auto* v : {&out.phi, &out.viscous_number, &out.mu, &out.tau, &out.p_p, &out.shear_rate, &out.u_p,
-                  &out.is_static})
-    v->resize(n);
-  for (int i = 0; i < n; ++i) {
-    const int k = n - 1 - i;  // row (bottom first) of depth index i
-    const double s = depths[i];
-    out.tau[k] = column.tau(s);
-    if (s < r.top_depth) {  // the surface row: p_p = 0
-      out.p_p[k] = 0;
-      out.mu[k] = kInf;
-      out.viscous_number[k] = kInf;
-      out.phi[k] = law.phi(kInf);
-      out.shear_rate[k] = r.top_gamma_dot;
-      out.u_p[k] = r.U;
-      out.is_static[k] = 0;
-      continue;
-    }
-    const auto& st = r.states[i];
-    const BedColumn::Local l = column.local(s, st[0]);
-    out.p_p[k] = st[0];
-    out.mu[k] = l.mu;
-    out.viscous_number[k] = l.J;
-    out.phi[k] = l.phi;
-    out.shear_rate[k] = l.gamma_dot;
-    out.u_p[k] = std::max(0.0, r.U - st[1]);
-    out.is_static[k] = l.mu <= law.mu_static ? 1.0 : 0.0;
-  }
+  BedFlow flow =
+      tabulate(law, BedColumn{&law, tau_f, G, eta, weight, kTopPressure * tau_f}, out.y, options.tolerance);
+  flow.ode_solves += out.ode_solves;
+  flow.fluid = {G, flow.interface_velocity, hp, in.channel_height_m, eta};
+  flow.clear_fluid_flux = flow.fluid.flux();
   // The bottom must be static: this model has no slip at the bottom wall.
-  if (out.is_static.front() == 0) {
+  if (flow.is_static.front() == 0) {
     std::ostringstream m;
-    m << "the bed is mobile down to the bottom wall (tau/p_p = " << out.mu.front()
+    m << "the bed is mobile down to the bottom wall (tau/p_p = " << flow.mu.front()
       << " > mu(0) = " << law.mu_static << " at y = 0; G = " << G
       << " Pa/m, mu(0) delta_rho g phi(0) = " << law.mu_static * weight * phi_jammed
       << " Pa/m): expected a static base (a smaller flow rate or viscosity, a deeper bed)";
     throw std::invalid_argument("bed flow: " + m.str());
   }
-  // h_c: mu - mu_static changes sign between the highest static row and the one above it.
-  int top_static = 0;
-  while (top_static + 1 < n && out.is_static[top_static + 1] != 0) ++top_static;
-  const int a = top_static, b = top_static + 1;
-  const double fa = out.mu[a] - law.mu_static, fb = out.mu[b] - law.mu_static;
-  out.mobile_bottom_m =
-      std::isfinite(fb) && fb != fa ? out.y[a] + (out.y[b] - out.y[a]) * fa / (fa - fb) : out.y[a];
-  return out;
+  return flow;
+}
+
+BedFlow bed_under_stress(const FrictionalLaw& law, const BedFlowInputs& in, double interface_stress,
+                         double pressure_gradient, double bottom_m, const BedFlowOptions& options) {
+  require(static_cast<bool>(law.mu) && static_cast<bool>(law.phi), "the law needs mu(J) and phi(J)");
+  require(std::isfinite(in.bed_height_m) && in.bed_height_m > 0, "bed_height_m: expected a finite h_p > 0");
+  require(std::isfinite(bottom_m) && bottom_m >= 0 && bottom_m < in.bed_height_m,
+          "bottom_m: expected 0 <= bottom < h_p");
+  require(std::isfinite(interface_stress) && interface_stress > 0,
+          "interface_stress: expected a finite tau_f(h_p) > 0");
+  require(std::isfinite(pressure_gradient) && pressure_gradient <= 0,
+          "pressure_gradient: expected a finite G <= 0");
+  require(std::isfinite(in.fluid_viscosity_pa_s) && in.fluid_viscosity_pa_s > 0,
+          "fluid_viscosity_pa_s: expected a finite eta_f > 0");
+  require(std::isfinite(in.density_difference_kg_m3) && in.density_difference_kg_m3 > 0,
+          "density_difference_kg_m3: expected a finite rho_p - rho_f > 0 (a bed that settles)");
+  require(std::isfinite(in.gravity_m_s2) && in.gravity_m_s2 > 0, "gravity_m_s2: expected a finite g > 0");
+  require(options.points >= 3, "points: expected >= 3");
+  require(options.tolerance > 0 && options.tolerance < 1e-3, "tolerance: expected in (0, 1e-3)");
+  GslErrorsAsCodes quiet;
+  const int n = options.points;
+  std::vector<double> y(n);
+  for (int k = 0; k < n; ++k) y[k] = bottom_m + (in.bed_height_m - bottom_m) * k / (n - 1);
+  y.back() = in.bed_height_m;
+  const double weight = in.density_difference_kg_m3 * in.gravity_m_s2;
+  return tabulate(law,
+                  BedColumn{&law, interface_stress, pressure_gradient, in.fluid_viscosity_pa_s, weight,
+                            kTopPressure * interface_stress},
+                  y, options.tolerance);
 }
 
 Profile to_profile(const BedFlow& flow, const BedFlowInputs& inputs, const FrictionalLaw& law) {

@@ -32,14 +32,14 @@ struct BedSetup {
   double pressure_gradient = -100.0;  // G [Pa/m]
   double bin_spacing = 0.25e-3;       // output bin spacing [m]
   double bottom = 0.0;                // lowest bin [m]
-  int substeps = 20;                  // RK4 steps per bin
 };
 
 using Law = std::function<double(double)>;  // of J
 
-// A bed on the law (mu_of_j, phi_of_j); rows from `bottom` up to h_p (the top row has p_p = 0, so J and mu
+// A bed on the law (mu_of_j, phi_of_j) under the given tau_f(h_p) and G: rheology/bed_flow.hpp's bed column
+// (bed_under_stress; no flux condition). Rows from `bottom` up to h_p (the top row has p_p = 0, so J and mu
 // are NaN there, as in real profiles). Scalars: h_p_m, d_p_m, dpdx_pa_m, tau_f_hp_pa, h_c_m (top of the
-// static bed, or the bottom if all flows).
+// static bed, or the lowest row if all flows).
 rheology::Profile bed_profile(const BedSetup& setup, const Law& mu_of_j, const Law& phi_of_j);
 
 struct ManufacturedSetup {

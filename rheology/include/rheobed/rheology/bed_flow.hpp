@@ -85,6 +85,14 @@ struct BedFlow {
 BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& inputs,
                        const BedFlowOptions& options = {});
 
+// The bed alone under a prescribed interface stress tau_f(h_p) > 0 and pressure gradient G <= 0 (no
+// flux condition, no fluid: `fluid` and clear_fluid_flux are left zero; L_y and the flux of `inputs` are
+// not used): options.points rows uniform over [bottom_m, h_p], u_p relative to the lowest row, h_c the
+// top of the static bed or bottom_m when the bed flows all the way down (allowed here). The inner step of
+// solve_bed_flow, for synthetic beds of given stresses (fits/synthetic.hpp).
+BedFlow bed_under_stress(const FrictionalLaw& law, const BedFlowInputs& inputs, double interface_stress,
+                         double pressure_gradient, double bottom_m, const BedFlowOptions& options = {});
+
 // The exact rheology Profile of a bed flow: its mobile rows (0 < J < inf: the top row, where p_p = 0,
 // and the static bed, where J = 0 and eta_s, eta_n are infinite, are left out), u_f = u_p (the model's
 // assumption), eta_s = mu/J, eta_n = 1/J, and the scalars h_p_m, h_c_m, u_p_in_m_s, dpdx_pa_m,
