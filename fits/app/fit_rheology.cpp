@@ -60,8 +60,13 @@ json estimate(double value, double stderr_, const rf::Interval& ci, bool stderr_
 }
 
 json drops(const rf::DropCounts& d) {
-  return {{"non_finite", d.non_finite},     {"negative", d.negative},   {"out_of_range", d.out_of_range},
-          {"bad_pressure", d.bad_pressure}, {"duplicate", d.duplicate}, {"total", d.total()}};
+  return {{"non_finite", d.non_finite},
+          {"negative", d.negative},
+          {"out_of_range", d.out_of_range},
+          {"bad_pressure", d.bad_pressure},
+          {"duplicate", d.duplicate},
+          {"static_bed", d.static_bed},
+          {"total", d.total()}};
 }
 
 json correlation_fit_json(const rf::CorrelationFit& f) {
@@ -170,6 +175,7 @@ int main(int argc, char** argv) {
   std::vector<double> sensitivity = {1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 3e-2};
   std::vector<std::string> fix_boyer, per_run;
   int threads = 0;
+  bool keep_static = false;
   app.add_option("profiles", inputs, "Profile files (.h5 or .csv; a CSV needs at least J, mu, phi)")
       ->required();
   app.add_option("--out", out, "the fit summary (JSON)")->required();
@@ -198,6 +204,8 @@ int main(int argc, char** argv) {
   app.add_option("--jamming-ratio", jamming_ratio, "eta_n exponent fit on phi/phi_c >= this")
       ->capture_default_str();
   app.add_option("--threads", threads, "bootstrap threads (0: all cores)");
+  app.add_flag("--keep-static", keep_static,
+               "keep rows flagged static_bed = 1 (the image method's bed at rest; left out by default)");
   return rheobed::base::run_program("fit-rheology", app, argc, argv, [&] {
     // Option bounds (config::Range: finite, so inf and nan are refused too).
     config::Range::greater_than(0).check(j_max, "", "--j-max");
@@ -246,7 +254,9 @@ int main(int argc, char** argv) {
           rr::read_profile(p, {.required = {"J", "mu", "phi"}, .require_increasing_y = false}));
       names.push_back(p.filename().string());
     }
-    const rf::FitData data = rf::collect(profiles, names);
+    rf::CollectOptions collect_options;
+    collect_options.keep_static = keep_static;
+    const rf::FitData data = rf::collect(profiles, names, collect_options);
 
     // sqrt(J) regression and its uncertainty.
     rf::SqrtJFit sj;

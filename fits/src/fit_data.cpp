@@ -18,6 +18,7 @@ DropCounts& DropCounts::operator+=(const DropCounts& o) {
   out_of_range += o.out_of_range;
   bad_pressure += o.bad_pressure;
   duplicate += o.duplicate;
+  static_bed += o.static_bed;
   return *this;
 }
 
@@ -42,7 +43,8 @@ std::span<const double> optional_column(const rheology::Profile& p, const char* 
 }
 }  // namespace
 
-FitData collect(const std::vector<rheology::Profile>& profiles, const std::vector<std::string>& names) {
+FitData collect(const std::vector<rheology::Profile>& profiles, const std::vector<std::string>& names,
+                const CollectOptions& options) {
   FitData data;
   data.has_hydro_contact = !profiles.empty();
   for (std::size_t k = 0; k < profiles.size(); ++k) {
@@ -58,6 +60,7 @@ FitData collect(const std::vector<rheology::Profile>& profiles, const std::vecto
     const auto eta_s = optional_column(p, "eta_s");
     const auto tau = optional_column(p, "tau_pa");
     const auto th = optional_column(p, "tau_hydro_pa");
+    const auto still = options.keep_static ? std::span<const double>{} : optional_column(p, "static_bed");
     const bool hydro = !th.empty() && p.has_column("tau_contact_pa") && !tau.empty();
     data.has_hydro_contact = data.has_hydro_contact && hydro;
 
@@ -67,6 +70,10 @@ FitData collect(const std::vector<rheology::Profile>& profiles, const std::vecto
     std::set<std::tuple<double, double, double, double>> seen;
     std::vector<double> kept_y;
     for (const std::size_t i : order) {
+      if (!still.empty() && still[i] == 1.0) {
+        ++info.dropped.static_bed;
+        continue;
+      }
       auto unusable = [](double x) { return !std::isfinite(x) || std::fpclassify(x) == FP_SUBNORMAL; };
       if (unusable(J[i]) || unusable(mu[i]) || unusable(phi[i])) {
         ++info.dropped.non_finite;
@@ -108,10 +115,12 @@ FitData collect(const std::vector<rheology::Profile>& profiles, const std::vecto
       }
     }
     if (info.rows > 0 && info.dropped.total() == info.rows)
-      throw base::InputError(info.name, "rows",
-                             "expected at least one usable row (finite J >= 0, mu >= 0, 0 <= phi <= 1" +
-                                 std::string(pp.empty() ? "" : ", p_p > 0") + "): all " +
-                                 std::to_string(info.rows) + " were left out");
+      throw base::InputError(
+          info.name, "rows",
+          "expected at least one usable row (finite J >= 0, mu >= 0, 0 <= phi <= 1" +
+              std::string(pp.empty() ? "" : ", p_p > 0") +
+              std::string(still.empty() ? "" : ", not flagged static_bed (--keep-static)") + "): all " +
+              std::to_string(info.rows) + " were left out");
     data.runs.push_back(info);
   }
   return data;

@@ -311,17 +311,34 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& fr
     }
     above = k;
   }
-  // A_c: mean of A over [h_c - a_c_depth d_p, h_c].
+  // h_s: from h_c down, the first bin whose |u_p| is under the noise floor processing.static_u_px. (Tried:
+  // the larger of that and 3 standard errors between bursts; with 4 bursts a creeping bin's spread can
+  // exceed its mean, and the bundled run 1 then put h_s 1.5 d_p too high.)
+  const double floor_m_s = p.static_u_px * e.pixel_m() / e.frame_interval_s;
+  a.h_s = a.bins.y.front();
+  a.h_s_found = false;
+  for (std::size_t k = top; k-- > 0;) {
+    if (a.bins.y[k] > a.h_c || !std::isfinite(a.u_p[k])) continue;
+    if (std::abs(a.u_p[k]) < floor_m_s) {
+      a.h_s = a.bins.y[k];
+      a.h_s_found = true;
+      break;
+    }
+  }
+  // A_c: mean of A over [h_s - a_c_depth d_p, h_s] (the static bed), or below h_c when none is in view.
+  const double a_c_top = a.h_s_found ? a.h_s : a.h_c;
   std::vector<double> ac;
   for (std::size_t r = 0; r < a.A_row.size(); ++r)
-    if (a.grey.y[r] >= a.h_c - p.a_c_depth_d_p * d && a.grey.y[r] <= a.h_c && std::isfinite(a.A_row[r]))
+    if (a.grey.y[r] >= a_c_top - p.a_c_depth_d_p * d && a.grey.y[r] <= a_c_top && std::isfinite(a.A_row[r]))
       ac.push_back(a.A_row[r]);
   const double rows_expected = p.a_c_depth_d_p * e.d_p_px();
   if (static_cast<double>(ac.size()) < 0.25 * rows_expected)
-    throw ExperimentError(source, "frames",
-                          "usable rows down to processing.a_c_depth_d_p particle diameters below h_c for A_c "
-                          "(found " +
-                              std::to_string(ac.size()) + " rows)");
+    throw ExperimentError(
+        source, "frames",
+        "usable rows down to processing.a_c_depth_d_p particle diameters below h_s (or h_c) "
+        "for A_c "
+        "(found " +
+            std::to_string(ac.size()) + " rows)");
   a.A_c = mean_of(ac);
   if (!(a.A_c < 0.999))
     throw ExperimentError(
@@ -465,6 +482,9 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   prof.set_column("u_p_valid", std::vector<double>(a.u_p_valid.begin(), a.u_p_valid.end()), std::string("1"));
   prof.set_column("u_p_rejected", std::vector<double>(a.u_p_rejected.begin(), a.u_p_rejected.end()),
                   std::string("1"));
+  std::vector<double> still(n, 0.0);
+  for (std::size_t k = 0; k <= top; ++k) still[k] = a.h_s_found && a.bins.y[k] <= a.h_s ? 1.0 : 0.0;
+  prof.set_column("static_bed", still);
 
   double P0l = 0, y0 = 0;
   for (const auto& l : a.laser) P0l += l.P0l(), y0 += l.y0();
@@ -489,6 +509,8 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["dpdx_2d_pa_m"] = G_2d;
   s["measured_fluid_profile"] = measured_fluid ? 1.0 : 0.0;
   s["h_c_reached"] = a.h_c_reached ? 1.0 : 0.0;
+  s["h_s_m"] = a.h_s;
+  s["a_c_static_bed"] = a.h_s_found ? 1.0 : 0.0;
   s["bursts"] = a.frames.bursts;
   s["frames_per_average"] = a.frames.frames_per_burst;
   s["frames_unused"] = a.frames.unused;

@@ -171,7 +171,10 @@ Table<Processing> processing_table() {
       "h_c_fraction", "1", "h_c where u_p falls below this fraction of u_p,in",
       [](Processing& p) -> double& { return p.h_c_fraction; }, Range::open(0, 1));
   t.number(
-      "a_c_depth_d_p", "d_p", "A_c: mean of A over [h_c - depth, h_c]",
+      "static_u_px", "px", "the static bed starts below h_c where |u_p| < this displacement per frame",
+      [](Processing& p) -> double& { return p.static_u_px; }, Range::open(0, 100));
+  t.number(
+      "a_c_depth_d_p", "d_p", "A_c: mean of A over [h_s - depth, h_s] (h_s: top of the static bed; else h_c)",
       [](Processing& p) -> double& { return p.a_c_depth_d_p; }, Range::left_open(0, 1000));
   t.boolean("side_wall_correction", "divide the clear-fluid flux by the duct factor (off, as in the paper)",
             [](Processing& p) -> bool& { return p.side_wall_correction; });

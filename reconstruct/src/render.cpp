@@ -20,6 +20,7 @@
 #include "rheobed/base/particle_snapshot.hpp"
 #include "rheobed/base/random.hpp"
 #include "rheobed/reconstruct/packing.hpp"
+#include "rheobed/rheology/interpolation.hpp"
 #include "rheobed/rheology/profile_io.hpp"
 
 namespace rheobed::reconstruct {
@@ -423,6 +424,99 @@ double BedModel::u_p(double y_c, double d_p) const {
   return u_p_in_m_s * std::exp((y_c - h_p_m) / (decay_d_p * d_p));
 }
 
+BedModel frictional_bed(const Experiment& e, double h_p_m, const rheology::FrictionalLaw& law,
+                        double* deconvolution_rms) {
+  const double d = e.particle_diameter_m, R = 0.5 * d;
+  if (!(std::abs(law.phi(0.0) - e.phi_c) <= 1e-12))
+    throw std::invalid_argument("frictional bed: the law's phi(0) = " + std::to_string(law.phi(0.0)) +
+                                " differs from the experiment's phi_c = " + std::to_string(e.phi_c));
+  rheology::BedFlowInputs in;
+  in.channel_height_m = e.channel_height_m;
+  in.bed_height_m = h_p_m;
+  in.flux_per_width_m2_s = e.flow_rate_m3_s / e.channel_width_m;
+  in.fluid_viscosity_pa_s = e.fluid_viscosity_pa_s;
+  in.density_difference_kg_m3 = e.particle_density_kg_m3 - e.fluid_density_kg_m3;
+  in.gravity_m_s2 = e.processing.gravity_m_s2;
+  rheology::BedFlowOptions options;
+  options.points = std::max(2001, static_cast<int>(std::ceil(200 * h_p_m / d)) + 1);  // >= 200 rows per d_p
+  const rheology::BedFlow flow = rheology::solve_bed_flow(law, in, options);
+
+  BedModel m;
+  m.h_p_m = h_p_m;
+  m.u_p_in_m_s = flow.interface_velocity;
+  m.exact_profile = rheology::to_profile(flow, in, law);
+  m.exact_profile->scalars["d_p_m"] = d;
+  m.exact_profile->provenance.program = "render-frames";
+  m.exact_profile->provenance.configuration =
+      "exact profile of the bed flow (rheology/bed_flow.hpp) under " + law.name + ", mu_static " +
+      rheology::format_double(law.mu_static) + ", phi_c " + rheology::format_double(e.phi_c);
+  // The tables span the mobile layer and 3 d_p of static bed below it (constant beyond their ends).
+  const double y_lo = std::max(0.0, flow.mobile_bottom_m - 3 * d);
+  const double dy = d / 40;
+  const int rows = static_cast<int>(std::ceil((h_p_m - y_lo) / dy)) + 1;
+  std::vector<double> y(rows), phi(rows);
+  const rheology::LinearInterpolant phi_of(flow.y, flow.phi), u_of(flow.y, flow.u_p);
+  for (int j = 0; j < rows; ++j) {
+    y[j] = std::min(h_p_m, y_lo + j * dy);
+    phi[j] = phi_of(y[j]);
+    m.u_p_table.emplace_back(y[j], u_of(y[j]));
+  }
+  // Deconvolution: the centre density c with K c = phi, K the sphere's normalised volume profile (c =
+  // phi_c continues below the table), c in [0, phi_c], c = 0 above h_p - R. The velocity is not
+  // deconvolved (tried: the centre velocity v with K (c v) = phi u_p, 0 <= v <= u_p,in, cannot follow the
+  // model's u_p, which rises from 0.3 to 4.9 mm/s within the top bead of run 1: rigid beads of one
+  // velocity each put the misfit 1 d_p deep, truth 0.99 mm/s where the model has 0.34).
+  const int half = static_cast<int>(std::ceil(R / dy));
+  std::vector<double> kernel(2 * half + 1);
+  double norm = 0;
+  for (int i = -half; i <= half; ++i) {
+    const double t = i * dy;
+    kernel[i + half] = std::abs(t) < R ? 0.75 / (R * R * R) * (R * R - t * t) * dy : 0.0;
+    norm += kernel[i + half];
+  }
+  for (double& k : kernel) k /= norm;  // the discrete kernel sums to 1 (phi_c in, phi_c out)
+  // Projected Landweber iterations x <- clamp(x + K^T (target - K x), 0, upper) (K is symmetric: K^T = K,
+  // applied to the residual with zero outside the table), x = below_value below the table, from x = the
+  // target; returns the final residual's RMS. (Van Cittert's x + (target - K x) diverges here: the
+  // parabolic kernel's transform changes sign, and the clamp then locks c into 0/phi_c layers.)
+  auto deconvolve = [&](const std::vector<double>& target, const std::vector<double>& upper,
+                        double below_value, std::vector<double>& x) {
+    auto convolve = [&](const std::vector<double>& v, double below, int j) {
+      double sum = 0;
+      for (int i = -half; i <= half; ++i) {
+        const int jj = j + i;
+        sum += kernel[i + half] * (jj < 0 ? below : jj >= rows ? 0.0 : v[jj]);
+      }
+      return sum;
+    };
+    for (int j = 0; j < rows; ++j) x[j] = std::clamp(target[j], 0.0, upper[j]);
+    std::vector<double> residual(rows), next(rows);
+    constexpr double kSmoothing = 0.05, kStep = 1.0 / (1 + 4 * kSmoothing);
+    double rms = 0;
+    for (int it = 0; it < 3000; ++it) {
+      double sum2 = 0;
+      for (int j = 0; j < rows; ++j) {
+        residual[j] = target[j] - convolve(x, below_value, j);
+        sum2 += residual[j] * residual[j];
+      }
+      rms = std::sqrt(sum2 / rows);
+      for (int j = 0; j < rows; ++j) {
+        const double left = j > 0 ? x[j - 1] : below_value, right = j + 1 < rows ? x[j + 1] : x[j];
+        const double smoothing = kSmoothing * (2 * x[j] - left - right);
+        next[j] = std::clamp(x[j] + kStep * (convolve(residual, 0.0, j) - smoothing), 0.0, upper[j]);
+      }
+      x.swap(next);
+    }
+    return rms;
+  };
+  std::vector<double> c(rows), c_max(rows);
+  for (int j = 0; j < rows; ++j) c_max[j] = y[j] <= h_p_m - R ? e.phi_c : 0.0;
+  const double rms = deconvolve(phi, c_max, e.phi_c, c);
+  for (int j = 0; j < rows; ++j) m.phi_table.emplace_back(y[j], c[j]);
+  if (deconvolution_rms) *deconvolution_rms = rms;
+  return m;
+}
+
 void validate(const RenderOptions& o) {
   auto bad = [](const std::string& field, const std::string& what) {
     throw std::invalid_argument(field + ": " + what);
@@ -478,7 +572,8 @@ RenderedRun render(const Experiment& e, const RenderOptions& o, const BedModel& 
   run.options = o;
   run.model = model;
   run.truth.h_p_m = model.h_p_m;
-  run.truth.u_p_in_m_s = model.u_p(model.h_p_m, d);
+  run.truth.u_p_in_m_s = model.u_p(model.h_p_m, d);  // a frictional bed's table ends on its u_p,in
+  run.truth.G_model = model.exact_profile ? model.exact_profile->scalars.at("dpdx_pa_m") : kNaN;
   run.truth.phi_c = e.phi_c;
   run.truth.seed = o.seed;
   RowSums sums(o.height_px);
@@ -534,6 +629,7 @@ RenderedRun render_snapshots(const Experiment& e, const RenderOptions& o,
   run.options = o;
   run.snapshots = snapshots;
   run.truth.u_p_in_m_s = kNaN;
+  run.truth.G_model = kNaN;
   run.truth.phi_c = e.phi_c;
   run.truth.seed = o.seed;
   RowSums sums(o.height_px);
@@ -677,6 +773,14 @@ void write_run(const RenderedRun& run, const Experiment& experiment, const fs::p
                     {"decay_d_p", m.decay_d_p},
                     {"phi_table", table_json(m.phi_table)},
                     {"u_p_table", table_json(m.u_p_table)}};
+      if (m.exact_profile) {
+        nlohmann::ordered_json flow;
+        for (const auto& [key, value] : m.exact_profile->scalars) flow[key] = num(value);
+        j["bed_flow"] = flow;
+        j["exact_profile"] = "exact_profile.csv";
+        // CSV, not HDF5: HDF5 stamps object times, and the bundled runs are reproduced byte for byte.
+        rheology::write_profile_csv(*m.exact_profile, tmp / "exact_profile.csv");
+      }
     } else {
       nlohmann::ordered_json files = nlohmann::ordered_json::array();
       for (const auto& s : run.snapshots) files.push_back(s.string());
@@ -730,7 +834,7 @@ RenderPreset render_preset(const std::string& name) {
   o.supersample = 0;
   o.bead_level = 0.2;
   o.drift = 0.02;
-  double h_f = 0, px_per_frame = 0;
+  double h_f = 0;
   if (name == "run1") {
     // Run 1: borosilicate beads d_p = 1.1 mm, rho_p = 2310, in a fluid of rho_f = 1100, eta_f = 0.39 Pa s;
     // 0.029 mm/pixel; clear-fluid depth h_f = 6.3 mm; phi_c = 0.585.
@@ -751,15 +855,17 @@ RenderPreset render_preset(const std::string& name) {
     o.read_noise = 8;
     o.bit_depth = 16;
     p.format = ImageFormat::kTiff;
-    // Bed (assumed): u_p,in = 3.5 px per frame, e-folding depth 0.8 d_p, the top layer at half of phi_c
-    // rising to phi_c over 1.5 d_p.
-    px_per_frame = 3.5;
-    m.decay_d_p = 0.8;
   } else if (name == "run12") {
-    // Run 12: PMMA beads d_p = 2.04 mm, rho_p = 1188, rho_f = 1080; eta_f = 1.9 Pa s (assumed);
-    // 0.046 mm/pixel; h_f = 15.3 mm; phi_c = 0.6.
+    // Run 12: PMMA beads d_p = 2.04 mm, rho_p = 1188, rho_f = 1080; 0.046 mm/pixel; h_f = 15.3 mm;
+    // phi_c = 0.6. eta_f = 0.39 Pa s (assumed): the paper gives no value, but states 0.2 < Re < 1.2 for
+    // every run with Re = rho_f Q_f/(eta_f L_z), which at this Q_f needs eta_f <= 0.42 Pa s; run 1's fluid
+    // (also mainly Triton X-100 and water) gives Re = 0.21. (An earlier 1.9 Pa s gave Re = 0.044, and
+    // the frictional bed under it would be mobile down to the bottom wall: |G| > mu_1 delta_rho g phi_c.)
     e.mm_per_pixel = 0.046;
-    e.fluid_viscosity_pa_s = 1.9;
+    e.fluid_viscosity_pa_s = 0.39;
+    // Frame interval 0.2 s (assumed): the PMMA bed's top beads move ~0.5 mm/s, 0.5 px in 0.05 s, where
+    // sub-pixel PIV errors are a large share of the displacement; 0.2 s gives ~2 px (10 frames over 2 s).
+    e.frame_interval_s = 0.2;
     e.fluid_density_kg_m3 = 1080;
     e.particle_diameter_m = 2.04e-3;
     e.particle_density_kg_m3 = 1188;
@@ -775,17 +881,17 @@ RenderPreset render_preset(const std::string& name) {
     o.read_noise = 2;
     o.bit_depth = 8;
     p.format = ImageFormat::kPng;
-    // Bed (assumed): u_p,in = 3 px per frame, e-folding depth 0.7 d_p.
-    px_per_frame = 3.0;
-    m.decay_d_p = 0.7;
   } else {
     throw std::invalid_argument("preset: expected run1 or run12, got '" + name + "'");
   }
   e.y_zero_row = 14.5 + e.channel_height_m / e.pixel_m();
-  m.h_p_m = e.channel_height_m - h_f;
-  m.phi_top_fraction = 0.5;
-  m.transition_d_p = 1.5;
-  m.u_p_in_m_s = px_per_frame * e.pixel_m() / e.frame_interval_s;
+  // The bed obeys Boyer et al.'s (2011) rheology with their constants and the run's phi_c: its phi(y),
+  // u_p(y), u_p,in and G follow from Q_f, h_f and the fluid (rheology/bed_flow.hpp; frictional_bed()).
+  // Run 1: u_p,in = 5.0 mm/s (8.5 px per frame), a mobile layer 4.2 d_p deep, Shields number 0.25;
+  // run 12: 1.7 mm/s (1.8 px per frame), 3.7 d_p, 0.27.
+  rheology::Boyer2011 boyer;
+  boyer.phi_c = e.phi_c;
+  m = frictional_bed(e, e.channel_height_m - h_f, rheology::FrictionalLaw::boyer(boyer));
   const double y_top = e.y_of_row(15), y_bottom = e.y_of_row(o.height_px - 1);
   o.y0_m = (y_top - 0.75 * y_bottom) / 0.25;
   e.processing.frames_per_average = o.frames_per_burst;

@@ -50,6 +50,7 @@ Truth read_truth(const std::filesystem::path& dir) {
     t.h_p_m = j.at("h_p_m").get<double>();
     t.phi_c = j.at("phi_c").get<double>();
     t.u_p_in_m_s = j.value("u_p_in_m_s", kNaN);
+    t.G_model = j.contains("bed_flow") ? j["bed_flow"].value("dpdx_pa_m", kNaN) : kNaN;
   }
   std::ifstream in(dir / "truth.csv");
   if (!in) throw ExperimentError((dir / "truth.csv").string(), "", "a readable truth.csv");
@@ -106,6 +107,11 @@ TruthComparison compare_with_truth(const Experiment& e, const ImageAnalysis& a,
   c.G = profile.scalars.at("dpdx_pa_m");
   c.G_rel_error = (c.G - c.G_truth) / std::abs(c.G_truth);
   c.G_stderr_rel = profile.scalars.at("dpdx_stderr_pa_m") / std::abs(c.G_truth);
+  c.u_p_in = profile.scalars.at("u_p_in_m_s");
+  c.G_model = t.G_model;
+  c.u_p_in_model = std::isfinite(t.G_model) ? t.u_p_in_m_s : kNaN;
+  c.G_model_rel_error = (c.G - c.G_model) / std::abs(c.G_model);
+  c.u_p_in_model_rel_error = (c.u_p_in - c.u_p_in_model) / c.u_p_in_model;
   return c;
 }
 

@@ -341,6 +341,9 @@ row $F "bad data, previous output kept" "no point below J_max, --out an existing
   "$fit" "$R/high.csv" --out "$R/prev.json"
 new_row; printf 'J,mu,phi\n0,0.6,0.6\n0,0.61,0.6\n0,0.62,0.59\n' >"$R/static.csv"
 row $F "bad data" "every row J = 0 (a static bed)" "static.csv|J_max" -- "$fit" "$R/static.csv" --out "$R/o.json"
+new_row; printf 'J,mu,phi,static_bed\n1e-5,0.3,0.58,1\n2e-5,0.31,0.58,1\n' >"$R/all_static.csv"
+row $F "bad data" "every row flagged static_bed (the image method's bed at rest)" "all_static.csv|static_bed" -- \
+  "$fit" "$R/all_static.csv" --out "$R/o.json"
 new_row; printf 'J,mu,phi\nnan,0.3,0.5\ninf,0.3,0.5\n1e-3,inf,0.5\n' >"$R/nonfinite.csv"
 row $F "non-finite values" "every row has nan or inf" "nonfinite.csv" -- "$fit" "$R/nonfinite.csv" --out "$R/o.json"
 new_row; sed -e '1!s/,\([0-9.e-]*\)$/,-\1/' "$good_csv" >"$R/negphi.csv"

@@ -195,6 +195,21 @@ TEST(FitData, CleaningCountsEveryDroppedRow) {
   q.set_column("mu", {0.3, 0.3, 0.31});
   q.set_column("phi", {0.58, 0.58, 0.57});
   EXPECT_EQ(collect({q}).dropped().duplicate, 1u);
+  // Rows flagged static_bed = 1 (the image method's bed at rest) are left out unless kept.
+  // Mutation (tried): ignoring the column keeps all 3 rows and counts none.
+  rheology::Profile r;
+  r.set_column("y_m", {0.1, 0.2, 0.3});
+  r.set_column("J", {1e-6, 1e-3, 2e-3});
+  r.set_column("mu", {0.25, 0.33, 0.34});
+  r.set_column("phi", {0.58, 0.57, 0.56});
+  r.set_column("static_bed", {1, 0, 0});
+  const FitData moving = collect({r});
+  EXPECT_EQ(moving.size(), 2u);
+  EXPECT_EQ(moving.dropped().static_bed, 1u);
+  EXPECT_EQ(moving.y.front(), 0.2);
+  CollectOptions keep;
+  keep.keep_static = true;
+  EXPECT_EQ(collect({r}, {}, keep).size(), 3u);
 }
 
 // The synthetic bed is consistent with the two-phase model of the rheology library.

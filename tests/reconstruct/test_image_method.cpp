@@ -47,20 +47,31 @@ Accuracy run_and_compare(rc::RenderPreset p, const char* name) {
     const rc::ImageAnalysis a = rc::analyse_frames(e, frames, set, name);
     const auto profile = rc::build_profile(e, a);
     (given ? acc.given : acc.estimated) = rc::compare_with_truth(e, a, profile, run.truth);
+    // The static bed: found, at most 1 d_p from the bed flow's h_c (the model's top of the bed at rest; the
+    // PIV noise floor sees creep of 4e-3 px per frame 0.5 d_p above it), and flagged below h_s only.
+    EXPECT_TRUE(a.h_s_found) << name;
+    EXPECT_NEAR(a.h_s, p.model.exact_profile->scalars.at("h_c_m"), e.particle_diameter_m) << name;
+    const auto still = profile.column("static_bed"), y = profile.column("y_m");
+    for (std::size_t k = 0; k < y.size(); ++k)
+      EXPECT_EQ(still[k], y[k] <= a.h_s ? 1.0 : 0.0) << name << " " << y[k];
   }
   const auto& c = acc.estimated;
   std::printf(
       "%s: h_p error %+.3f d_p, phi RMS %.4f (%d bins), u_p RMS %.2f %% of u_p,in (%d bins), G error %+.2f "
       "%% "
-      "(reported stderr %.2f %%), with the true h_p: G %+.2f %%, u_p %.2f %%\n",
+      "(reported stderr %.2f %%), with the true h_p: G %+.2f %%, u_p %.2f %%; against the bed flow: u_p,in "
+      "%+.1f %%, G %+.1f %%\n",
       name, c.h_p_error_d_p, c.phi_rms, c.phi_bins, 100 * c.u_p_rms_rel, c.u_p_bins, 100 * c.G_rel_error,
-      100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel);
+      100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel,
+      100 * c.u_p_in_model_rel_error, 100 * c.G_model_rel_error);
   return acc;
 }
 
 void expect_targets(const Accuracy& acc) {
   const auto& c = acc.estimated;
   EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
+  // Mutation (tried): A_c from [h_c - 2 d_p, h_c] (a bed still creeping and dilated) instead of the static
+  // bed: run 1 (seed 101) phi RMS 0.042, run 12 (seed 102) 0.026, against 0.0007 and 0.015.
   EXPECT_LT(c.phi_rms, 0.04);
   EXPECT_GE(c.phi_bins, 4);
   EXPECT_LT(c.u_p_rms_rel, 0.05);
@@ -245,12 +256,21 @@ std::string analysis_error_field(rc::RenderPreset p) {
 
 }  // namespace
 
+// A preset whose bed surface is moved to h_p: the prescribed (exponential) bed instead of the preset's
+// frictional one, whose tables belong to its own h_p (and which has no solution for a bed that reaches the
+// wall). These tests are about the interface, not the bed's rheology.
+rc::RenderPreset with_bed_at(double h_p) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.model = rc::BedModel{};
+  p.model.h_p_m = h_p;
+  p.model.u_p_in_m_s = 2e-3;
+  return p;
+}
+
 TEST(ImageMethod, NoDetectableInterfaceIsAnErrorNamingTheInterface) {
-  rc::RenderPreset no_bed = rc::render_preset("run1");
-  no_bed.model.h_p_m = 0.03;  // far below the frame: only clear fluid in view
+  rc::RenderPreset no_bed = with_bed_at(0.03);  // far below the frame: only clear fluid in view
   EXPECT_EQ(analysis_error_field(no_bed), "interface");
-  rc::RenderPreset full = rc::render_preset("run1");
-  full.model.h_p_m = full.experiment.channel_height_m - 0.1e-3;  // the bed reaches the top wall
+  rc::RenderPreset full = with_bed_at(0.065 - 0.1e-3);  // the bed reaches the top wall
   EXPECT_EQ(analysis_error_field(full), "interface");
 }
 

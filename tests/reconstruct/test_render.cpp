@@ -62,6 +62,17 @@ rr::RenderPreset quiet_preset(int width, int height, int bursts, int frames) {
   return p;
 }
 
+// The renderer's prescribed bed (BedModel's formulas: phi_c below a thinned top layer, an exponential
+// u_p) in place of the preset's frictional one, for the tests of the renderer's mechanics that rely on
+// its closed forms.
+rr::RenderPreset with_prescribed_bed(rr::RenderPreset p) {
+  const double h_p = p.model.h_p_m;
+  p.model = rr::BedModel{};
+  p.model.h_p_m = h_p;
+  p.model.u_p_in_m_s = 3.5 * p.experiment.pixel_m() / p.experiment.frame_interval_s;
+  return p;
+}
+
 bool identical(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
 }
@@ -182,7 +193,7 @@ TEST(Render, DeterministicPerSeed) {
 // anything: a window of 8.4 x 4.5 d_p gives a per-burst sd of ~0.02 (a Poisson-disc estimate, which
 // ignores the packing's suppressed density fluctuations, would give ~0.1), so se ~ 0.004.
 TEST(Render, DelesseDeepBedAreaFractionIsPhiC) {
-  const rr::RenderPreset p = quiet_preset(320, 500, 1, 1);
+  const rr::RenderPreset p = with_prescribed_bed(quiet_preset(320, 500, 1, 1));
   const rr::Experiment& e = p.experiment;
   const double d = e.particle_diameter_m;
   const double deep = p.model.h_p_m - 2.5 * d;  // thinning acts on y_c > h_p - 1.5 d_p, discs reach 1 d_p
@@ -320,7 +331,7 @@ TEST(Render, UniformVelocityShiftsFramesByWholePixels) {
 }
 
 TEST(Render, ModelVelocityTruthDecaysIntoTheBed) {
-  rr::RenderPreset p = quiet_preset(96, 500, 2, 2);
+  rr::RenderPreset p = with_prescribed_bed(quiet_preset(96, 500, 2, 2));
   const rr::RenderedRun run = rr::render(p.experiment, p.options, p.model);
   const double d = p.experiment.particle_diameter_m;
   double upper = 0, lower = 0;
@@ -333,6 +344,44 @@ TEST(Render, ModelVelocityTruthDecaysIntoTheBed) {
   }
   EXPECT_GT(upper, 10 * lower);
   EXPECT_GT(lower, 0);
+}
+
+// The preset's frictional bed (rheology/bed_flow.hpp, Boyer's law): the rendered bead coverage, which
+// an image sees, follows the model's phi(y) through the dilated top layer, because the bead-centre
+// density is the deconvolution of phi by the sphere's volume profile. Truth: the model's phi, bin-averaged
+// over d_p/2; 32 bursts of a 960-px frame (26 beads a row) hold the coverage's sampling error to ~0.01.
+TEST(Render, FrictionalBedCoverageFollowsTheModel) {
+  rr::RenderPreset p = quiet_preset(960, 400, 32, 1);
+  ASSERT_TRUE(p.model.exact_profile.has_value());
+  const rr::RenderedRun run = rr::render(p.experiment, p.options, p.model);
+  const double d = p.experiment.particle_diameter_m, h_p = p.model.h_p_m;
+  const auto y_model = p.model.exact_profile->column("y_m"), phi_model = p.model.exact_profile->column("phi");
+  double worst = 0, top_gap = 0;
+  for (int b = 0; b < 8; ++b) {  // bins of d_p/2 from h_p down to 4 d_p
+    const double hi = h_p - 0.5 * b * d, lo = hi - 0.5 * d;
+    double seen = 0, model = 0;
+    int n = 0, m = 0;
+    for (std::size_t r = 0; r < run.truth.y_m.size(); ++r)
+      if (run.truth.y_m[r] >= lo && run.truth.y_m[r] < hi && std::isfinite(run.truth.phi[r]))
+        seen += run.truth.phi[r], ++n;
+    for (std::size_t k = 0; k < y_model.size(); ++k)
+      if (y_model[k] >= lo && y_model[k] < hi) model += phi_model[k], ++m;
+    ASSERT_GT(n, 5);
+    ASSERT_GT(m, 5);
+    const double gap = seen / n - model / m;
+    std::printf("bin %.1f-%.1f d_p below h_p: coverage %.4f, model phi %.4f\n", 0.5 * b, 0.5 * b + 0.5,
+                seen / n, model / m);
+    if (b == 0)
+      top_gap = gap;
+    else
+      worst = std::max(worst, std::abs(gap));
+  }
+  // The top half diameter is short of the model by construction: beads whose tops stay below h_p cover at
+  // most phi_c x 0.16 at R/2 below it, where the model has ~0.14 (measured: 0.10 against 0.143).
+  // Mutation (tried): thinning by the model's phi itself (no deconvolution) leaves that bin at 0.062 (gap
+  // -0.081) and the next one 0.030 short.
+  EXPECT_LT(std::abs(top_gap), 0.06);
+  EXPECT_LT(worst, 0.035);
 }
 
 TEST(Render, LevelsAreClippedToTheBitDepth) {
@@ -523,8 +572,11 @@ TEST(Render, PresetsAreValidExperiments) {
     EXPECT_DOUBLE_EQ(e.y_zero_row, p.experiment.y_zero_row);
     EXPECT_GE(e.y_of_row(14), e.channel_height_m) << name;
     EXPECT_LT(e.y_of_row(15), e.channel_height_m) << name;
+    // The frictional bed's u_p,in (its fluid velocity at h_p; the top beads' centres move ~3x slower) in
+    // pixels per frame: run 1 8.5, run 12 at its longer frame interval 7.2.
     const double px_per_frame = p.model.u_p_in_m_s * e.frame_interval_s / e.pixel_m();
-    EXPECT_NEAR(px_per_frame, std::string(name) == "run1" ? 3.5 : 3.0, 1e-9);
+    EXPECT_NEAR(px_per_frame, std::string(name) == "run1" ? 8.54 : 7.24, 0.01) << name;
+    ASSERT_TRUE(p.model.exact_profile.has_value()) << name;
     // The fluid dims by 25 % from the bottom row to the top channel row.
     const double bottom = 1 - e.y_of_row(p.options.height_px - 1) / p.options.y0_m;
     const double top = 1 - e.y_of_row(15) / p.options.y0_m;

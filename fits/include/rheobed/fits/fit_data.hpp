@@ -2,7 +2,8 @@
 //
 // Each Profile is one run. Rows are cleaned before any fit, and every dropped row is counted by reason:
 //   non-finite J, mu or phi (NaN/inf; e.g. J where p_p = 0), negative J or mu, non-positive p_p (when the
-//   column exists), and exact duplicates of an earlier row. Rows with J = 0 (the static bed, where
+//   column exists), exact duplicates of an earlier row, and rows flagged static_bed = 1 (unless kept). Rows
+//   with J = 0 (the static bed, where
 //   gamma_dot = 0 and mu is only bounded by the yield criterion) are kept in the data but never enter the
 //   sqrt(J) regression or the correlation fits, which need a flowing point.
 // When a run has a y_m column its rows are sorted by y (stable), so neighbouring bins stay neighbours for
@@ -28,7 +29,10 @@ struct DropCounts {
   std::size_t out_of_range = 0;  // phi > 1, or J or mu above kMaxFitValue
   std::size_t bad_pressure = 0;  // p_p <= 0 or non-finite (when p_p_pa is present)
   std::size_t duplicate = 0;     // exact duplicate rows (y, J, mu, phi)
-  std::size_t total() const { return non_finite + negative + out_of_range + bad_pressure + duplicate; }
+  std::size_t static_bed = 0;    // flagged static_bed = 1 (left out unless CollectOptions::keep_static)
+  std::size_t total() const {
+    return non_finite + negative + out_of_range + bad_pressure + duplicate + static_bed;
+  }
   DropCounts& operator+=(const DropCounts& o);
 };
 
@@ -56,8 +60,15 @@ struct FitData {
   std::vector<std::size_t> rows_of_run(int r) const;
 };
 
+struct CollectOptions {
+  // Rows flagged static_bed = 1 (the image method's bed at rest, whose gamma_dot is PIV noise) are left
+  // out unless this is set (fit-rheology --keep-static).
+  bool keep_static = false;
+};
+
 // Collects and cleans the rows of the given runs (each needs J, mu, phi). `names` labels the runs (same
 // length as `profiles`, or empty for "run <k>").
-FitData collect(const std::vector<rheology::Profile>& profiles, const std::vector<std::string>& names = {});
+FitData collect(const std::vector<rheology::Profile>& profiles, const std::vector<std::string>& names = {},
+                const CollectOptions& options = {});
 
 }  // namespace rheobed::fits

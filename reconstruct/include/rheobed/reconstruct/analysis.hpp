@@ -34,6 +34,8 @@ struct ImageAnalysis {
   double u_p_in = 0, phi_in = 0, h_c = 0, A_c = 0;
   bool u_p_in_extrapolated = false;  // the bin on h_p had no valid PIV estimate: u_p,in extrapolated
   bool h_c_reached = true;           // false: u_p never fell below the fraction; h_c = the lowest bin
+  double h_s = 0;                    // the top of the static bed [m] (processing.static_u_px)
+  bool h_s_found = false;            // false: no static bin in view; A_c then comes from below h_c
   double seconds_io = 0, seconds_compute = 0;
 };
 

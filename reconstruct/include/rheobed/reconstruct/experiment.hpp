@@ -60,7 +60,15 @@ struct Processing {
   double outlier_epsilon_px = 0.1;
   // h_c: where u_p falls below this fraction of u_p,in.
   double h_c_fraction = 0.05;
-  // A_c: mean of A over [h_c - a_c_depth_d_p d_p, h_c].
+  // The static bed: from h_c down, the first bin whose |u_p| is below static_u_px pixels per frame (PIV's
+  // noise floor on a bed at rest) is its top h_s; it and every bin below it are flagged static_bed, and
+  // fit-rheology leaves them out by default (their gamma_dot is noise, and their tau/p_p is a bed at rest's,
+  // below yield). Measured on the bundled frames: |u_p| of 1e-4 to 6e-4 px per frame in the static
+  // bed, 4.5e-3 where the bed still creeps.
+  double static_u_px = 0.001;
+  // A_c: mean of A over [h_s - a_c_depth_d_p d_p, h_s], where the bed is static and phi = phi_c holds (or
+  // [h_c - a_c_depth_d_p d_p, h_c] when no static bin is in view, flagged a_c_static_bed = 0): a bed still
+  // creeping below h_c is dilated, and taking A_c there scales every phi up.
   double a_c_depth_d_p = 2.0;
   // Side-wall correction of the clear-fluid flux (DESIGN.md §4; off, as in the paper).
   bool side_wall_correction = false;

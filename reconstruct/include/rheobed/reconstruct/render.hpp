@@ -58,6 +58,8 @@
 #include <vector>
 
 #include "rheobed/reconstruct/experiment.hpp"
+#include "rheobed/rheology/bed_flow.hpp"
+#include "rheobed/rheology/profile.hpp"
 
 namespace rheobed::reconstruct {
 
@@ -73,10 +75,25 @@ struct BedModel {
   // beyond their ends, replace the formulas: phi_target values in [0, phi_c], u_p in m/s.
   std::vector<std::pair<double, double>> phi_table;
   std::vector<std::pair<double, double>> u_p_table;
+  // A bed from the forward model (frictional_bed()): its exact rheology profile (the tables above come
+  // from it), written beside the frames as exact_profile.h5/.csv, its scalars in truth.json.
+  std::optional<rheology::Profile> exact_profile;
 
   double phi_target(double y_c, double phi_c, double d_p) const;
   double u_p(double y_c, double d_p) const;
 };
+
+// A bed that obeys a frictional rheology (rheology/bed_flow.hpp): the steady bed flow of the experiment's
+// channel (L_y, Q_f/L_z, eta_f, rho_p - rho_f, g) with its surface at h_p_m under `law`, turned into
+// tables. u_p_table: the model's u_p(y) at the bead centre (d_p/40 rows). phi_table: the bead-centre
+// density (as a volume fraction, in [0, phi_c], zero above h_p - R) whose smoothing by the sphere's
+// volume profile, 3/(4R^3)(R^2 - (y - y_c)^2) over |y - y_c| < R, reproduces the model's phi(y) (projected
+// Van Cittert deconvolution; the residual's RMS is returned in `deconvolution_rms`): a packing thinned by
+// it has the model's phi row by row, not a phi smeared over one bead. The velocity is not deconvolved:
+// the coverage-weighted u_p of a row averages u_p(y_c) over the beads cut by it (truth.csv gives what an
+// image sees). law.phi(0) must equal experiment.phi_c (the packing's).
+BedModel frictional_bed(const Experiment& experiment, double h_p_m, const rheology::FrictionalLaw& law,
+                        double* deconvolution_rms = nullptr);
 
 struct RenderOptions {
   int width_px = 320;
@@ -119,6 +136,7 @@ struct Truth {
   double h_p_m = 0;
   double h_p_beads_m = 0;
   double u_p_in_m_s = 0;  // model: u_p at y_c = h_p (u_p_in, or the table there); snapshots: NaN
+  double G_model = 0;     // a frictional bed's pressure gradient dp_f/dx [Pa/m]; NaN otherwise
   double phi_c = 0;
   std::uint64_t seed = 0;
   std::vector<BurstTruth> bursts;

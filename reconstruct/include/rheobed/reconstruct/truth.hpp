@@ -3,6 +3,9 @@
 //   h_p error in d_p; phi RMS error in d_p/2 bins over [h_c - 2 d_p, h_p]; u_p RMS error over [h_c, h_p]
 //   relative to the truth u_p,in; G against the truth-profile value (the same reconstruction applied to the
 //   truth phi and u_p on bins centred on the true h_p).
+// For a frictional bed (render.hpp frictional_bed) also the physical truth of the bed flow: u_p,in and G
+// of the model (its fluid velocity at h_p and its pressure gradient), against which the image method's
+// bias includes what no image shows (the top beads' centres move slower than the fluid at h_p).
 // Truth per bin: phi = mean of the rows' noise-free area fractions, u_p = area-weighted mean velocity.
 #pragma once
 
@@ -26,6 +29,9 @@ struct TruthComparison {
   double G_rel_error = 0;     // (G - G_truth) / |G_truth|
   double G_stderr_rel = 0;    // the reported standard error of G from h_p's, relative
   double u_p_in_truth = 0;    // truth-profile value at h_p [m/s]
+  double u_p_in = 0;          // the estimate [m/s]
+  // The bed flow's (NaN without one): G, u_p,in and the estimate's relative errors against them.
+  double G_model = 0, u_p_in_model = 0, G_model_rel_error = 0, u_p_in_model_rel_error = 0;
 };
 
 TruthComparison compare_with_truth(const Experiment& experiment, const ImageAnalysis& analysis,

@@ -45,6 +45,7 @@ inline constexpr ColumnSpec kProfileColumns[] = {
     {"tau_contact_pa", "Pa", false},
     {"phi_std", "1", false},
     {"u_p_std_m_s", "m/s", false},
+    {"static_bed", "1", false},  // 1 where the bed is at rest (image method: below h_s); fits leave these out
 };
 // The unit of a named column, or nullopt for a column the format does not name.
 std::optional<std::string_view> standard_unit(std::string_view column);
