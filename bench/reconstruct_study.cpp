@@ -1,7 +1,9 @@
 // reconstruct-study: error of the image method against its accuracy knobs, with run times (the issue's
 // "error against run time" study). Renders run-1-like frames (render-frames' preset, new seeds) and
 // reports, per configuration, the mean over seeds of |h_p error| [d_p], phi RMS, u_p RMS [% of u_p,in],
-// |G error| [%] (estimated h_p) and the analysis time (frames in memory: decoding excluded).
+// |G error| [%] (estimated h_p) against the truth profile, the signed errors of u_p,in and G against the
+// bed flow the frames were rendered from (its fluid velocity at h_p and its pressure gradient), and the
+// analysis time (frames in memory: decoding excluded).
 //   reconstruct-study [--preset run1|run12] [--seeds N] [--markdown]
 // Knobs: bursts (frames averaged, 10 frames a burst), PIV window width, PIV passes, read noise.
 #include <CLI/CLI.hpp>
@@ -24,6 +26,7 @@ namespace {
 struct Row {
   std::string knob, value;
   double h = 0, phi = 0, u = 0, G = 0, seconds = 0;
+  double u_in_model = 0, G_model = 0;  // signed errors against the bed flow [%]
   int failed = 0;
 };
 
@@ -51,12 +54,16 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
       const auto c = rc::compare_with_truth(e, a, prof, run.truth);
       row.h += std::abs(c.h_p_error_d_p), row.phi += c.phi_rms, row.u += 100 * c.u_p_rms_rel;
       row.G += 100 * std::abs(c.G_rel_error);
+      row.u_in_model += 100 * c.u_p_in_model_rel_error, row.G_model += 100 * c.G_model_rel_error;
       ++ok;
     } catch (const std::exception&) {
       ++row.failed;
     }
   }
-  if (ok) row.h /= ok, row.phi /= ok, row.u /= ok, row.G /= ok, row.seconds /= ok;
+  if (ok) {
+    row.h /= ok, row.phi /= ok, row.u /= ok, row.G /= ok, row.seconds /= ok;
+    row.u_in_model /= ok, row.G_model /= ok;
+  }
   return row;
 }
 
@@ -99,15 +106,16 @@ int main(int argc, char** argv) {
   if (markdown) {
     std::printf(
         "| knob | value | \\|h_p error\\| [d_p] | phi RMS | u_p RMS [%% u_p,in] | \\|G error\\| [%%] | "
-        "analysis [s] | failed |\n");
-    std::printf("|---|---|---|---|---|---|---|---|\n");
+        "u_p,in vs bed flow [%%] | G vs bed flow [%%] | analysis [s] | failed |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
-    std::printf("%-22s %6s %10s %8s %8s %8s %10s %6s\n", "knob", "value", "h_p[d_p]", "phi_rms", "u_p[%]",
-                "G[%]", "seconds", "failed");
+    std::printf("%-22s %6s %10s %8s %8s %8s %10s %10s %10s %6s\n", "knob", "value", "h_p[d_p]", "phi_rms",
+                "u_p[%]", "G[%]", "u_in_bed[%]", "G_bed[%]", "seconds", "failed");
   }
   for (const auto& r : rows)
-    std::printf(markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %.3f | %d |\n"
-                         : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %10.3f %6d\n",
-                r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.seconds, r.failed);
+    std::printf(markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %+.1f | %+.1f | %.3f | %d |\n"
+                         : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %10.1f %10.1f %10.3f %6d\n",
+                r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.u_in_model, r.G_model, r.seconds,
+                r.failed);
   return 0;
 }

@@ -3,7 +3,8 @@
 # tables and the paper's figures to out/ (or the directory given as $1).
 # Stages: (1) the Boyer 2011, Morris & Boulay 1999 and Einstein correlations, tabulated and plotted;
 # (2) reconstruct-images on the two bundled frame sets (synthetic counterparts of the paper's runs 1 and
-# 12, datasets/frames) with the paper's figure exp for each, then fit-rheology on the two profiles;
+# 12, datasets/frames: beds that obey Boyer et al.'s rheology) with the paper's figure exp for each, then
+# fit-rheology on the two profiles, beside the same fit of the beds' exact profiles;
 # (3) fit-rheology on the synthetic profiles of datasets/rheology (certified parameters in truth.json);
 # (4) run-dns on bundled scenes: a Poiseuille channel, and the reduced bed generated on 2 MPI ranks;
 # (5) immersed boundaries: Zick & Homsy's array at phi = 0.125 and ten Cate's settling sphere E4, coarse;
@@ -32,6 +33,13 @@ for run in run1 run12; do
 done
 "$bin/fits/fit-rheology" "$out/experiments/run1.h5" "$out/experiments/run12.h5" \
   --out "$out/fits/experiments.json" --plots "$out/fits/experiments"
+# The frames are rendered from beds that obey Boyer et al.'s rheology (datasets/frames/README.md): the same fit
+# on the exact profiles of those beds is what the image method should find; the difference is its bias.
+"$bin/fits/fit-rheology" datasets/frames/run1/exact_profile.csv datasets/frames/run12/exact_profile.csv \
+  --out "$out/fits/experiments_exact.json" --plots "$out/fits/experiments_exact"
+/usr/bin/python3 scripts/compare_fits.py "$out/fits/image_vs_exact.csv" \
+  "image method, bundled frames=$out/fits/experiments.json" \
+  "exact profiles of the rendered beds=$out/fits/experiments_exact.json"
 
 data=datasets/rheology
 "$bin/fits/fit-rheology" "$data/boyer_bed_a.h5" "$data/boyer_bed_b.h5" --out "$out/fits/boyer_beds.json" \

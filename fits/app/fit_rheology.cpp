@@ -306,13 +306,16 @@ int main(int argc, char** argv) {
     j["j_max"] = j_max;
     j["j_range"] = {num(sj.j_lo), num(sj.j_hi)};
     j["loss"] = {{"kind", rf::to_string(sopt.loss.kind)}, {"scale", sopt.loss.scale}};
-    j["uncertainty"] = {{"method", to_string(bs.scheme) + " bootstrap, expanded percentile"},
-                        {"replicates", bs.replicates},
-                        {"seed", seed},
-                        {"block_rows", bs.block_rows},
-                        {"effective_blocks", bs.effective_blocks},
-                        {"bootstrap_std", {{"mu_c", num(bs.mu_c_std)}, {"phi_c", num(bs.phi_c_std)}}},
-                        {"note", bs.note}};
+    j["uncertainty"] = {
+        {"method", bs.interval_method == "t" ? "t interval of the regression (" + to_string(bs.scheme) +
+                                                   " bootstrap: too few blocks)"
+                                             : to_string(bs.scheme) + " bootstrap, expanded percentile"},
+        {"replicates", bs.replicates},
+        {"seed", seed},
+        {"block_rows", bs.block_rows},
+        {"effective_blocks", bs.effective_blocks},
+        {"bootstrap_std", {{"mu_c", num(bs.mu_c_std)}, {"phi_c", num(bs.phi_c_std)}}},
+        {"note", bs.note}};
     json inputs_j = json::array();
     for (std::size_t r = 0; r < data.runs.size(); ++r) {
       const auto& info = data.runs[r];

@@ -201,6 +201,29 @@ BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const
   result.phi_slope = interval(finite(phi_b));
   result.mu_c_std = sample_std(result.mu_c_samples);
   result.phi_c_std = sample_std(result.phi_c_samples);
+  if (blocks_available < kMinPercentileBlocks) {
+    // With k < 5 blocks the expanded tail probability a is ~0 (k = 2: 1e-30), so the interval is the
+    // replicates' min-max, which collapses onto the estimate when the few blocks allow few distinct
+    // resamples. Fall back to the regression's t interval (n - 2 degrees of freedom): stated, and narrower
+    // than the truth for correlated rows.
+    const double tq = gsl_cdf_tdist_Pinv(0.5 * (1.0 + options.confidence), static_cast<double>(n) - 2.0);
+    auto t_interval = [&](const LineFit& f, double value, double stderr_) {
+      Interval iv;
+      if (!f.stderr_defined || !std::isfinite(stderr_) || n < 3) return iv;
+      iv.lo = value - tq * stderr_, iv.hi = value + tq * stderr_, iv.defined = true;
+      return iv;
+    };
+    result.mu_c = t_interval(fit.mu, fit.mu.intercept, fit.mu.intercept_stderr);
+    result.phi_c = t_interval(fit.phi, fit.phi.intercept, fit.phi.intercept_stderr);
+    result.mu_slope = t_interval(fit.mu, fit.mu.slope, fit.mu.slope_stderr);
+    result.phi_slope = t_interval(fit.phi, fit.phi.slope, fit.phi.slope_stderr);
+    result.interval_method = "t";
+    result.note = (result.note.empty() ? "" : result.note + "; ") + std::to_string(blocks_available) +
+                  " independent blocks (< " + std::to_string(kMinPercentileBlocks) +
+                  "): the bootstrap's expanded percentile interval would be the replicates' range; the "
+                  "interval is the regression's t interval (" +
+                  std::to_string(n - 2) + " degrees of freedom), which ignores the rows' correlation";
+  }
   return result;
 }
 

@@ -1,6 +1,8 @@
 // Block bootstrap on profiles with propagated, correlated noise; reproducibility.
 #include <gtest/gtest.h>
 
+#include <gsl/gsl_cdf.h>
+
 #include <cmath>
 
 #include "fit_test_util.hpp"
@@ -113,6 +115,37 @@ TEST(BlockBootstrap, ReplicateScheme) {
   EXPECT_FALSE(bootstrap_sqrt_j(one, fit_sqrt_j(one, {}), {},
                                 {.replicates = 10, .scheme = BootstrapScheme::kReplicates})
                    .mu_c.defined);
+}
+
+// Fewer than kMinPercentileBlocks independent blocks (here 3 replicate runs): the expanded percentile
+// interval would be the replicates' min-max, so the regression's t interval is reported instead, stated.
+// Mutation (tried): without the fallback, interval_method stays "expanded percentile" and the interval is
+// the 3-run replicates' range.
+TEST(BlockBootstrap, FewBlocksFallBackToTheStatedTInterval) {
+  const rheology::Profile truth = law_profile(manufactured(), mu_law, phi_law);
+  std::vector<rheology::Profile> runs;
+  for (int k = 0; k < 3; ++k)
+    runs.push_back(add_noise(truth, {.tau = 0.02, .p_p = 0.02, .seed = 200u + k}, 0.39));
+  const FitData d = collect(runs);
+  const SqrtJFit f = fit_sqrt_j(d, {});
+  const BootstrapResult bs =
+      bootstrap_sqrt_j(d, f, {}, {.replicates = 200, .seed = 1, .scheme = BootstrapScheme::kReplicates});
+  EXPECT_EQ(bs.effective_blocks, 3);
+  EXPECT_EQ(bs.interval_method, "t");
+  EXPECT_NE(bs.note.find("t interval"), std::string::npos) << bs.note;
+  ASSERT_TRUE(bs.mu_c.defined);
+  const double n = static_cast<double>(f.rows.size());
+  const double half = 0.5 * (bs.mu_c.hi - bs.mu_c.lo);
+  EXPECT_NEAR(0.5 * (bs.mu_c.hi + bs.mu_c.lo), f.mu.intercept, 1e-12);
+  EXPECT_NEAR(half / f.mu.intercept_stderr, gsl_cdf_tdist_Pinv(0.975, n - 2), 1e-9);
+  // With 8 runs the bootstrap interval stands.
+  for (int k = 3; k < 8; ++k)
+    runs.push_back(add_noise(truth, {.tau = 0.02, .p_p = 0.02, .seed = 200u + k}, 0.39));
+  const FitData d8 = collect(runs);
+  EXPECT_EQ(bootstrap_sqrt_j(d8, fit_sqrt_j(d8, {}), {},
+                             {.replicates = 50, .seed = 1, .scheme = BootstrapScheme::kReplicates})
+                .interval_method,
+            "expanded percentile");
 }
 
 TEST(Quantile, Type7) {

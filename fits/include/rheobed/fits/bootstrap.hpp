@@ -15,8 +15,9 @@
 // the resampling expressed as row multiplicities. Replicate b uses its own generator seeded from
 // (seed, b), so results are reproducible and independent of the thread count.
 // Intervals: expanded percentile (Hesterberg 2015) with the number of independent blocks as the sample
-// size, which corrects the narrowness of plain percentile intervals when there are few blocks; defined
-// only when the data allow >= 2 blocks and >= 3 rows (else flagged).
+// size, which corrects the narrowness of plain percentile intervals when there are few blocks; with fewer
+// than kMinPercentileBlocks blocks, the regression's t interval instead (stated); defined only when the
+// data allow >= 2 blocks and >= 3 rows (else flagged).
 #pragma once
 
 #include <cstdint>
@@ -47,6 +48,10 @@ struct Interval {
   bool defined = false;
 };
 
+// Below this many independent blocks the expanded percentile interval degenerates (its tail probability
+// vanishes): the intervals are then the regression's t intervals, interval_method "t", with a note.
+inline constexpr int kMinPercentileBlocks = 5;
+
 struct BootstrapResult {
   Interval mu_c, phi_c, mu_slope, phi_slope;
   double mu_c_std = base::kNaN;  // spread of the replicates
@@ -55,8 +60,9 @@ struct BootstrapResult {
   BootstrapScheme scheme = BootstrapScheme::kAuto;  // the scheme used (never kAuto)
   std::vector<int> block_rows;                      // block length in rows, per run (1 for iid)
   int effective_blocks = 0;  // k: independent blocks resampled (rows for iid, runs for replicates)
-  std::string note;          // why the intervals are undefined, or how L was chosen
-  std::vector<double> mu_c_samples, phi_c_samples;  // the replicate estimates
+  std::string note;          // why the intervals are undefined, how L was chosen, or the t fallback
+  std::string interval_method = "expanded percentile";  // or "t" (fewer than kMinPercentileBlocks blocks)
+  std::vector<double> mu_c_samples, phi_c_samples;      // the replicate estimates
 };
 
 BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const SqrtJOptions& fit_options,
