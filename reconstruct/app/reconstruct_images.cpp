@@ -2,7 +2,7 @@
 // (the paper's §2; DESIGN.md §3-§4).
 //
 //   reconstruct-images --frames DIR --meta experiment.toml --out run.h5 [--csv run.csv]
-//                      [--summary run.json] [--plots DIR]
+//                      [--summary run.json] [--series bursts.csv] [--plots DIR]
 // Exit 0 on success, 2 on bad input or usage (one line on stderr naming the file, the field and what was
 // expected; nothing is written), 1 on an internal failure. Outputs are written atomically and only after
 // the whole analysis succeeded.
@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "reconstruct-images: laser-sheet frames -> h_p, phi(y), u_p(y) -> Couette-Poiseuille -> rheology "
       "profile"};
-  fs::path frames, meta, out, csv, summary, plots;
+  fs::path frames, meta, out, csv, summary, series, plots;
   bool reference = false;
   app.add_option("--frames", frames,
                  "directory of frames (*.png, *.tif, *.tiff; 8/16-bit grey, sorted by name)");
@@ -82,6 +82,9 @@ int main(int argc, char** argv) {
                "print every experiment.toml key with its unit, default and bound (Markdown), and exit");
   app.add_option("--csv", csv, "also write the Profile as CSV");
   app.add_option("--summary", summary, "also write the JSON summary (scalars)");
+  app.add_option(
+      "--series", series,
+      "also write the per-burst time series (CSV: burst, first_frame, h_p_m, u_p_in_m_s, P0l, y0_m)");
   app.add_option("--plots", plots, "write the paper's figure exp for the run (PNG, PDF) and its data here");
   return rheobed::base::run_program("reconstruct-images", app, argc, argv, [&] {
     if (reference) {
@@ -100,18 +103,38 @@ int main(int argc, char** argv) {
     if (e.processing.mask_image) inputs.push_back(*e.processing.mask_image);
     if (e.velocity_profile) inputs.push_back(*e.velocity_profile);
     // Before the analysis: no output may overwrite an input (a frame, the toml) or another output.
-    rheobed::base::check_outputs(
-        {{"--out", out}, {"--csv", csv}, {"--summary", summary}, {"--plots", plots, true}}, inputs);
+    rheobed::base::check_outputs({{"--out", out},
+                                  {"--csv", csv},
+                                  {"--summary", summary},
+                                  {"--series", series},
+                                  {"--plots", plots, true}},
+                                 inputs);
     const rc::ImageAnalysis a = rc::analyse_frames(e, frames);
     rr::Profile profile = rc::build_profile(e, a);
     profile.provenance = rheobed::base::make_provenance("reconstruct-images", rc::to_toml(e), inputs);
     profile.scalars["seconds_io"] = a.seconds_io;
     profile.scalars["seconds_compute"] = a.seconds_compute;
-    for (const fs::path& f : {out, csv, summary})  // parent directories of the outputs are created
+    for (const fs::path& f : {out, csv, summary, series})  // parent directories of the outputs are created
       if (!f.empty() && f.has_parent_path()) rheobed::base::create_output_directory(f.parent_path());
     rr::write_profile_hdf5(profile, out);
     if (!csv.empty()) rr::write_profile_csv(profile, csv);
     if (!summary.empty()) rr::write_profile_summary_json(profile, summary);
+    if (!series.empty()) {
+      // One row per burst; h_p is NaN for a burst too noisy for its own interface (or all bursts when
+      // processing.bed_height_m is given), u_p,in NaN where its ensemble failed the PIV tests.
+      std::ostringstream t;
+      t << "burst,first_frame,h_p_m,u_p_in_m_s,P0l,y0_m\n";
+      for (int b = 0; b < a.frames.bursts; ++b) {
+        const auto at = [](const std::vector<double>& v, int i) {
+          return i < static_cast<int>(v.size()) ? v[static_cast<std::size_t>(i)] : rheobed::base::kNaN;
+        };
+        const auto& first = a.frames.paths[static_cast<std::size_t>(b * a.frames.frames_per_burst)];
+        t << b << ',' << first.filename().string() << ',' << rr::format_double(at(a.h_p_bursts, b)) << ','
+          << rr::format_double(at(a.u_p_in_bursts, b)) << ',' << rr::format_double(a.laser[b].P0l()) << ','
+          << rr::format_double(a.laser[b].y0()) << '\n';
+      }
+      rheobed::base::write_text_atomically(series, t.str());
+    }
     if (!plots.empty()) {
       write_plot_data(plots, e, a);
       const std::string script = std::string(RHEOBED_SCRIPT_DIR) + "/plot_experiment.py";

@@ -3,7 +3,8 @@
 //
 //   render-frames --out DIR [--preset run1|run12] [--seed N] [--bursts N] [--frames-per-burst N]
 //                 [--format tiff|png] [--bit-depth 8|16] [--width PX] [--height PX] [--noise-read SIGMA]
-//                 [--gain G] [--blur SIGMA] [--y0 M] [--drift F] [--snapshot FILE...] [--overwrite]
+//                 [--gain G] [--blur SIGMA] [--y0 M] [--drift F] [--illumination-x F] [--dark-level L]
+//                 [--gamma G] [--snapshot FILE...] [--overwrite]
 //
 // Writes DIR/frame_BBB_FF.{tif,png}, DIR/experiment.toml, DIR/truth.csv, DIR/truth.json (atomically).
 // Options not given keep the preset's values. With --snapshot the beads come from DNS snapshots (one per
@@ -32,7 +33,7 @@ int main(int argc, char** argv) {
   std::string preset = "run1", format;
   std::uint64_t seed = 0;
   int bursts = 0, frames = 0, bit_depth = 0, width = 0, height = 0;
-  double read_noise = 0, gain = 0, blur = 0, y0 = 0, drift = 0;
+  double read_noise = 0, gain = 0, blur = 0, y0 = 0, drift = 0, illumination_x = 0, dark = 0, gamma = 1;
   std::vector<fs::path> snapshots;
   bool overwrite = false;
   app.add_option("--out", out, "output directory (created; refused if not empty without --overwrite)")
@@ -53,6 +54,10 @@ int main(int argc, char** argv) {
   auto* o_blur = app.add_option("--blur", blur, "Gaussian optics blur sigma [px] (0: none)");
   auto* o_y0 = app.add_option("--y0", y0, "decay length y0 of the sheet's intensity [m]");
   auto* o_drift = app.add_option("--drift", drift, "per-burst relative laser drift of P0l and y0");
+  auto* o_illum = app.add_option("--illumination-x", illumination_x,
+                                 "relative variation of the sheet's intensity across the frame (0: uniform)");
+  auto* o_dark = app.add_option("--dark-level", dark, "camera dark offset [grey levels]");
+  auto* o_gamma = app.add_option("--gamma", gamma, "camera response exponent (1: linear)");
   app.add_option("--snapshot", snapshots, "DNS snapshot files (.h5), one per burst, cycled");
   app.add_flag("--overwrite", overwrite, "replace an existing non-empty output directory");
   return rheobed::base::run_program("render-frames", app, argc, argv, [&] {
@@ -71,6 +76,9 @@ int main(int argc, char** argv) {
           {"gain", "--gain"},
           {"read_noise", "--noise-read"},
           {"bit_depth", "--bit-depth"},
+          {"illumination_x", "--illumination-x"},
+          {"dark_level", "--dark-level"},
+          {"gamma", "--gamma"},
           {"format", "--format"}};
       try {
         return f();
@@ -97,6 +105,9 @@ int main(int argc, char** argv) {
       if (*o_blur) o.blur_px = blur;
       if (*o_y0) o.y0_m = y0;
       if (*o_drift) o.drift = drift;
+      if (*o_illum) o.illumination_x = illumination_x;
+      if (*o_dark) o.dark_level = dark;
+      if (*o_gamma) o.gamma = gamma;
       rc::validate(o);
       // The library renders saturated frames when asked (the analysis's saturation check is tested so); a
       // user asking for a depth that cannot hold the preset's fluid level gets frames that are refused.

@@ -80,6 +80,7 @@ void top_bin_test(const std::vector<double>& x, std::vector<unsigned char>& vali
 
 struct VelocityProfile {
   std::vector<double> u, stderr_, valid, rejected;
+  std::vector<double> top_bursts;  // per burst: its ensemble's value on h_p's bin (NaN if rejected)
 };
 
 VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& frames, const FrameSet& set,
@@ -147,6 +148,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       if (set.bursts < 2) continue;
       const RowDisplacement d = ensemble(fa, fb);
       const std::vector<unsigned char> ok = validate(d);
+      out.top_bursts.push_back(ok[nb - 1] ? d.dx[nb - 1] * to_m_s : kNaN);
       for (std::size_t k = 0; k < nb; ++k) {
         if (d.windows[k] == 0) continue;  // the window leaves the image: no estimate at all
         if (ok[k])
@@ -161,6 +163,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       pooled[k] = ok[k] ? d.dx[k] * to_m_s : kNaN;
       if (set.bursts < 2 && d.windows[k] > 0) (ok[k] ? out.valid[k] : out.rejected[k]) += 1;
     }
+    if (set.bursts < 2) out.top_bursts.push_back(pooled[nb - 1]);
   } else {
     for (int b = 0; b < set.bursts; ++b) {
       std::vector<cv::Mat> burst;
@@ -199,11 +202,35 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::filesystem::path& d
   return a;
 }
 
-ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& frames, FrameSet set,
+std::vector<cv::Mat> linearise_frames(const Processing& p, int bit_depth,
+                                      const std::vector<cv::Mat>& frames) {
+  const double full = bit_depth == 8 ? 255.0 : 65535.0;
+  std::vector<cv::Mat> out;
+  out.reserve(frames.size());
+  for (const cv::Mat& f : frames) {
+    cv::Mat g;
+    f.convertTo(g, CV_32F, 1.0 / full);
+    if (p.camera_gamma != 1) cv::pow(g, 1.0 / p.camera_gamma, g);
+    g.convertTo(g, CV_32F, full, -p.dark_level);
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+
+ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& raw_frames, FrameSet set,
                              const std::string& source) {
   const auto t0 = Clock::now();
   const Processing& p = e.processing;
-  if (frames.empty()) throw ExperimentError(source, "frames", "at least one burst of frames");
+  if (raw_frames.empty()) throw ExperimentError(source, "frames", "at least one burst of frames");
+  // The camera: linear levels (processing.camera_gamma, dark_level).
+  std::vector<cv::Mat> linear;
+  if (p.dark_level != 0 || p.camera_gamma != 1) {
+    if (set.bit_depth != 8 && set.bit_depth != 16)
+      throw ExperimentError(source, "frames",
+                            "a bit depth of 8 or 16 to undo processing.camera_gamma and dark_level");
+    linear = linearise_frames(p, set.bit_depth, raw_frames);
+  }
+  const std::vector<cv::Mat>& frames = linear.empty() ? raw_frames : linear;
   set.rows = frames.front().rows, set.cols = frames.front().cols;
   if (set.frames_per_burst <= 0) set.frames_per_burst = p.frames_per_average;
   set.bursts = static_cast<int>(frames.size()) / set.frames_per_burst;
@@ -275,6 +302,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& fr
   a.u_p = v.u, a.u_p_stderr = v.stderr_;
   a.u_p_valid.assign(v.valid.begin(), v.valid.end());
   a.u_p_rejected.assign(v.rejected.begin(), v.rejected.end());
+  a.u_p_in_bursts = v.top_bursts;
   const std::size_t top = a.bins.interface;
   a.u_p_in = a.u_p[top];
   if (!std::isfinite(a.u_p_in)) {

@@ -127,6 +127,12 @@ Table<Processing> processing_table() {
       "interface_smoothing_d_p", "d_p", "Gaussian smoothing of the grey-level profile",
       [](Processing& p) -> double& { return p.interface_smoothing_d_p; }, Range::closed(0, 100));
   t.number(
+      "dark_level", "grey levels", "camera dark offset, subtracted after the response is undone",
+      [](Processing& p) -> double& { return p.dark_level; }, Range::at_least(0));
+  t.number(
+      "camera_gamma", "1", "camera response exponent: pixels linearised as full (I/full)^(1/gamma)",
+      [](Processing& p) -> double& { return p.camera_gamma; }, Range::closed(0.2, 5));
+  t.number(
       "clear_fluid_margin_d_p", "d_p", "the clear-fluid fit starts this far above h_p",
       [](Processing& p) -> double& { return p.clear_fluid_margin_d_p; }, Range::closed(0, 100));
   t.integer<int>(

@@ -255,7 +255,8 @@ cv::Mat expose(const Experiment& e, const RenderOptions& o, const Coverage& cov,
     const double fluid = P0l * (1 - y / y0);
     for (int c = 0; c < W; ++c) {
       const double cv_ = std::min(1.0, cov.c[static_cast<std::size_t>(r * W + c)]);
-      row[c] = channel ? fluid * ((1 - cv_) + cv_ * o.bead_level) : o.wall_level;
+      const double sheet = W > 1 ? 1 + o.illumination_x * (static_cast<double>(c) / (W - 1) - 0.5) : 1.0;
+      row[c] = channel ? sheet * fluid * ((1 - cv_) + cv_ * o.bead_level) : o.wall_level;
     }
   }
   if (o.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), o.blur_px, o.blur_px, cv::BORDER_REFLECT);
@@ -270,6 +271,8 @@ cv::Mat expose(const Experiment& e, const RenderOptions& o, const Coverage& cov,
       // Shot and read noise, both Gaussian and independent: one variate of the summed variance.
       const double var = (o.gain > 0 ? std::max(0.0, v) / o.gain : 0.0) + read2;
       if (var > 0) v += std::sqrt(var) * rng.normal();
+      v += o.dark_level;
+      if (o.gamma != 1) v = top * std::pow(std::clamp(v / top, 0.0, 1.0), o.gamma);
       v = std::clamp(std::floor(v + 0.5), 0.0, top);
       if (o.bit_depth == 8)
         out.ptr<std::uint8_t>(r)[c] = static_cast<std::uint8_t>(v);
@@ -375,7 +378,10 @@ nlohmann::ordered_json options_json(const RenderOptions& o) {
           {"blur_px", o.blur_px},
           {"gain", o.gain},
           {"read_noise", o.read_noise},
-          {"bit_depth", o.bit_depth}};
+          {"bit_depth", o.bit_depth},
+          {"illumination_x", o.illumination_x},
+          {"dark_level", o.dark_level},
+          {"gamma", o.gamma}};
 }
 
 nlohmann::ordered_json table_json(const std::vector<std::pair<double, double>>& t) {
@@ -534,6 +540,9 @@ void validate(const RenderOptions& o) {
   if (!(o.drift >= 0 && o.drift <= 0.2)) bad("drift", "expected 0 <= drift <= 0.2");
   if (!(o.blur_px >= 0 && o.blur_px <= 100)) bad("blur_px", "expected 0 <= sigma <= 100 px");
   if (!(o.gain >= 0) || !std::isfinite(o.gain)) bad("gain", "expected electrons per grey level >= 0");
+  if (!(o.illumination_x >= 0 && o.illumination_x < 1)) bad("illumination_x", "expected 0 <= variation < 1");
+  if (!(o.dark_level >= 0) || !std::isfinite(o.dark_level)) bad("dark_level", "expected a grey level >= 0");
+  if (!(o.gamma >= 0.2 && o.gamma <= 5)) bad("gamma", "expected 0.2 <= gamma <= 5");
   if (!(o.read_noise >= 0) || !std::isfinite(o.read_noise)) bad("read_noise", "expected a sigma >= 0");
   if (o.bit_depth != 8 && o.bit_depth != 16)
     bad("bit_depth", "expected 8 or 16, got " + std::to_string(o.bit_depth));

@@ -15,8 +15,15 @@ check "usage error: one line" one_line_err
 
 # A full run on the bundled run 1 frames, with the figure.
 d=$src/datasets/frames/run1
-run "$rec" --frames "$d" --meta "$d/experiment.toml" --out "$tmp/r1.h5" --csv "$tmp/r1.csv" --summary "$tmp/r1.json" --plots "$tmp/plots"
+run "$rec" --frames "$d" --meta "$d/experiment.toml" --out "$tmp/r1.h5" --csv "$tmp/r1.csv" --summary "$tmp/r1.json" --plots "$tmp/plots" --series "$tmp/r1_bursts.csv"
 check "bundled run 1 exits 0" rc 0
+# The per-burst series: one row per burst (4), h_p of each within 0.3 d_p of the truth, u_p,in positive.
+check "series has a row per burst" /usr/bin/python3 -c "
+import csv, json, sys
+rows = list(csv.DictReader(open('$tmp/r1_bursts.csv'))); t = json.load(open('$d/truth.json'))
+ok = len(rows) == 4 and [r['burst'] for r in rows] == ['0', '1', '2', '3'] and rows[0]['first_frame'] == 'frame_000_00.tif'
+ok = ok and all(abs(float(r['h_p_m']) - t['h_p_m']) < 0.3 * t['d_p_m'] and float(r['u_p_in_m_s']) > 0 for r in rows)
+sys.exit(0 if ok else 1)"
 for f in r1.h5 r1.csv r1.json plots/fig_exp.png plots/fig_exp.pdf plots/fig_exp_data.csv plots/mean_image.png plots/grey_profile.csv; do
   check "writes $f" test -s "$tmp/$f"
 done

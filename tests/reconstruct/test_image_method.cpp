@@ -105,6 +105,69 @@ TEST(ImageMethod, Run12LikeFramesMeetTheAccuracyTargets) {
   expect_targets(run_and_compare(p, "run12-like, seed 102"));
 }
 
+// Optics the analysis does not assume (issue 15 §2): a camera response gamma 0.7, a dark offset of 300
+// levels and a sheet 30 % brighter on one side of the frame. Told the response and the offset
+// (processing.camera_gamma, dark_level), the method meets the targets; the uneven sheet needs no correction
+// (row means average it, and A = P_I / laser line is a ratio of row means).
+TEST(ImageMethod, CameraResponseAndDarkOffsetAreUndoneWhenStated) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 105;
+  p.options.bursts = 4;
+  p.options.gamma = 0.7;
+  p.options.dark_level = 300;
+  p.options.illumination_x = 0.3;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  set.bit_depth = p.options.bit_depth;
+  const auto frames = as_float(run.frames);
+  rc::Experiment e = p.experiment;
+  // The linear levels are the frames of the same bed without the response and the offset, to within
+  // the rounding (1 level, stretched by at most 1/gamma). Mutation (tried): dropping the response's
+  // inverse in linearise_frames leaves them 4101 levels apart.
+  {
+    rc::RenderPreset q = p;
+    q.options.gamma = 1, q.options.dark_level = 0;
+    const rc::RenderedRun plain = rc::render(q.experiment, q.options, q.model);
+    rc::Processing told = e.processing;
+    told.camera_gamma = 0.7, told.dark_level = 300;
+    const auto lin = rc::linearise_frames(told, p.options.bit_depth, frames);
+    double worst = 0;
+    for (std::size_t f = 0; f < lin.size(); f += 7) {
+      cv::Mat ref;
+      plain.frames[f].convertTo(ref, CV_32F);
+      worst = std::max(worst, cv::norm(lin[f], ref, cv::NORM_INF));
+    }
+    std::printf("linear levels against the plain frames: at most %.2f levels apart\n", worst);
+    EXPECT_LT(worst, 1.0 / 0.7 + 0.5);
+  }
+  const auto naive = rc::analyse_frames(e, frames, set, "naive");
+  const auto c_naive = rc::compare_with_truth(e, naive, rc::build_profile(e, naive), run.truth);
+  e.processing.camera_gamma = 0.7;
+  e.processing.dark_level = 300;
+  const auto told = rc::analyse_frames(e, frames, set, "told");
+  const auto c = rc::compare_with_truth(e, told, rc::build_profile(e, told), run.truth);
+  std::printf(
+      "gamma 0.7, dark 300, sheet +-15 %%: phi RMS %.4f (not told %.4f), u_p RMS %.2f %%, h_p %+.3f d_p, "
+      "G %+.2f %% (not told: h_p %+.3f d_p, G %+.2f %%)\n",
+      c.phi_rms, c_naive.phi_rms, 100 * c.u_p_rms_rel, c.h_p_error_d_p, 100 * c.G_rel_error,
+      c_naive.h_p_error_d_p, 100 * c_naive.G_rel_error);
+  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
+  EXPECT_LT(c.phi_rms, 0.04);
+  EXPECT_LT(c.u_p_rms_rel, 0.05);
+  EXPECT_LT(std::abs(c.G_rel_error), 0.15);
+  // Not told, the method is nearly as good: phi = phi_c (A - 1)/(A_c - 1) is a ratio of row means against
+  // the clear-fluid line, in which a monotonic response and an offset cancel to first order for pixels
+  // that are fluid or bead (only blurred edges see the curvature). Measured: phi RMS 0.020 not told, 0.026
+  // told, 0.024 for the same bed rendered without these optics.
+  EXPECT_LT(c_naive.phi_rms, 0.04);
+  EXPECT_LT(std::abs(c_naive.h_p_error_d_p), 0.3);
+  // Without a bit depth the response cannot be undone: a clear error.
+  rc::FrameSet no_depth = set;
+  no_depth.bit_depth = 0;
+  EXPECT_THROW(rc::analyse_frames(e, frames, no_depth, "x"), rc::ExperimentError);
+}
+
 // The instantaneous-vector mode (per-pair vectors, normalised median test on the 2-D field, bin means of
 // the valid vectors) runs on the same frames, but a single pair of 64x20 windows on ~40-px beads holds too
 // little texture: many vectors fail the median test and the survivors are biased (measured: 33 % RMS

@@ -25,6 +25,9 @@ struct ImageAnalysis {
   double h_p = 0;         // [m]
   double h_p_stderr = 0;  // standard error from the spread of per-burst detections [m]
   std::vector<double> h_p_bursts;
+  // Per burst, the ensemble PIV value on h_p's bin [m/s] (NaN where it failed its tests; empty in the
+  // instantaneous mode): with h_p_bursts, the run as a time series (a bed erodes during a run).
+  std::vector<double> u_p_in_bursts;
   std::vector<LaserFit> laser;  // per burst
   Bins bins;
   std::vector<double> A_row;                 // [row] A averaged over bursts (NaN: unusable row)
@@ -42,8 +45,14 @@ struct ImageAnalysis {
 // Reads the frames of `dir` and analyses them. ExperimentError on any bad input.
 ImageAnalysis analyse_frames(const Experiment& experiment, const std::filesystem::path& dir);
 // The same on frames already in memory (CV_32F, bursts of frames_per_average); `source` names them.
+// set.bit_depth (8 or 16) is needed when processing.camera_gamma or dark_level are set.
 ImageAnalysis analyse_frames(const Experiment& experiment, const std::vector<cv::Mat>& frames, FrameSet set,
                              const std::string& source);
+
+// The camera's linear levels of frames of the given bit depth (8 or 16): full (I/full)^(1/camera_gamma) -
+// dark_level, full = 2^bit_depth - 1, as CV_32F (analyse_frames applies it when either key is set).
+std::vector<cv::Mat> linearise_frames(const Processing& processing, int bit_depth,
+                                      const std::vector<cv::Mat>& frames);
 
 // The rheology profile of an analysed run (every column of DESIGN.md §3 plus phi_std and u_p_std_m_s as
 // standard errors of the bin means, and A, u_p_valid, u_p_rejected), with the summary scalars.

@@ -38,6 +38,11 @@ struct Processing {
   // Optional static mask image (same size as the frames; non-zero = usable pixel), relative to the
   // experiment.toml's directory.
   std::optional<std::filesystem::path> mask_image;
+  // The camera (issue 15 §2): before anything else every pixel is linearised as
+  // full (I/full)^(1/camera_gamma) - dark_level, full = 2^bit_depth - 1 of the frames: a camera response
+  // I = full (v/full)^gamma of the linear level v, and a dark offset in v. Defaults: linear, no offset.
+  double dark_level = 0;
+  double camera_gamma = 1;
   // Rows within this many pixels of a wall (y = 0, y = L_y) are excluded (the wall's blurred edge).
   double wall_margin_px = 4.0;
   // Gaussian smoothing of the grey-level profile before the interface search [d_p].

@@ -15,7 +15,8 @@
 // this order: Gaussian optics blur (cv::GaussianBlur, sigma in px), shot noise (Gaussian, variance
 // I / gain grey levels^2; gain = electrons per grey level) plus read noise (Gaussian, sigma grey
 // levels), drawn as one Gaussian of the summed variance, rounding to the nearest level and clipping to [0,
-// 2^bit_depth - 1]. Per burst the laser drifts: P0l and y0 are each multiplied by (1 + drift N(0, 1)).
+// 2^bit_depth - 1]. Optional optics (RenderOptions: illumination_x, dark_level, gamma) change this chain
+// as documented there. Per burst the laser drifts: P0l and y0 are each multiplied by (1 + drift N(0, 1)).
 //
 // Beads from a BedModel (render()): per burst a fresh random packing (packing.hpp) at experiment.phi_c
 // in a box periodic in x, y, z: x over the frame width plus 2 d_p on each side, z in [-2 d_p, 2 d_p], y
@@ -113,6 +114,13 @@ struct RenderOptions {
   double gain = 0;          // electrons per grey level for shot noise, >= 0 (0: no shot noise)
   double read_noise = 0;    // read noise sigma [grey levels], >= 0
   int bit_depth = 16;       // 8 or 16
+  // Optics the analysis does not assume unless told (issue 15 §2). The sheet's intensity varies linearly
+  // across the frame's columns by +-illumination_x/2 (relative, in [0, 1)); a dark offset of dark_level
+  // grey levels (>= 0) is added to every pixel before the noise; the camera's response maps the noisy
+  // linear level v to full (v/full)^gamma (gamma in [0.2, 5]; full = 2^bit_depth - 1) before rounding.
+  double illumination_x = 0;
+  double dark_level = 0;
+  double gamma = 1;
 };
 
 struct BurstTruth {
