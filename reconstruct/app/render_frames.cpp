@@ -4,7 +4,7 @@
 //   render-frames --out DIR [--preset run1|run12] [--seed N] [--bursts N] [--frames-per-burst N]
 //                 [--format tiff|png] [--bit-depth 8|16] [--width PX] [--height PX] [--noise-read SIGMA]
 //                 [--gain G] [--blur SIGMA] [--y0 M] [--drift F] [--illumination-x F] [--dark-level L]
-//                 [--gamma G] [--snapshot FILE...] [--overwrite]
+//                 [--gamma G] [--sensor-bits B] [--snapshot FILE...] [--overwrite]
 //
 // Writes DIR/frame_BBB_FF.{tif,png}, DIR/experiment.toml, DIR/truth.csv, DIR/truth.json (atomically).
 // Options not given keep the preset's values. With --snapshot the beads come from DNS snapshots (one per
@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   fs::path out;
   std::string preset = "run1", format;
   std::uint64_t seed = 0;
-  int bursts = 0, frames = 0, bit_depth = 0, width = 0, height = 0;
+  int bursts = 0, frames = 0, bit_depth = 0, width = 0, height = 0, sensor_bits = 0;
   double read_noise = 0, gain = 0, blur = 0, y0 = 0, drift = 0, illumination_x = 0, dark = 0, gamma = 1;
   std::vector<fs::path> snapshots;
   bool overwrite = false;
@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
                                  "relative variation of the sheet's intensity across the frame (0: uniform)");
   auto* o_dark = app.add_option("--dark-level", dark, "camera dark offset [grey levels]");
   auto* o_gamma = app.add_option("--gamma", gamma, "camera response exponent (1: linear)");
+  auto* o_sensor =
+      app.add_option("--sensor-bits", sensor_bits, "the sensor's bits (levels clip at 2^bits - 1)");
   app.add_option("--snapshot", snapshots, "DNS snapshot files (.h5), one per burst, cycled");
   app.add_flag("--overwrite", overwrite, "replace an existing non-empty output directory");
   return rheobed::base::run_program("render-frames", app, argc, argv, [&] {
@@ -79,6 +81,7 @@ int main(int argc, char** argv) {
           {"illumination_x", "--illumination-x"},
           {"dark_level", "--dark-level"},
           {"gamma", "--gamma"},
+          {"sensor_bits", "--sensor-bits"},
           {"format", "--format"}};
       try {
         return f();
@@ -108,15 +111,16 @@ int main(int argc, char** argv) {
       if (*o_illum) o.illumination_x = illumination_x;
       if (*o_dark) o.dark_level = dark;
       if (*o_gamma) o.gamma = gamma;
+      if (*o_sensor) o.sensor_bits = sensor_bits;
       rc::validate(o);
       // The library renders saturated frames when asked (the analysis's saturation check is tested so); a
       // user asking for a depth that cannot hold the preset's fluid level gets frames that are refused.
-      const double top = o.bit_depth == 8 ? 255.0 : 65535.0;
+      const double top = o.top_level();
       if (o.P0l * (1 + 3 * o.drift) > top)
         throw std::invalid_argument(
-            "bit_depth: expected a depth whose largest level " + std::to_string(static_cast<int>(top)) +
-            " holds the preset's fluid level " + std::to_string(static_cast<int>(o.P0l)) +
-            " (with drift): the frames would saturate");
+            "bit_depth: expected a depth (and --sensor-bits) whose largest level " +
+            std::to_string(static_cast<int>(top)) + " holds the preset's fluid level " +
+            std::to_string(static_cast<int>(o.P0l)) + " (with drift): the frames would saturate");
       if (o.frames_per_burst < 2)
         throw std::invalid_argument("--frames-per-burst: expected >= 2 (PIV pairs within a burst)");
       return 0;

@@ -195,6 +195,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
 
 ImageAnalysis analyse_frames(const Experiment& e, const std::filesystem::path& dir) {
   FrameSet set = list_frames(dir, e.processing.frames_per_average);
+  set.full_scale = e.processing.sensor_full_scale;
   double io = 0;
   std::vector<cv::Mat> frames = read_frames(set, &io);
   ImageAnalysis a = analyse_frames(e, frames, set, dir.string());
@@ -204,7 +205,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::filesystem::path& d
 
 std::vector<cv::Mat> linearise_frames(const Processing& p, int bit_depth,
                                       const std::vector<cv::Mat>& frames) {
-  const double full = bit_depth == 8 ? 255.0 : 65535.0;
+  const double full = p.sensor_full_scale > 0 ? p.sensor_full_scale : bit_depth == 8 ? 255.0 : 65535.0;
   std::vector<cv::Mat> out;
   out.reserve(frames.size());
   for (const cv::Mat& f : frames) {

@@ -133,6 +133,10 @@ Table<Processing> processing_table() {
       "camera_gamma", "1", "camera response exponent: pixels linearised as full (I/full)^(1/gamma)",
       [](Processing& p) -> double& { return p.camera_gamma; }, Range::closed(0.2, 5));
   t.number(
+      "sensor_full_scale", "grey levels",
+      "the sensor's largest level (0: the files' 2^bit_depth - 1); saturation and the response refer to it",
+      [](Processing& p) -> double& { return p.sensor_full_scale; }, Range::closed(0, 65535));
+  t.number(
       "clear_fluid_margin_d_p", "d_p", "the clear-fluid fit starts this far above h_p",
       [](Processing& p) -> double& { return p.clear_fluid_margin_d_p; }, Range::closed(0, 100));
   t.integer<int>(

@@ -74,7 +74,7 @@ FrameSet list_frames(const fs::path& dir, int frames_per_burst) {
   return set;
 }
 
-void check_frame(const cv::Mat& image, const std::string& name) {
+void check_frame(const cv::Mat& image, const std::string& name, double full_scale) {
   if (image.empty()) throw ExperimentError(name, "image", "a readable 8- or 16-bit grey PNG or TIFF");
   if (image.channels() != 1)
     throw ExperimentError(
@@ -85,7 +85,7 @@ void check_frame(const cv::Mat& image, const std::string& name) {
   double lo = 0, hi = 0;
   cv::minMaxLoc(image, &lo, &hi);
   if (hi - lo < 2) throw ExperimentError(name, "pixels", "an image with contrast (the frame is blank)");
-  const double top = image.depth() == CV_8U ? 255.0 : 65535.0;
+  const double top = full_scale > 0 ? full_scale : image.depth() == CV_8U ? 255.0 : 65535.0;
   const double saturated = cv::countNonZero(image >= top) / static_cast<double>(image.total());
   if (saturated > 0.05)
     throw ExperimentError(name, "pixels",
@@ -109,7 +109,7 @@ std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io) {
           name, "image",
           "a readable 8- or 16-bit grey PNG or TIFF" +
               (diagnostics.empty() ? std::string() : " (the decoder says: " + diagnostics + ")"));
-    check_frame(raw, name);
+    check_frame(raw, name, set.full_scale);
     const int depth = raw.depth() == CV_8U ? 8 : 16;
     if (i == 0) {
       set.rows = raw.rows;

@@ -261,7 +261,7 @@ cv::Mat expose(const Experiment& e, const RenderOptions& o, const Coverage& cov,
   }
   if (o.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), o.blur_px, o.blur_px, cv::BORDER_REFLECT);
   Random rng(noise_seed);
-  const double top = o.bit_depth == 8 ? 255.0 : 65535.0;
+  const double top = o.top_level();
   const double read2 = o.read_noise * o.read_noise;
   cv::Mat out(H, W, o.bit_depth == 8 ? CV_8U : CV_16U);
   for (int r = 0; r < H; ++r) {
@@ -381,7 +381,8 @@ nlohmann::ordered_json options_json(const RenderOptions& o) {
           {"bit_depth", o.bit_depth},
           {"illumination_x", o.illumination_x},
           {"dark_level", o.dark_level},
-          {"gamma", o.gamma}};
+          {"gamma", o.gamma},
+          {"sensor_bits", o.sensor_bits}};
 }
 
 nlohmann::ordered_json table_json(const std::vector<std::pair<double, double>>& t) {
@@ -543,6 +544,8 @@ void validate(const RenderOptions& o) {
   if (!(o.illumination_x >= 0 && o.illumination_x < 1)) bad("illumination_x", "expected 0 <= variation < 1");
   if (!(o.dark_level >= 0) || !std::isfinite(o.dark_level)) bad("dark_level", "expected a grey level >= 0");
   if (!(o.gamma >= 0.2 && o.gamma <= 5)) bad("gamma", "expected 0.2 <= gamma <= 5");
+  if (o.sensor_bits != 0 && (o.sensor_bits < 8 || o.sensor_bits > o.bit_depth))
+    bad("sensor_bits", "expected 0 (the bit depth) or 8 <= bits <= bit_depth");
   if (!(o.read_noise >= 0) || !std::isfinite(o.read_noise)) bad("read_noise", "expected a sigma >= 0");
   if (o.bit_depth != 8 && o.bit_depth != 16)
     bad("bit_depth", "expected 8 or 16, got " + std::to_string(o.bit_depth));

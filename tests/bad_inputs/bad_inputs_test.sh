@@ -395,6 +395,8 @@ new_row; exp_mut 's/^piv_overlap = .*/piv_overlap = 1.0/'
 row $F "out-of-range value" "processing.piv_overlap = 1" "exp.toml|processing.piv_overlap" -- recx
 new_row; exp_mut 's/^camera_gamma = .*/camera_gamma = 9.0/'
 row $F "out-of-range value" "processing.camera_gamma = 9" "exp.toml|processing.camera_gamma" -- recx
+new_row; exp_mut 's/^sensor_full_scale = .*/sensor_full_scale = 1e6/'
+row $F "out-of-range value" "processing.sensor_full_scale = 1e6" "exp.toml|processing.sensor_full_scale" -- recx
 new_row; exp_mut 's/^dark_level = .*/dark_level = -20.0/'
 row $F "negative value" "processing.dark_level = -20" "exp.toml|processing.dark_level" -- recx
 new_row; exp_mut 's/^frames_per_average = .*/frames_per_average = 0/'
@@ -502,6 +504,7 @@ new_row; row $F "out-of-range value" "--drift 5" "--drift" -- renx --drift 5
 new_row; row $F "out-of-range value" "--gamma 0.1" "--gamma" -- renx --gamma 0.1
 new_row; row $F "out-of-range value" "--illumination-x 1.5" "--illumination-x" -- renx --illumination-x 1.5
 new_row; row $F "negative value" "--dark-level -3" "--dark-level" -- renx --dark-level -3
+new_row; row $F "option out of range" "--sensor-bits 4" "--sensor-bits" -- renx --sensor-bits 4
 new_row; row $F "unknown option value" "--format jpg" "jpg" -- renx --format jpg
 new_row; row $F "option out of range" "--bit-depth 12" "--bit-depth" -- renx --bit-depth 12
 new_row; row $F "wrong type" "--bursts two" "--bursts" -- renx --bursts two

@@ -168,6 +168,32 @@ TEST(ImageMethod, CameraResponseAndDarkOffsetAreUndoneWhenStated) {
   EXPECT_THROW(rc::analyse_frames(e, frames, no_depth, "x"), rc::ExperimentError);
 }
 
+// A 12-bit sensor in 16-bit files (render-frames --sensor-bits 12): levels clip at 4095, which the file's
+// depth cannot tell. With processing.sensor_full_scale = 4095 a frame whose clear fluid saturates is refused;
+// judged against 65535 it passes silently. Mutation (tried): check_frame ignoring full_scale accepts it.
+TEST(ImageMethod, TwelveBitSensorSaturationIsJudgedAtItsFullScale) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.bursts = 1;
+  p.options.frames_per_burst = 2;
+  p.options.sensor_bits = 12;
+  p.options.P0l = 10000;  // the dyed fluid (~5000 at these heights) above the sensor's 4095
+  const rc::RenderedRun bright = rc::render(p.experiment, p.options, p.model);
+  double hi = 0;
+  cv::minMaxLoc(bright.frames[0], nullptr, &hi);
+  EXPECT_EQ(hi, 4095.0);
+  EXPECT_NO_THROW(rc::check_frame(bright.frames[0], "frame"));
+  try {
+    rc::check_frame(bright.frames[0], "frame", 4095);
+    ADD_FAILURE() << "expected a saturation error";
+  } catch (const rc::ExperimentError& e) {
+    EXPECT_EQ(e.field(), "pixels");
+    EXPECT_NE(std::string(e.what()).find("saturated"), std::string::npos) << e.what();
+  }
+  p.options.P0l = 3000;  // the preset's level: inside the 12-bit range
+  const rc::RenderedRun fine = rc::render(p.experiment, p.options, p.model);
+  EXPECT_NO_THROW(rc::check_frame(fine.frames[0], "frame", 4095));
+}
+
 // The instantaneous-vector mode (per-pair vectors, normalised median test on the 2-D field, bin means of
 // the valid vectors) runs on the same frames, but a single pair of 64x20 windows on ~40-px beads holds too
 // little texture: many vectors fail the median test and the survivors are biased (measured: 33 % RMS

@@ -50,7 +50,8 @@ ImageAnalysis analyse_frames(const Experiment& experiment, const std::vector<cv:
                              const std::string& source);
 
 // The camera's linear levels of frames of the given bit depth (8 or 16): full (I/full)^(1/camera_gamma) -
-// dark_level, full = 2^bit_depth - 1, as CV_32F (analyse_frames applies it when either key is set).
+// dark_level, full = processing.sensor_full_scale or else 2^bit_depth - 1, as CV_32F (analyse_frames applies
+// it when either key is set).
 std::vector<cv::Mat> linearise_frames(const Processing& processing, int bit_depth,
                                       const std::vector<cv::Mat>& frames);
 

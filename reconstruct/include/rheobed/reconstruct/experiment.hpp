@@ -39,10 +39,14 @@ struct Processing {
   // experiment.toml's directory.
   std::optional<std::filesystem::path> mask_image;
   // The camera (issue 15 §2): before anything else every pixel is linearised as
-  // full (I/full)^(1/camera_gamma) - dark_level, full = 2^bit_depth - 1 of the frames: a camera response
+  // full (I/full)^(1/camera_gamma) - dark_level, full = sensor_full_scale (below): a camera response
   // I = full (v/full)^gamma of the linear level v, and a dark offset in v. Defaults: linear, no offset.
   double dark_level = 0;
   double camera_gamma = 1;
+  // The sensor's full scale [grey levels] (0: 2^bit_depth - 1 of the files): a 12-bit sensor in 16-bit
+  // files saturates at 4095. Frames with more than 5 % of their pixels at or above it are refused as
+  // saturated, and the camera response is relative to it.
+  double sensor_full_scale = 0;
   // Rows within this many pixels of a wall (y = 0, y = L_y) are excluded (the wall's blurred edge).
   double wall_margin_px = 4.0;
   // Gaussian smoothing of the grey-level profile before the interface search [d_p].

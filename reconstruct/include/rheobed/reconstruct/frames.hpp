@@ -21,6 +21,10 @@ struct FrameSet {
   int unused = 0;  // frames of a trailing incomplete burst
   int rows = 0, cols = 0;
   int bit_depth = 0;  // 8 or 16
+  // The sensor's full scale [grey levels] (processing.sensor_full_scale; 0: 2^bit_depth - 1): a 12-bit
+  // sensor in 16-bit files saturates at 4095.
+  double full_scale = 0;
+  double top_level() const { return full_scale > 0 ? full_scale : bit_depth == 8 ? 255.0 : 65535.0; }
 };
 
 // Lists and orders the frames of `dir`; checks there is at least one burst. The images are not read.
@@ -28,12 +32,13 @@ FrameSet list_frames(const std::filesystem::path& dir, int frames_per_burst);
 
 // Reads every frame of the set as CV_32F, checking each: readable, single-channel, 8/16-bit, the size and
 // bit depth of the first, neither blank (no contrast: max - min < 2 levels) nor saturated (more than 5 % of
-// the pixels at the largest level of the bit depth). Fills rows, cols and bit_depth. `seconds_io` (if not
-// null) receives the time spent decoding.
+// the pixels at set.full_scale, or the largest level of the bit depth when it is 0). Fills rows, cols and
+// bit_depth. `seconds_io` (if not null) receives the time spent decoding.
 std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io = nullptr);
 
 // Checks one decoded frame (CV_8U or CV_16U, one channel) as read_frames does; `name` is used in errors.
-void check_frame(const cv::Mat& image, const std::string& name);
+// Saturated: more than 5 % of the pixels at or above full_scale (0: the bit depth's largest level).
+void check_frame(const cv::Mat& image, const std::string& name, double full_scale = 0);
 
 // The usable-pixel mask (CV_8U, 1 = usable): inside the optional roi_columns, inside the channel
 // (0 < y < L_y) minus wall_margin_px rows at each wall, and non-zero in the optional mask image (which must

@@ -50,6 +50,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -117,10 +118,14 @@ struct RenderOptions {
   // Optics the analysis does not assume unless told (issue 15 §2). The sheet's intensity varies linearly
   // across the frame's columns by +-illumination_x/2 (relative, in [0, 1)); a dark offset of dark_level
   // grey levels (>= 0) is added to every pixel before the noise; the camera's response maps the noisy
-  // linear level v to full (v/full)^gamma (gamma in [0.2, 5]; full = 2^bit_depth - 1) before rounding.
+  // linear level v to full (v/full)^gamma (gamma in [0.2, 5]; full = top_level()) before rounding.
   double illumination_x = 0;
   double dark_level = 0;
   double gamma = 1;
+  // The sensor's bits (8..16, <= bit_depth; 0: bit_depth): levels clip at 2^sensor_bits - 1, which is
+  // also the response's full scale (a 12-bit sensor in 16-bit files).
+  int sensor_bits = 0;
+  double top_level() const { return std::ldexp(1.0, sensor_bits > 0 ? sensor_bits : bit_depth) - 1; }
 };
 
 struct BurstTruth {
