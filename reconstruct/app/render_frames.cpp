@@ -4,7 +4,8 @@
 //   render-frames --out DIR [--preset run1|run12] [--seed N] [--bursts N] [--frames-per-burst N]
 //                 [--format tiff|png] [--bit-depth 8|16] [--width PX] [--height PX] [--noise-read SIGMA]
 //                 [--gain G] [--blur SIGMA] [--y0 M] [--drift F] [--illumination-x F] [--dark-level L]
-//                 [--gamma G] [--sensor-bits B] [--snapshot FILE...] [--overwrite]
+//                 [--gamma G] [--sensor-bits B] [--bead-contrast-spread S] [--snapshot FILE...]
+//                 [--overwrite]
 //
 // Writes DIR/frame_BBB_FF.{tif,png}, DIR/experiment.toml, DIR/truth.csv, DIR/truth.json (atomically).
 // Options not given keep the preset's values. With --snapshot the beads come from DNS snapshots (one per
@@ -33,7 +34,8 @@ int main(int argc, char** argv) {
   std::string preset = "run1", format;
   std::uint64_t seed = 0;
   int bursts = 0, frames = 0, bit_depth = 0, width = 0, height = 0, sensor_bits = 0;
-  double read_noise = 0, gain = 0, blur = 0, y0 = 0, drift = 0, illumination_x = 0, dark = 0, gamma = 1;
+  double read_noise = 0, gain = 0, blur = 0, y0 = 0, drift = 0, illumination_x = 0, dark = 0, gamma = 1,
+         contrast_spread = 0;
   std::vector<fs::path> snapshots;
   bool overwrite = false;
   app.add_option("--out", out, "output directory (created; refused if not empty without --overwrite)")
@@ -58,6 +60,8 @@ int main(int argc, char** argv) {
                                  "relative variation of the sheet's intensity across the frame (0: uniform)");
   auto* o_dark = app.add_option("--dark-level", dark, "camera dark offset [grey levels]");
   auto* o_gamma = app.add_option("--gamma", gamma, "camera response exponent (1: linear)");
+  auto* o_contrast = app.add_option("--bead-contrast-spread", contrast_spread,
+                                    "relative spread of the beads' levels (0: all at the preset's level)");
   auto* o_sensor =
       app.add_option("--sensor-bits", sensor_bits, "the sensor's bits (levels clip at 2^bits - 1)");
   app.add_option("--snapshot", snapshots, "DNS snapshot files (.h5), one per burst, cycled");
@@ -82,6 +86,7 @@ int main(int argc, char** argv) {
           {"dark_level", "--dark-level"},
           {"gamma", "--gamma"},
           {"sensor_bits", "--sensor-bits"},
+          {"bead_contrast_spread", "--bead-contrast-spread"},
           {"format", "--format"}};
       try {
         return f();
@@ -112,6 +117,7 @@ int main(int argc, char** argv) {
       if (*o_dark) o.dark_level = dark;
       if (*o_gamma) o.gamma = gamma;
       if (*o_sensor) o.sensor_bits = sensor_bits;
+      if (*o_contrast) o.bead_contrast_spread = contrast_spread;
       rc::validate(o);
       // The library renders saturated frames when asked (the analysis's saturation check is tested so); a
       // user asking for a depth that cannot hold the preset's fluid level gets frames that are refused.

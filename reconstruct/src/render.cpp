@@ -33,7 +33,13 @@ using base::kNaN;
 // Random numbers: one std::mt19937_64 per stream, seeded through SplitMix64; uniform and normal
 // variates mapped here so that they do not depend on the standard library's distributions.
 
-enum Stream : std::uint64_t { kPackingStream = 1, kThinningStream, kDriftStream, kNoiseStream };
+enum Stream : std::uint64_t {
+  kPackingStream = 1,
+  kThinningStream,
+  kDriftStream,
+  kNoiseStream,
+  kContrastStream
+};
 
 std::uint64_t stream_seed(std::uint64_t seed, int burst, int frame, Stream stream) {
   return base::mix_seed(seed, {static_cast<std::uint64_t>(burst), static_cast<std::uint64_t>(frame), stream});
@@ -92,6 +98,7 @@ void check_table(const std::vector<std::pair<double, double>>& table, const std:
 // A bead in the scene: centre and velocity at the burst's first frame.
 struct Bead {
   double x, y, z, r, u, v, w;
+  double level = 0;  // the bead's grey level relative to the fluid's (bead_level, or drawn around it)
 };
 
 // How the scene's beads move and wrap within a burst.
@@ -100,6 +107,13 @@ struct Scene {
   double x_lo = 0, period_x = 0;  // x wraps into [x_lo, x_lo + period_x)
   double z_lo = 0, period_z = 0;  // z wraps into [z_lo, z_lo + period_z) when period_z > 0
 };
+
+// A bead's level: bead_level, or drawn around it (RenderOptions::bead_contrast_spread); one draw per bead
+// either way would shift the stream, so the draw happens only when the spread is set.
+double bead_level(const RenderOptions& o, Random& rng) {
+  if (o.bead_contrast_spread == 0) return o.bead_level;
+  return std::clamp(o.bead_level * (1 + o.bead_contrast_spread * rng.normal()), 0.0, 1.0);
+}
 
 double wrap_into(double v, double lo, double period) {
   double s = v - lo;
@@ -112,6 +126,7 @@ double wrap_into(double v, double lo, double period) {
 struct Coverage {
   int width = 0, height = 0;
   std::vector<double> c, cu;
+  std::vector<double> cl;           // coverage-weighted bead level (RenderOptions::bead_contrast_spread > 0)
   std::vector<std::uint64_t> mask;  // supersampling: covered subsamples per pixel
 };
 
@@ -126,8 +141,8 @@ inline double big_g(double t, double r, double r2) {
   return 0.5 * (t * std::sqrt(std::max(0.0, r2 - t * t)) + r2 * std::asin(std::min(1.0, t / r)));
 }
 
-void add_disc_exact(Coverage& cov, double cx, double cy, double rho, double u, std::vector<Corner>& cols,
-                    std::vector<Corner>& rows, std::vector<double>& table) {
+void add_disc_exact(Coverage& cov, double cx, double cy, double rho, double u, double level,
+                    std::vector<Corner>& cols, std::vector<Corner>& rows, std::vector<double>& table) {
   const int c0 = std::max(0, static_cast<int>(std::floor(cx - rho - 0.5)));
   const int c1 = std::min(cov.width - 1, static_cast<int>(std::ceil(cx + rho + 0.5)));
   const int r0 = std::max(0, static_cast<int>(std::floor(cy - rho - 0.5)));
@@ -168,10 +183,11 @@ void add_disc_exact(Coverage& cov, double cx, double cy, double rho, double u, s
       const double a = std::min(area, 1.0);
       cov.c[p] += a;
       cov.cu[p] += a * u;
+      if (!cov.cl.empty()) cov.cl[p] += a * level;
     }
 }
 
-void add_disc_supersampled(Coverage& cov, double cx, double cy, double rho, double u, int s) {
+void add_disc_supersampled(Coverage& cov, double cx, double cy, double rho, double u, double level, int s) {
   const int c0 = std::max(0, static_cast<int>(std::floor(cx - rho - 0.5)));
   const int c1 = std::min(cov.width - 1, static_cast<int>(std::ceil(cx + rho + 0.5)));
   const int r0 = std::max(0, static_cast<int>(std::floor(cy - rho - 0.5)));
@@ -195,6 +211,7 @@ void add_disc_supersampled(Coverage& cov, double cx, double cy, double rho, doub
       const double a = std::popcount(fresh) * weight;
       cov.c[p] += a;
       cov.cu[p] += a * u;
+      if (!cov.cl.empty()) cov.cl[p] += a * level;
     }
 }
 
@@ -206,6 +223,10 @@ void cover_frame(const Experiment& e, const RenderOptions& o, const Scene& scene
   const auto n = static_cast<std::size_t>(o.width_px) * static_cast<std::size_t>(o.height_px);
   cov.c.assign(n, 0.0);
   cov.cu.assign(n, 0.0);
+  if (o.bead_contrast_spread > 0)
+    cov.cl.assign(n, 0.0);
+  else
+    cov.cl.clear();
   if (o.supersample > 0) cov.mask.assign(n, 0);
   const double p = e.pixel_m();
   const double frame_x_lo = -0.5 * p, frame_x_hi = (o.width_px - 0.5) * p;
@@ -227,9 +248,9 @@ void cover_frame(const Experiment& e, const RenderOptions& o, const Scene& scene
     for (long m = m_lo; m <= m_hi; ++m) {
       const double cx = (x + static_cast<double>(m) * scene.period_x) / p;
       if (o.supersample > 0)
-        add_disc_supersampled(cov, cx, cy, rho, b.u, o.supersample);
+        add_disc_supersampled(cov, cx, cy, rho, b.u, b.level, o.supersample);
       else
-        add_disc_exact(cov, cx, cy, rho, b.u, cols, rows, table);
+        add_disc_exact(cov, cx, cy, rho, b.u, b.level, cols, rows, table);
     }
   }
   if (in_sheet) *in_sheet = count;
@@ -254,9 +275,12 @@ cv::Mat expose(const Experiment& e, const RenderOptions& o, const Coverage& cov,
     const bool channel = y > 0 && y < e.channel_height_m;
     const double fluid = P0l * (1 - y / y0);
     for (int c = 0; c < W; ++c) {
-      const double cv_ = std::min(1.0, cov.c[static_cast<std::size_t>(r * W + c)]);
+      const auto q = static_cast<std::size_t>(r * W + c);
+      const double raw = cov.c[q], cv_ = std::min(1.0, raw);
+      // The beads' light: cv_ bead_level, or each bead's own level when they vary.
+      const double beads = cov.cl.empty() ? cv_ * o.bead_level : raw > 0 ? cov.cl[q] * (cv_ / raw) : 0.0;
       const double sheet = W > 1 ? 1 + o.illumination_x * (static_cast<double>(c) / (W - 1) - 0.5) : 1.0;
-      row[c] = channel ? sheet * fluid * ((1 - cv_) + cv_ * o.bead_level) : o.wall_level;
+      row[c] = channel ? sheet * fluid * ((1 - cv_) + beads) : o.wall_level;
     }
   }
   if (o.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), o.blur_px, o.blur_px, cv::BORDER_REFLECT);
@@ -382,7 +406,8 @@ nlohmann::ordered_json options_json(const RenderOptions& o) {
           {"illumination_x", o.illumination_x},
           {"dark_level", o.dark_level},
           {"gamma", o.gamma},
-          {"sensor_bits", o.sensor_bits}};
+          {"sensor_bits", o.sensor_bits},
+          {"bead_contrast_spread", o.bead_contrast_spread}};
 }
 
 nlohmann::ordered_json table_json(const std::vector<std::pair<double, double>>& t) {
@@ -544,6 +569,8 @@ void validate(const RenderOptions& o) {
   if (!(o.illumination_x >= 0 && o.illumination_x < 1)) bad("illumination_x", "expected 0 <= variation < 1");
   if (!(o.dark_level >= 0) || !std::isfinite(o.dark_level)) bad("dark_level", "expected a grey level >= 0");
   if (!(o.gamma >= 0.2 && o.gamma <= 5)) bad("gamma", "expected 0.2 <= gamma <= 5");
+  if (!(o.bead_contrast_spread >= 0 && o.bead_contrast_spread <= 1))
+    bad("bead_contrast_spread", "expected 0 <= relative spread <= 1");
   if (o.sensor_bits != 0 && (o.sensor_bits < 8 || o.sensor_bits > o.bit_depth))
     bad("sensor_bits", "expected 0 (the bit depth) or 8 <= bits <= bit_depth");
   if (!(o.read_noise >= 0) || !std::isfinite(o.read_noise)) bad("read_noise", "expected a sigma >= 0");
@@ -612,12 +639,14 @@ RenderedRun render(const Experiment& e, const RenderOptions& o, const BedModel& 
     scene.x_lo = x_lo;
     scene.period_x = Lx;
     Random thin(stream_seed(o.seed, b, 0, kThinningStream));
+    Random contrast(stream_seed(o.seed, b, 0, kContrastStream));
     for (const auto& c : packing.centres) {
       const double y = c[1] + shift_y;
       const double accept = thin.uniform();  // one draw per packed bead, kept or not
+      const double level = bead_level(o, contrast);
       if (y > model.h_p_m - R) continue;
       if (!(accept < model.phi_target(y, e.phi_c, d) / e.phi_c)) continue;
-      scene.beads.push_back({c[0], y, c[2], R, model.u_p(y, d), 0, 0});
+      scene.beads.push_back({c[0], y, c[2], R, model.u_p(y, d), 0, 0, level});
     }
     const auto [P0l, y0] = drifted(o, b);
     BurstTruth bt;
@@ -657,10 +686,12 @@ RenderedRun render_snapshots(const Experiment& e, const RenderOptions& o,
     scene.z_lo = -0.5 * L[2];
     scene.period_z = L[2];
     double top = -std::numeric_limits<double>::infinity();
+    Random contrast(stream_seed(o.seed, b, 0, kContrastStream));
     for (std::size_t i = 0; i < p.size(); ++i) {
       const auto& x = p.x[i];
       const auto& u = p.u[i];
-      scene.beads.push_back({x[0], x[1], x[2] - 0.5 * L[2], p.radius[i], u[0], u[1], u[2]});
+      scene.beads.push_back(
+          {x[0], x[1], x[2] - 0.5 * L[2], p.radius[i], u[0], u[1], u[2], bead_level(o, contrast)});
       top = std::max(top, x[1] + p.radius[i]);
     }
     const auto [P0l, y0] = drifted(o, b);

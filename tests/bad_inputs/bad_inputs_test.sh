@@ -505,6 +505,7 @@ new_row; row $F "out-of-range value" "--gamma 0.1" "--gamma" -- renx --gamma 0.1
 new_row; row $F "out-of-range value" "--illumination-x 1.5" "--illumination-x" -- renx --illumination-x 1.5
 new_row; row $F "negative value" "--dark-level -3" "--dark-level" -- renx --dark-level -3
 new_row; row $F "option out of range" "--sensor-bits 4" "--sensor-bits" -- renx --sensor-bits 4
+new_row; row $F "negative value" "--bead-contrast-spread -0.1" "--bead-contrast-spread" -- renx --bead-contrast-spread -0.1
 new_row; row $F "unknown option value" "--format jpg" "jpg" -- renx --format jpg
 new_row; row $F "option out of range" "--bit-depth 12" "--bit-depth" -- renx --bit-depth 12
 new_row; row $F "wrong type" "--bursts two" "--bursts" -- renx --bursts two

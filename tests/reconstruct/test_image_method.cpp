@@ -168,6 +168,31 @@ TEST(ImageMethod, CameraResponseAndDarkOffsetAreUndoneWhenStated) {
   EXPECT_THROW(rc::analyse_frames(e, frames, no_depth, "x"), rc::ExperimentError);
 }
 
+// Bead-to-bead contrast (render-frames --bead-contrast-spread 0.3: each bead's level 0.2 (1 + 0.3 N(0, 1))):
+// phi comes from the mean bead level over a row, which the spread leaves unbiased; the targets hold. The
+// frames differ from the uniform ones (mutation (tried): a renderer ignoring the drawn levels gives
+// identical frames, and the first assertion fails).
+TEST(ImageMethod, BeadToBeadContrastLeavesTheTargets) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 106;
+  p.options.bursts = 4;
+  rc::RenderPreset q = p;
+  q.options.bead_contrast_spread = 0.3;
+  const rc::RenderedRun uniform = rc::render(p.experiment, p.options, p.model);
+  const rc::RenderedRun varied = rc::render(q.experiment, q.options, q.model);
+  EXPECT_GT(cv::norm(uniform.frames[0], varied.frames[0], cv::NORM_INF), 50.0);
+  rc::FrameSet set;
+  set.frames_per_burst = q.options.frames_per_burst;
+  const auto a = rc::analyse_frames(q.experiment, as_float(varied.frames), set, "varied");
+  const auto c = rc::compare_with_truth(q.experiment, a, rc::build_profile(q.experiment, a), varied.truth);
+  std::printf("bead contrast spread 0.3: h_p %+.3f d_p, phi RMS %.4f, u_p RMS %.2f %%, G %+.2f %%\n",
+              c.h_p_error_d_p, c.phi_rms, 100 * c.u_p_rms_rel, 100 * c.G_rel_error);
+  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
+  EXPECT_LT(c.phi_rms, 0.04);
+  EXPECT_LT(c.u_p_rms_rel, 0.05);
+  EXPECT_LT(std::abs(c.G_rel_error), 0.15);
+}
+
 // A 12-bit sensor in 16-bit files (render-frames --sensor-bits 12): levels clip at 4095, which the file's
 // depth cannot tell. With processing.sensor_full_scale = 4095 a frame whose clear fluid saturates is refused;
 // judged against 65535 it passes silently. Mutation (tried): check_frame ignoring full_scale accepts it.

@@ -125,6 +125,9 @@ struct RenderOptions {
   // The sensor's bits (8..16, <= bit_depth; 0: bit_depth): levels clip at 2^sensor_bits - 1, which is
   // also the response's full scale (a 12-bit sensor in 16-bit files).
   int sensor_bits = 0;
+  // Bead-to-bead contrast: each bead's level is bead_level (1 + spread N(0, 1)), clamped to [0, 1] (0: all
+  // beads at bead_level), drawn per bead and burst from its own stream.
+  double bead_contrast_spread = 0;
   double top_level() const { return std::ldexp(1.0, sensor_bits > 0 ? sensor_bits : bit_depth) - 1; }
 };
 
