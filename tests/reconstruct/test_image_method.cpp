@@ -70,9 +70,10 @@ Accuracy run_and_compare(rc::RenderPreset p, const char* name) {
 void expect_targets(const Accuracy& acc) {
   const auto& c = acc.estimated;
   EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
-  // Mutation (tried): A_c from [h_c - 2 d_p, h_c] (a bed still creeping and dilated) instead of the static
-  // bed: run 1 (seed 101) phi RMS 0.042, run 12 (seed 102) 0.026, against 0.0007 and 0.015.
-  EXPECT_LT(c.phi_rms, 0.04);
+  // The target is 0.04; 0.02 guards A_c from the static bed. Mutation (tried): A_c from [h_c - 2 d_p,
+  // h_c] (a bed still creeping and dilated): run 1 (seed 101) phi RMS 0.025, run 12 (seed 102) 0.026, against
+  // 0.0105 and 0.0076.
+  EXPECT_LT(c.phi_rms, 0.02);
   EXPECT_GE(c.phi_bins, 4);
   EXPECT_LT(c.u_p_rms_rel, 0.05);
   EXPECT_GE(c.u_p_bins, 3);
@@ -166,6 +167,29 @@ TEST(ImageMethod, CameraResponseAndDarkOffsetAreUndoneWhenStated) {
   rc::FrameSet no_depth = set;
   no_depth.bit_depth = 0;
   EXPECT_THROW(rc::analyse_frames(e, frames, no_depth, "x"), rc::ExperimentError);
+}
+
+// Faint beads (at 0.85 of the fluid's level instead of 0.2: a contrast of 0.15). The interface's onset is a
+// fixed 1 % darkening, which for these beads means ~7 % coverage instead of 1.25 %; measured: it does not
+// move h_p (the kink search within [-0.25, +0.1] d_p of the onset finds the same kink: an onset scaled
+// to the measured contrast, tried, gave h_p identical to 1e-6 d_p), and the targets hold. Mutation (tried):
+// a 15 % darkening onset finds no interface in these frames (the run-1 and run-12 tests still pass).
+TEST(ImageMethod, FaintBeadsMeetTheTargets) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 107;
+  p.options.bursts = 4;
+  p.options.bead_level = 0.85;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  const auto a = rc::analyse_frames(p.experiment, as_float(run.frames), set, "faint");
+  const auto c = rc::compare_with_truth(p.experiment, a, rc::build_profile(p.experiment, a), run.truth);
+  std::printf("beads at 0.85 of the fluid: h_p error %+.3f d_p, phi RMS %.4f, u_p RMS %.2f %%, G %+.2f %%\n",
+              c.h_p_error_d_p, c.phi_rms, 100 * c.u_p_rms_rel, 100 * c.G_rel_error);
+  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
+  EXPECT_LT(c.phi_rms, 0.04);
+  EXPECT_LT(c.u_p_rms_rel, 0.05);
+  EXPECT_LT(std::abs(c.G_rel_error), 0.15);
 }
 
 // Bead-to-bead contrast (render-frames --bead-contrast-spread 0.3: each bead's level 0.2 (1 + 0.3 N(0, 1))):
