@@ -12,6 +12,7 @@ add_library(rheobed_reconstruct
   src/piv.cpp
   src/analysis.cpp
   src/truth.cpp
+  src/manifest.cpp
   # renderer sources (render.cpp, packing.cpp) are added below this line
   src/packing.cpp
   src/render.cpp

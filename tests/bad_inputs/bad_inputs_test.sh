@@ -474,6 +474,16 @@ row $F "corrupt frame, previous output kept" "garbage frame_000_00.png, --out an
   "$rec" --frames "$R/f" --meta "$meta" --out "$R/prev.h5"
 new_row
 row $F "missing option" "no --meta" "--meta" -- "$rec" --frames "$fr" --out "$R/o.h5"
+new_row; printf '[[run]]\nname = "a"\nframes = "%s"\n[[run]]\nname = "a"\nframes = "%s"\n' "$fr" "$fr" >"$R/m.toml"
+row $F "duplicate name" "a --manifest with two runs named a" "m.toml|run[2].name" -- "$rec" --manifest "$R/m.toml" --out-dir "$R/od"
+new_row; printf '[[run]]\nname = "a/b"\nframes = "%s"\n' "$fr" >"$R/m.toml"
+row $F "wrong type" "a --manifest run named a/b (not a file stem)" "m.toml|run[1].name" -- "$rec" --manifest "$R/m.toml" --out-dir "$R/od"
+new_row; printf '[[run]]\nname = "a"\nframes = "nowhere"\n' >"$R/m.toml"
+row $F "missing file" "a --manifest run whose frames do not exist" "m.toml|run[1].frames" -- "$rec" --manifest "$R/m.toml" --out-dir "$R/od"
+new_row; printf 'title = "x"\n' >"$R/m.toml"
+row $F "missing key" "a --manifest without [[run]]" "m.toml|title" -- "$rec" --manifest "$R/m.toml" --out-dir "$R/od"
+new_row
+row $F "missing option" "--manifest without --out-dir" "--out-dir" -- "$rec" --manifest "$R/m.toml"
 
 # ---------------------------------------------------------------------------------------------------------
 # render-frames

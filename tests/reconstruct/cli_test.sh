@@ -47,6 +47,44 @@ j = json.load(open('$tmp/fit.json')); run = j['inputs'][0]
 sys.exit(0 if run['rows'] == rows and run['file'].endswith('r1.h5') and j['n_points'] > 0
          and j['mu_c']['value'] is not None else 1)"
 
+# A manifest of runs: every run analysed into --out-dir with one summary.csv; a run that fails (a directory
+# without frames) is a row with its error, and the program exits 2 after writing the rest.
+mkdir -p "$tmp/m/empty"
+cat >"$tmp/m/runs.toml" <<TOML
+[[run]]
+name = "run1"
+frames = "$src/datasets/frames/run1"
+[[run]]
+name = "run12"
+frames = "$src/datasets/frames/run12"
+[[run]]
+name = "nothing"
+frames = "empty"
+meta = "$src/datasets/frames/run1/experiment.toml"
+TOML
+run "$rec" --manifest "$tmp/m/runs.toml" --out-dir "$tmp/m/out"
+check "manifest with a failing run exits 2" rc 2
+check "manifest: every run in summary.csv, the failure with its error" /usr/bin/python3 -c "
+import csv, sys
+rows = {r['name']: r for r in csv.DictReader(open('$tmp/m/out/summary.csv'))}
+ok = list(rows) == ['run1', 'run12', 'nothing'] and rows['run1']['error'] == '' and rows['run12']['error'] == ''
+ok = ok and float(rows['run1']['h_p_m']) > 0.05 and float(rows['run12']['dpdx_pa_m']) < 0
+ok = ok and 'frames' in rows['nothing']['error'] and rows['nothing']['h_p_m'] == 'nan'
+sys.exit(0 if ok else 1)"
+for f in run1.h5 run1.json run1_bursts.csv run12.h5 run12.json run12_bursts.csv; do
+  check "manifest writes $f" test -s "$tmp/m/out/$f"
+done
+check "manifest: nothing for the failed run" test ! -e "$tmp/m/out/nothing.h5"
+printf '[[run]]\nname = "a"\nframs = "x"\n' >"$tmp/m/typo.toml"
+run "$rec" --manifest "$tmp/m/typo.toml" --out-dir "$tmp/m/out2"
+check "manifest typo: exit 2" rc 2
+check "manifest typo: one line" one_line_err
+check "manifest typo: names run 1's key frams" err_has "run.1.\.frams"
+check "manifest typo: suggests frames" err_has "did you mean 'frames'"
+check "manifest typo: nothing written" test ! -e "$tmp/m/out2"
+run "$rec" --manifest "$tmp/m/runs.toml" --out-dir "$tmp/m/out3" --out "$tmp/m/x.h5"
+check "manifest with --out: usage error" rc 2
+
 # Bad experiment.toml: exit 2, one line naming the file and the field, nothing written.
 bad() {  # bad NAME SED-EXPRESSION FIELD
   sed "$2" "$d/experiment.toml" >"$tmp/bad.toml"
