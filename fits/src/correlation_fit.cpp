@@ -66,6 +66,30 @@ struct PointResidual {
   }
 };
 
+// Without a robust loss the rows of a run can share a residual block: kChunk rows per block instead of
+// one, which cuts Ceres' per-block memory and time by that factor (measured: 10^6 rows, fit-rheology with
+// the default bootstrap, 1.06 GB and 52 s with one block per row). A robust loss acts on a block's squared
+// norm, so with one it stays one row per block.
+constexpr std::size_t kChunk = 128;
+
+template <class Law>
+struct ChunkResidual {
+  struct Point {
+    double J, log_mu, log_phi;
+  };
+  std::vector<Point> points;
+  double inv_s_mu, inv_s_phi, c;
+  template <typename T>
+  bool operator()(const T* const* p, T* r) const {
+    using std::log;
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      r[2 * k] = (T(points[k].log_mu) - log(Law::mu(p, points[k].J, c))) * inv_s_mu;
+      r[2 * k + 1] = (T(points[k].log_phi) - log(Law::phi(p, points[k].J, c))) * inv_s_phi;
+    }
+    return true;
+  }
+};
+
 template <class Law>
 CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options,
                        const std::array<double, Law::kCount>& start, double c, const char* law_name) {
@@ -126,17 +150,36 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
   auto solve = [&](double s_mu, double s_phi, bool keep_problem,
                    std::unique_ptr<ceres::Problem>& problem_out) {
     auto problem = std::make_unique<ceres::Problem>();
-    for (std::size_t i : rows) {
-      const int r = data.run[i];
-      auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual<Law>, 4>(new PointResidual<Law>{
-          data.J[i], std::log(data.mu[i]), std::log(data.phi[i]), 1.0 / s_mu, 1.0 / s_phi, c});
+    auto blocks_of_run = [&](int r) {
       std::vector<double*> blocks;
-      for (int k = 0; k < Law::kCount; ++k) {
-        cost->AddParameterBlock(1);
-        blocks.push_back(storage[index[k][r]].data());
+      for (int k = 0; k < Law::kCount; ++k) blocks.push_back(storage[index[k][r]].data());
+      return blocks;
+    };
+    if (options.loss.kind == LossKind::kNone) {
+      // Rows of one run in blocks of kChunk (rows is in data order: runs are contiguous).
+      for (std::size_t a = 0; a < rows.size();) {
+        const int r = data.run[rows[a]];
+        auto* functor = new ChunkResidual<Law>{{}, 1.0 / s_mu, 1.0 / s_phi, c};
+        std::size_t b = a;
+        for (; b < rows.size() && b - a < kChunk && data.run[rows[b]] == r; ++b) {
+          const std::size_t i = rows[b];
+          functor->points.push_back({data.J[i], std::log(data.mu[i]), std::log(data.phi[i])});
+        }
+        auto* cost = new ceres::DynamicAutoDiffCostFunction<ChunkResidual<Law>, 4>(functor);
+        for (int k = 0; k < Law::kCount; ++k) cost->AddParameterBlock(1);
+        cost->SetNumResiduals(static_cast<int>(2 * (b - a)));
+        problem->AddResidualBlock(cost, nullptr, blocks_of_run(r));
+        a = b;
       }
-      cost->SetNumResiduals(2);
-      problem->AddResidualBlock(cost, make_loss(options.loss), blocks);
+    } else {
+      for (std::size_t i : rows) {
+        const int r = data.run[i];
+        auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual<Law>, 4>(new PointResidual<Law>{
+            data.J[i], std::log(data.mu[i]), std::log(data.phi[i]), 1.0 / s_mu, 1.0 / s_phi, c});
+        for (int k = 0; k < Law::kCount; ++k) cost->AddParameterBlock(1);
+        cost->SetNumResiduals(2);
+        problem->AddResidualBlock(cost, make_loss(options.loss), blocks_of_run(r));
+      }
     }
     for (std::size_t j = 0; j < storage.size(); ++j) {
       double* p = storage[j].data();
@@ -198,7 +241,7 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
     }
   }
   // Covariance of the free parameters.
-  std::vector<const double*> free_blocks;
+  std::vector<double*> free_blocks;
   std::vector<std::size_t> free_index;
   for (std::size_t j = 0; j < storage.size(); ++j)
     if (!meta[j].fixed && problem->HasParameterBlock(storage[j].data())) {
@@ -207,27 +250,18 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
       out.free_names.push_back(meta[j].name);
     }
   const double dof = 2.0 * static_cast<double>(rows.size()) - static_cast<double>(free_blocks.size());
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  ceres::Covariance covariance(co);
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (std::size_t a = 0; a < free_blocks.size(); ++a)
-    for (std::size_t b = a; b < free_blocks.size(); ++b) pairs.emplace_back(free_blocks[a], free_blocks[b]);
-  const bool finite = finite_jacobian(*problem);
-  if (dof > 0.5 && !free_blocks.empty() && finite && covariance.Compute(pairs, problem.get())) {
-    double cost = 0;
-    problem->Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-    const double s2 = 2.0 * cost / dof;
-    const std::size_t m = free_blocks.size();
-    std::vector<std::vector<double>> cov(m, std::vector<double>(m));
-    for (std::size_t a = 0; a < m; ++a)
-      for (std::size_t b = 0; b < m; ++b)
-        covariance.GetCovarianceBlock(free_blocks[a], free_blocks[b], &cov[a][b]);
-    out.correlation.assign(m, std::vector<double>(m));
-    for (std::size_t a = 0; a < m; ++a) {
-      meta[free_index[a]].stderr_ = std::sqrt(s2 * cov[a][a]);
-      for (std::size_t b = 0; b < m; ++b)
-        out.correlation[a][b] = cov[a][b] / std::sqrt(cov[a][a] * cov[b][b]);
+  const NormalCovariance nc =
+      free_blocks.empty() ? NormalCovariance{} : normal_covariance(*problem, free_blocks);
+  const bool finite = nc.finite;
+  if (dof > 0.5 && !free_blocks.empty() && nc.full_rank) {
+    const double s2 = 2.0 * nc.cost / dof;
+    const int m = static_cast<int>(free_blocks.size());
+    out.correlation.assign(static_cast<std::size_t>(m), std::vector<double>(static_cast<std::size_t>(m)));
+    for (int a = 0; a < m; ++a) {
+      meta[free_index[static_cast<std::size_t>(a)]].stderr_ = std::sqrt(s2 * nc.at(a, a));
+      for (int b = 0; b < m; ++b)
+        out.correlation[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] =
+            nc.at(a, b) / std::sqrt(nc.at(a, a) * nc.at(b, b));
     }
     out.stderr_defined = true;
   } else {

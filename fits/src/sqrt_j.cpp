@@ -152,21 +152,16 @@ LineFit fit_line(std::span<const double> x, std::span<const double> f, std::span
         "undefined: " + std::to_string(xs.size()) + " points leave no degrees of freedom for 2 parameters";
     return out;
   }
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = 0;
-  ceres::Covariance covariance(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {{c, c}};
-  if (!finite_jacobian(problem)) {
+  const NormalCovariance nc = normal_covariance(problem, {c});
+  if (!nc.finite) {
     out.stderr_note = "undefined: the Jacobian is not finite at the solution";
     return out;
   }
-  if (!covariance.Compute(blocks, &problem)) {
+  if (!nc.full_rank) {
     out.stderr_note = "undefined: the Jacobian is rank deficient (J values too close together)";
     return out;
   }
-  double cov[4];
-  covariance.GetCovarianceBlock(c, c, cov);
+  const double cov[4] = {nc.at(0, 0), nc.at(0, 1), nc.at(1, 0), nc.at(1, 1)};
   // Ceres returns (J^T J)^-1 of the (loss-scaled) residuals; scale by the residual variance.
   const double s2 = ss / dof;
   out.intercept_stderr = std::sqrt(s2 * cov[0]);
