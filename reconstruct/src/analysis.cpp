@@ -86,6 +86,8 @@ struct VelocityProfile {
 VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& frames, const FrameSet& set,
                             const Bins& bins, int col0, int col1) {
   const Processing& p = e.processing;
+  // Pixels of processing.mask_image: no ensemble window may touch them (a reflection, a scratch).
+  const cv::Mat excluded = mask_image_exclusion(e, set.rows, set.cols);
   PivOptions o;
   o.window_width = p.piv_window_px;
   o.window_height = piv_window_height(e);
@@ -118,9 +120,10 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
     for (std::size_t k = 0; k < nb; ++k) rows[k] = e.row_of_y(bins.y[k]);
     const double top_row = e.row_of_y(bins.y[nb - 1] - 0.25 * bins.height);
     auto ensemble = [&](std::span<const cv::Mat* const> fa, std::span<const cv::Mat* const> fb) {
-      RowDisplacement d = piv.ensemble_rows(fa, fb, std::span<const double>(rows).first(nb - 1), col0, col1);
+      RowDisplacement d =
+          piv.ensemble_rows(fa, fb, std::span<const double>(rows).first(nb - 1), col0, col1, &excluded);
       const RowDisplacement t =
-          piv_top.ensemble_rows(fa, fb, std::span<const double>(&top_row, 1), col0, col1);
+          piv_top.ensemble_rows(fa, fb, std::span<const double>(&top_row, 1), col0, col1, &excluded);
       d.dx.push_back(t.dx[0]), d.dy.push_back(t.dy[0]), d.peak.push_back(t.peak[0]);
       d.peak_ratio.push_back(t.peak_ratio[0]), d.windows.push_back(t.windows[0]);
       d.converged.push_back(t.converged[0]);

@@ -135,6 +135,21 @@ std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io) {
   return frames;
 }
 
+cv::Mat mask_image_exclusion(const Experiment& e, int rows, int cols) {
+  if (!e.processing.mask_image) return {};
+  const std::string name = e.processing.mask_image->string();
+  std::string diagnostics;
+  cv::Mat m = read_image(name, diagnostics);
+  if (m.empty() || m.channels() != 1)
+    throw ExperimentError(name, "processing.mask_image", "a readable single-channel image");
+  if (m.rows != rows || m.cols != cols)
+    throw ExperimentError(name, "processing.mask_image",
+                          "the frames' size " + std::to_string(cols) + "x" + std::to_string(rows));
+  cv::Mat excluded = m == 0;  // 255 where excluded
+  excluded.setTo(1, excluded);
+  return excluded;
+}
+
 cv::Mat usable_mask(const Experiment& e, int rows, int cols) {
   cv::Mat mask(rows, cols, CV_8U, cv::Scalar(0));
   int c0 = 0, c1 = cols;
@@ -150,18 +165,8 @@ cv::Mat usable_mask(const Experiment& e, int rows, int cols) {
     const double y = e.y_of_row(r);
     if (y > margin && y < e.channel_height_m - margin) mask.row(r).colRange(c0, c1).setTo(1);
   }
-  if (e.processing.mask_image) {
-    const std::string name = e.processing.mask_image->string();
-    std::string diagnostics;
-    cv::Mat m = read_image(name, diagnostics);
-    if (m.empty() || m.channels() != 1)
-      throw ExperimentError(name, "processing.mask_image", "a readable single-channel image");
-    if (m.rows != rows || m.cols != cols)
-      throw ExperimentError(name, "processing.mask_image",
-                            "the frames' size " + std::to_string(cols) + "x" + std::to_string(rows));
-    cv::Mat nz = m != 0;
-    mask.setTo(0, nz == 0);
-  }
+  if (const cv::Mat excluded = mask_image_exclusion(e, rows, cols); !excluded.empty())
+    mask.setTo(0, excluded);
   if (cv::countNonZero(mask) == 0)
     throw ExperimentError("experiment.toml", "camera.y_zero_row",
                           "a frame that shows the channel interior (no usable pixel between the walls)");

@@ -3,6 +3,8 @@
 #include <fftw3.h>
 #include <omp.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -432,7 +434,8 @@ VectorField Piv::pair(const cv::Mat& a, const cv::Mat& b) const {
 }
 
 RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<const cv::Mat* const> b,
-                                   std::span<const double> row_centres, int col0, int col1) const {
+                                   std::span<const double> row_centres, int col0, int col1,
+                                   const cv::Mat* excluded) const {
   const Impl& im = *impl_;
   const PivOptions& o = options_;
   if (a.size() != b.size() || a.empty())
@@ -447,6 +450,27 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
   const int sx = step_of(o.window_width, o.overlap);
   std::vector<int> x0s;
   for (int x0 = col0; x0 + im.w <= col1; x0 += sx) x0s.push_back(x0);
+  // Excluded pixels: an integral image, so that a window's count is four lookups.
+  cv::Mat blocked;
+  if (excluded && !excluded->empty()) {
+    if (excluded->size() != a.front()->size() || excluded->type() != CV_8U)
+      throw std::invalid_argument("PIV: the excluded-pixel mask must be CV_8U of the images' size");
+    cv::Mat ones = *excluded != 0;
+    ones.setTo(1, ones);
+    cv::integral(ones, blocked, CV_32S);
+  }
+  // Whether the w x h window whose top-left corner is at (x, y), sub-pixel, touches an excluded pixel.
+  auto touches = [&](double x, double y) {
+    if (blocked.empty()) return false;
+    const int x0 = std::max(0, static_cast<int>(std::floor(x))),
+              y0 = std::max(0, static_cast<int>(std::floor(y)));
+    const int x1 = std::min(blocked.cols - 1, static_cast<int>(std::ceil(x)) + im.w);
+    const int y1 = std::min(blocked.rows - 1, static_cast<int>(std::ceil(y)) + im.h);
+    if (x1 <= x0 || y1 <= y0) return false;
+    return blocked.at<int>(y1, x1) - blocked.at<int>(y0, x1) - blocked.at<int>(y1, x0) +
+               blocked.at<int>(y0, x0) >
+           0;
+  };
   const int threads = thread_count(o);
   im.ensure(threads);
   auto& pool = im.pool;
@@ -469,6 +493,7 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
         for (int x0 : x0s) {
           const double ax = x0 - hax, ay = y0 - hay, bx = x0 + hbx, by = y0 + hby;
           if (!im.inside_at(*a[q], ax, ay) || !im.inside_at(*b[q], bx, by)) continue;
+          if (touches(ax, ay) || touches(bx, by)) continue;
           const double ea = im.spectrum_at(ws, *a[q], ax, ay, ws.spec_a);
           const double eb = im.spectrum_at(ws, *b[q], bx, by, ws.spec_b);
           im.cross(ws.spec_a, ws.spec_b, ws.prod, count > 0);

@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include "rheobed/reconstruct/analysis.hpp"
 #include "rheobed/reconstruct/frames.hpp"
 #include "rheobed/reconstruct/render.hpp"
@@ -167,6 +169,59 @@ TEST(ImageMethod, CameraResponseAndDarkOffsetAreUndoneWhenStated) {
   rc::FrameSet no_depth = set;
   no_depth.bit_depth = 0;
   EXPECT_THROW(rc::analyse_frames(e, frames, no_depth, "x"), rc::ExperimentError);
+}
+
+// A static reflection over part of the mobile layer (a bright rectangle in every frame, columns 96-191,
+// from h_p - 2 d_p to h_p - 0.3 d_p), excluded by processing.mask_image: the grey levels and the PIV
+// ensemble both leave its pixels out. Mutation (tried): PIV windows that ignore the mask (the row means
+// still honour it) correlate the still reflection and read the layer slower: 53 % RMS against the clean
+// frames (below), 69 % against the truth.
+TEST(ImageMethod, MaskImageKeepsAStaticReflectionOutOfPiv) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 108;
+  p.options.bursts = 4;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  rc::Experiment e = p.experiment;
+  const double d = e.particle_diameter_m;
+  const int r0 = static_cast<int>(std::lround(e.row_of_y(p.model.h_p_m - 0.3 * d)));
+  const int r1 = static_cast<int>(std::lround(e.row_of_y(p.model.h_p_m - 2.0 * d)));
+  const cv::Rect spot(96, r0, 96, r1 - r0);
+  auto frames = as_float(run.frames);
+  for (auto& f : frames) {
+    cv::Mat roi = f(spot);
+    roi.setTo(2500);
+    cv::randu(roi(cv::Rect(0, 0, roi.cols, roi.rows)), 1500, 3500);  // a textured, still reflection
+  }
+  // The same texture in every frame: it does not move.
+  for (std::size_t k = 1; k < frames.size(); ++k) frames[0](spot).copyTo(frames[k](spot));
+  const fs::path dir = fs::temp_directory_path() / ("rheobed_mask_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  cv::Mat mask(p.options.height_px, p.options.width_px, CV_8U, cv::Scalar(255));
+  mask(spot).setTo(0);
+  ASSERT_TRUE(cv::imwrite((dir / "mask.png").string(), mask));
+  e.processing.mask_image = dir / "mask.png";
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  const auto a = rc::analyse_frames(e, frames, set, "masked");
+  const auto c = rc::compare_with_truth(e, a, rc::build_profile(e, a), run.truth);
+  std::printf("static reflection masked: u_p RMS %.2f %%, phi RMS %.4f, h_p %+.3f d_p\n", 100 * c.u_p_rms_rel,
+              c.phi_rms, c.h_p_error_d_p);
+  // Against the same frames without the reflection, bin by bin below the top bin (the window count
+  // on the sparse top layer drops from 9 to 5 per pair, and the top bin then passes its tests in 1 burst of
+  // 4; the profile's u_p RMS against the truth is 12.9 %, against 68.9 % with the mutation).
+  const auto clean = rc::analyse_frames(p.experiment, as_float(run.frames), set, "clean");
+  double s2 = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < a.bins.interface; ++k)
+    if (a.bins.y[k] >= clean.h_c && std::isfinite(a.u_p[k]) && std::isfinite(clean.u_p[k]))
+      s2 += std::pow((a.u_p[k] - clean.u_p[k]) / clean.u_p_in, 2), ++n;
+  const double vs_clean = std::sqrt(s2 / std::max(n, 1));
+  std::printf("masked against the clean frames: u_p RMS %.2f %% of u_p,in over %d bins\n", 100 * vs_clean, n);
+  ASSERT_GE(n, 3);
+  EXPECT_LT(vs_clean, 0.10);
+  fs::remove_all(dir);
+  EXPECT_LT(c.phi_rms, 0.04);
+  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
 }
 
 // Faint beads (at 0.85 of the fluid's level instead of 0.2: a contrast of 0.15). The interface's onset is a

@@ -44,5 +44,9 @@ void check_frame(const cv::Mat& image, const std::string& name, double full_scal
 // (0 < y < L_y) minus wall_margin_px rows at each wall, and non-zero in the optional mask image (which must
 // have the frames' size).
 cv::Mat usable_mask(const Experiment& experiment, int rows, int cols);
+// The pixels processing.mask_image excludes (CV_8U, 1 where the mask is 0), or an empty matrix without a
+// mask image; ExperimentError naming the mask for an unreadable one or another size. PIV windows that touch
+// an excluded pixel are left out (the walls and roi_columns are handled by the bins and columns).
+cv::Mat mask_image_exclusion(const Experiment& experiment, int rows, int cols);
 
 }  // namespace rheobed::reconstruct

@@ -87,9 +87,12 @@ class Piv {
   // Ensemble correlation of rows of windows: for every row centre (image row coordinate, the window's
   // centre row), the correlation planes of all windows with x0 in [col0, col1 - W] (step from the
   // overlap) and of all given pairs (a[i], b[i]) are summed, then the peak is found. Passes as above, the
-  // offset per row from the previous pass. Rows whose window leaves the image get NaN.
+  // offset per row from the previous pass. Rows whose window leaves the image get NaN. With `excluded`
+  // (CV_8U, the images' size, non-zero = a pixel no window may touch, e.g. a reflection masked by
+  // processing.mask_image) a window whose a- or b-position touches one is left out.
   RowDisplacement ensemble_rows(std::span<const cv::Mat* const> a, std::span<const cv::Mat* const> b,
-                                std::span<const double> row_centres, int col0, int col1) const;
+                                std::span<const double> row_centres, int col0, int col1,
+                                const cv::Mat* excluded = nullptr) const;
 
  private:
   struct Impl;
