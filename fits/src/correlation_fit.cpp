@@ -54,18 +54,6 @@ struct MorrisLaw {
   }
 };
 
-template <class Law>
-struct PointResidual {
-  double J, log_mu, log_phi, inv_s_mu, inv_s_phi, c;
-  template <typename T>
-  bool operator()(const T* const* p, T* r) const {
-    using std::log;
-    r[0] = (T(log_mu) - log(Law::mu(p, J, c))) * inv_s_mu;
-    r[1] = (T(log_phi) - log(Law::phi(p, J, c))) * inv_s_phi;
-    return true;
-  }
-};
-
 // Without a robust loss the rows of a run can share a residual block: kChunk rows per block instead of
 // one, which cuts Ceres' per-block memory and time by that factor (measured: 10^6 rows, fit-rheology with
 // the default bootstrap, 1.06 GB and 52 s with one block per row). A robust loss acts on a block's squared
@@ -155,31 +143,22 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
       for (int k = 0; k < Law::kCount; ++k) blocks.push_back(storage[index[k][r]].data());
       return blocks;
     };
-    if (options.loss.kind == LossKind::kNone) {
-      // Rows of one run in blocks of kChunk (rows is in data order: runs are contiguous).
-      for (std::size_t a = 0; a < rows.size();) {
-        const int r = data.run[rows[a]];
-        auto* functor = new ChunkResidual<Law>{{}, 1.0 / s_mu, 1.0 / s_phi, c};
-        std::size_t b = a;
-        for (; b < rows.size() && b - a < kChunk && data.run[rows[b]] == r; ++b) {
-          const std::size_t i = rows[b];
-          functor->points.push_back({data.J[i], std::log(data.mu[i]), std::log(data.phi[i])});
-        }
-        auto* cost = new ceres::DynamicAutoDiffCostFunction<ChunkResidual<Law>, 4>(functor);
-        for (int k = 0; k < Law::kCount; ++k) cost->AddParameterBlock(1);
-        cost->SetNumResiduals(static_cast<int>(2 * (b - a)));
-        problem->AddResidualBlock(cost, nullptr, blocks_of_run(r));
-        a = b;
+    // Rows of one run in blocks of kChunk, or of 1 with a robust loss (rows is in data order: runs are
+    // contiguous).
+    const std::size_t chunk = options.loss.kind == LossKind::kNone ? kChunk : 1;
+    for (std::size_t a = 0; a < rows.size();) {
+      const int r = data.run[rows[a]];
+      auto* functor = new ChunkResidual<Law>{{}, 1.0 / s_mu, 1.0 / s_phi, c};
+      std::size_t b = a;
+      for (; b < rows.size() && b - a < chunk && data.run[rows[b]] == r; ++b) {
+        const std::size_t i = rows[b];
+        functor->points.push_back({data.J[i], std::log(data.mu[i]), std::log(data.phi[i])});
       }
-    } else {
-      for (std::size_t i : rows) {
-        const int r = data.run[i];
-        auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual<Law>, 4>(new PointResidual<Law>{
-            data.J[i], std::log(data.mu[i]), std::log(data.phi[i]), 1.0 / s_mu, 1.0 / s_phi, c});
-        for (int k = 0; k < Law::kCount; ++k) cost->AddParameterBlock(1);
-        cost->SetNumResiduals(2);
-        problem->AddResidualBlock(cost, make_loss(options.loss), blocks_of_run(r));
-      }
+      auto* cost = new ceres::DynamicAutoDiffCostFunction<ChunkResidual<Law>, 4>(functor);
+      for (int k = 0; k < Law::kCount; ++k) cost->AddParameterBlock(1);
+      cost->SetNumResiduals(static_cast<int>(2 * (b - a)));
+      problem->AddResidualBlock(cost, make_loss(options.loss), blocks_of_run(r));
+      a = b;
     }
     for (std::size_t j = 0; j < storage.size(); ++j) {
       double* p = storage[j].data();

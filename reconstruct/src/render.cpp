@@ -456,8 +456,7 @@ double BedModel::u_p(double y_c, double d_p) const {
   return u_p_in_m_s * std::exp((y_c - h_p_m) / (decay_d_p * d_p));
 }
 
-BedModel frictional_bed(const Experiment& e, double h_p_m, const rheology::FrictionalLaw& law,
-                        double* deconvolution_rms) {
+BedModel frictional_bed(const Experiment& e, double h_p_m, const rheology::FrictionalLaw& law) {
   const double d = e.particle_diameter_m, R = 0.5 * d;
   if (!(std::abs(law.phi(0.0) - e.phi_c) <= 1e-12))
     throw std::invalid_argument("frictional bed: the law's phi(0) = " + std::to_string(law.phi(0.0)) +
@@ -507,45 +506,35 @@ BedModel frictional_bed(const Experiment& e, double h_p_m, const rheology::Frict
     norm += kernel[i + half];
   }
   for (double& k : kernel) k /= norm;  // the discrete kernel sums to 1 (phi_c in, phi_c out)
-  // Projected Landweber iterations x <- clamp(x + K^T (target - K x), 0, upper) (K is symmetric: K^T = K,
-  // applied to the residual with zero outside the table), x = below_value below the table, from x = the
-  // target; returns the final residual's RMS. (Van Cittert's x + (target - K x) diverges here: the
-  // parabolic kernel's transform changes sign, and the clamp then locks c into 0/phi_c layers.)
-  auto deconvolve = [&](const std::vector<double>& target, const std::vector<double>& upper,
-                        double below_value, std::vector<double>& x) {
-    auto convolve = [&](const std::vector<double>& v, double below, int j) {
-      double sum = 0;
-      for (int i = -half; i <= half; ++i) {
-        const int jj = j + i;
-        sum += kernel[i + half] * (jj < 0 ? below : jj >= rows ? 0.0 : v[jj]);
-      }
-      return sum;
-    };
-    for (int j = 0; j < rows; ++j) x[j] = std::clamp(target[j], 0.0, upper[j]);
-    std::vector<double> residual(rows), next(rows);
-    constexpr double kSmoothing = 0.05, kStep = 1.0 / (1 + 4 * kSmoothing);
-    double rms = 0;
-    for (int it = 0; it < 3000; ++it) {
-      double sum2 = 0;
-      for (int j = 0; j < rows; ++j) {
-        residual[j] = target[j] - convolve(x, below_value, j);
-        sum2 += residual[j] * residual[j];
-      }
-      rms = std::sqrt(sum2 / rows);
-      for (int j = 0; j < rows; ++j) {
-        const double left = j > 0 ? x[j - 1] : below_value, right = j + 1 < rows ? x[j + 1] : x[j];
-        const double smoothing = kSmoothing * (2 * x[j] - left - right);
-        next[j] = std::clamp(x[j] + kStep * (convolve(residual, 0.0, j) - smoothing), 0.0, upper[j]);
-      }
-      x.swap(next);
+  // Projected Landweber iterations with a light smoothing penalty s (second differences):
+  //   c <- clamp(c + w [K^T (phi - K c) - s (2 c_j - c_j-1 - c_j+1)], 0, c_max),  w = 1/(1 + 4 s),
+  // K symmetric (K^T = K, applied to the residual with zero outside the table), from c = phi. (Van
+  // Cittert's c + (phi - K c) diverges here: the parabolic kernel's transform changes sign, and the clamp
+  // then locks c into 0/phi_c layers.)
+  auto convolve = [&](const std::vector<double>& v, double below, int j) {
+    double sum = 0;
+    for (int i = -half; i <= half; ++i) {
+      const int jj = j + i;
+      sum += kernel[i + half] * (jj < 0 ? below : jj >= rows ? 0.0 : v[jj]);
     }
-    return rms;
+    return sum;
   };
-  std::vector<double> c(rows), c_max(rows);
-  for (int j = 0; j < rows; ++j) c_max[j] = y[j] <= h_p_m - R ? e.phi_c : 0.0;
-  const double rms = deconvolve(phi, c_max, e.phi_c, c);
+  constexpr double kSmoothing = 0.05, kStep = 1.0 / (1 + 4 * kSmoothing);
+  std::vector<double> c(rows), c_max(rows), residual(rows), next(rows);
+  for (int j = 0; j < rows; ++j) {
+    c_max[j] = y[j] <= h_p_m - R ? e.phi_c : 0.0;
+    c[j] = std::clamp(phi[j], 0.0, c_max[j]);
+  }
+  for (int it = 0; it < 3000; ++it) {
+    for (int j = 0; j < rows; ++j) residual[j] = phi[j] - convolve(c, e.phi_c, j);
+    for (int j = 0; j < rows; ++j) {
+      const double left = j > 0 ? c[j - 1] : e.phi_c, right = j + 1 < rows ? c[j + 1] : c[j];
+      const double smoothing = kSmoothing * (2 * c[j] - left - right);
+      next[j] = std::clamp(c[j] + kStep * (convolve(residual, 0.0, j) - smoothing), 0.0, c_max[j]);
+    }
+    c.swap(next);
+  }
   for (int j = 0; j < rows; ++j) m.phi_table.emplace_back(y[j], c[j]);
-  if (deconvolution_rms) *deconvolution_rms = rms;
   return m;
 }
 

@@ -40,9 +40,9 @@ class GslErrorsAsCodes {
   gsl_error_handler_t* previous_;
 };
 
-// Brent's method on [lo, hi] where f changes sign; relative tolerance `rel`.
+// Brent's method on [lo, hi] where f changes sign, to the interval test |b - a| < abs + rel |x|.
 template <class F>
-double brent(const F& f, double lo, double hi, double rel, const char* what) {
+double brent(const F& f, double lo, double hi, double abs, double rel, const char* what) {
   gsl_function fn;
   fn.function = [](double x, void* p) { return (*static_cast<const F*>(p))(x); };
   fn.params = const_cast<F*>(&f);
@@ -50,10 +50,10 @@ double brent(const F& f, double lo, double hi, double rel, const char* what) {
       gsl_root_fsolver_alloc(gsl_root_fsolver_brent), &gsl_root_fsolver_free);
   if (gsl_root_fsolver_set(s.get(), &fn, lo, hi) != GSL_SUCCESS)
     throw std::runtime_error(std::string("bed flow: no sign change bracketing ") + what);
-  for (int it = 0; it < 200; ++it) {
+  for (int it = 0; it < 300; ++it) {
     gsl_root_fsolver_iterate(s.get());
     const double a = gsl_root_fsolver_x_lower(s.get()), b = gsl_root_fsolver_x_upper(s.get());
-    if (gsl_root_test_interval(a, b, 0.0, rel) == GSL_SUCCESS) return gsl_root_fsolver_root(s.get());
+    if (gsl_root_test_interval(a, b, abs, rel) == GSL_SUCCESS) return gsl_root_fsolver_root(s.get());
   }
   throw std::runtime_error(std::string("bed flow: Brent did not converge on ") + what);
 }
@@ -63,7 +63,8 @@ double brent(const F& f, double lo, double hi, double rel, const char* what) {
 struct BedColumn {
   const FrictionalLaw* law;
   double tau_f, G, eta, weight;  // weight = delta_rho g
-  double p_floor;                // kTopPressure tau_f: the p_p where the integration starts
+
+  double p_floor() const { return kTopPressure * tau_f; }  // the p_p where the integration starts
 
   double tau(double s) const { return tau_f - G * s; }
 
@@ -82,7 +83,7 @@ struct BedColumn {
     // p_p grows with depth, but a trial stage of a step (rk8pd has negative weights) may probe p_p <= 0
     // next to the singular top: evaluate there at the smallest p_p of the solution; error control rejects
     // the step if that matters.
-    const Local l = c.local(s, std::max(y[0], c.p_floor));
+    const Local l = c.local(s, std::max(y[0], c.p_floor()));
     if (!std::isfinite(l.phi) || !std::isfinite(l.gamma_dot)) return GSL_EBADFUNC;
     dyds[0] = c.weight * l.phi;
     dyds[1] = l.gamma_dot;
@@ -101,7 +102,7 @@ struct Integration {
 // Integrates from the top to `depths.back()` (depths increasing from 0), recording the state at each.
 Integration integrate(const BedColumn& c, const std::vector<double>& depths, double tolerance) {
   Integration out;
-  const double p0 = c.p_floor;
+  const double p0 = c.p_floor();
   // The top: s(p0) = int_0^p0 dp / (weight phi(J(tau_f / p))), tau ~ tau_f over these few nanometres.
   {
     struct Top {
@@ -237,30 +238,16 @@ double FrictionalLaw::viscous_number(double mu_value) const {
   if (f(lo) >= 0) return std::exp(lo);
   GslErrorsAsCodes quiet;
   // Relative accuracy in J of 1e-14 is an absolute one in ln J.
-  gsl_function fn;
-  fn.function = [](double x, void* p) { return (*static_cast<decltype(f)*>(p))(x); };
-  fn.params = &f;
-  std::unique_ptr<gsl_root_fsolver, decltype(&gsl_root_fsolver_free)> s(
-      gsl_root_fsolver_alloc(gsl_root_fsolver_brent), &gsl_root_fsolver_free);
-  gsl_root_fsolver_set(s.get(), &fn, lo, hi);
-  for (int it = 0; it < 300; ++it) {
-    gsl_root_fsolver_iterate(s.get());
-    const double a = gsl_root_fsolver_x_lower(s.get()), b = gsl_root_fsolver_x_upper(s.get());
-    if (b - a < 1e-14) break;
-  }
-  return std::exp(gsl_root_fsolver_root(s.get()));
+  return std::exp(brent(f, lo, hi, 1e-14, 0.0, "J(mu)"));
 }
 
 // --- the solve -------------------------------------------------------------------------------------------
 
-BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const BedFlowOptions& options) {
+namespace {
+// The checks both entry points share: the law, the bed column's inputs, the options.
+void require_column_inputs(const FrictionalLaw& law, const BedFlowInputs& in, const BedFlowOptions& options) {
   require(static_cast<bool>(law.mu) && static_cast<bool>(law.phi), "the law needs mu(J) and phi(J)");
-  require(std::isfinite(law.mu_static) && law.mu_static > 0, "the law's mu_static must be finite and > 0");
   require(std::isfinite(in.bed_height_m) && in.bed_height_m > 0, "bed_height_m: expected a finite h_p > 0");
-  require(std::isfinite(in.channel_height_m) && in.channel_height_m > in.bed_height_m,
-          "channel_height_m: expected L_y > h_p");
-  require(std::isfinite(in.flux_per_width_m2_s) && in.flux_per_width_m2_s >= 0,
-          "flux_per_width_m2_s: expected a finite q_f,exp >= 0");
   require(std::isfinite(in.fluid_viscosity_pa_s) && in.fluid_viscosity_pa_s > 0,
           "fluid_viscosity_pa_s: expected a finite eta_f > 0");
   require(std::isfinite(in.density_difference_kg_m3) && in.density_difference_kg_m3 > 0,
@@ -268,6 +255,16 @@ BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const 
   require(std::isfinite(in.gravity_m_s2) && in.gravity_m_s2 > 0, "gravity_m_s2: expected a finite g > 0");
   require(options.points >= 3, "points: expected >= 3");
   require(options.tolerance > 0 && options.tolerance < 1e-3, "tolerance: expected in (0, 1e-3)");
+}
+}  // namespace
+
+BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const BedFlowOptions& options) {
+  require_column_inputs(law, in, options);
+  require(std::isfinite(law.mu_static) && law.mu_static > 0, "the law's mu_static must be finite and > 0");
+  require(std::isfinite(in.channel_height_m) && in.channel_height_m > in.bed_height_m,
+          "channel_height_m: expected L_y > h_p");
+  require(std::isfinite(in.flux_per_width_m2_s) && in.flux_per_width_m2_s >= 0,
+          "flux_per_width_m2_s: expected a finite q_f,exp >= 0");
   const double phi_jammed = law.phi(0.0);
   require(std::isfinite(phi_jammed) && phi_jammed > 0 && phi_jammed < 1,
           "the law's phi(0) must be in (0, 1)");
@@ -299,7 +296,7 @@ BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const 
   const std::vector<double> bottom_only{hp};
   auto run = [&](double tau_f, double G, const std::vector<double>& depths) {
     ++out.ode_solves;
-    return integrate(BedColumn{&law, tau_f, G, eta, weight, kTopPressure * tau_f}, depths, options.tolerance);
+    return integrate(BedColumn{&law, tau_f, G, eta, weight}, depths, options.tolerance);
   };
   // For a given G: tau_f = -G h_f/2 - eta U(tau_f)/h_f, in (0, -G h_f/2] since U >= 0 grows with tau_f.
   // If even a vanishing tau_f leaves a bed velocity that exceeds what the interface condition allows,
@@ -309,7 +306,7 @@ BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const 
     const double hi = -G * hf / 2;
     auto f = [&](double tau_f) { return tau_f + G * hf / 2 + eta * run(tau_f, G, bottom_only).U / hf; };
     if (f(1e-9 * hi) > 0) throw MobileToWall{};
-    return brent(f, 1e-9 * hi, hi, options.tolerance, "tau_f(h_p)");
+    return brent(f, 1e-9 * hi, hi, 0.0, options.tolerance, "tau_f(h_p)");
   };
   // G from the flux: q_bed + q_f(U, G) - q, negative as G -> 0- and >= 0 at the Poiseuille G0 (a G that
   // shears the bed to the wall counts as too strong).
@@ -323,7 +320,7 @@ BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const 
     }
   };
   const double G0 = -12 * eta * q / (hf * hf * hf);
-  const double G = brent(flux_mismatch, G0, 1e-9 * G0, options.tolerance, "the pressure gradient G");
+  const double G = brent(flux_mismatch, G0, 1e-9 * G0, 0.0, options.tolerance, "the pressure gradient G");
   double tau_f = 0;
   try {
     tau_f = interface_stress_for(G);
@@ -336,8 +333,7 @@ BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const 
     throw std::invalid_argument(m.str());
   }
 
-  BedFlow flow =
-      tabulate(law, BedColumn{&law, tau_f, G, eta, weight, kTopPressure * tau_f}, out.y, options.tolerance);
+  BedFlow flow = tabulate(law, BedColumn{&law, tau_f, G, eta, weight}, out.y, options.tolerance);
   flow.ode_solves += out.ode_solves;
   flow.fluid = {G, flow.interface_velocity, hp, in.channel_height_m, eta};
   flow.clear_fluid_flux = flow.fluid.flux();
@@ -355,30 +351,20 @@ BedFlow solve_bed_flow(const FrictionalLaw& law, const BedFlowInputs& in, const 
 
 BedFlow bed_under_stress(const FrictionalLaw& law, const BedFlowInputs& in, double interface_stress,
                          double pressure_gradient, double bottom_m, const BedFlowOptions& options) {
-  require(static_cast<bool>(law.mu) && static_cast<bool>(law.phi), "the law needs mu(J) and phi(J)");
-  require(std::isfinite(in.bed_height_m) && in.bed_height_m > 0, "bed_height_m: expected a finite h_p > 0");
+  require_column_inputs(law, in, options);
   require(std::isfinite(bottom_m) && bottom_m >= 0 && bottom_m < in.bed_height_m,
           "bottom_m: expected 0 <= bottom < h_p");
   require(std::isfinite(interface_stress) && interface_stress > 0,
           "interface_stress: expected a finite tau_f(h_p) > 0");
   require(std::isfinite(pressure_gradient) && pressure_gradient <= 0,
           "pressure_gradient: expected a finite G <= 0");
-  require(std::isfinite(in.fluid_viscosity_pa_s) && in.fluid_viscosity_pa_s > 0,
-          "fluid_viscosity_pa_s: expected a finite eta_f > 0");
-  require(std::isfinite(in.density_difference_kg_m3) && in.density_difference_kg_m3 > 0,
-          "density_difference_kg_m3: expected a finite rho_p - rho_f > 0 (a bed that settles)");
-  require(std::isfinite(in.gravity_m_s2) && in.gravity_m_s2 > 0, "gravity_m_s2: expected a finite g > 0");
-  require(options.points >= 3, "points: expected >= 3");
-  require(options.tolerance > 0 && options.tolerance < 1e-3, "tolerance: expected in (0, 1e-3)");
   GslErrorsAsCodes quiet;
   const int n = options.points;
   std::vector<double> y(n);
   for (int k = 0; k < n; ++k) y[k] = bottom_m + (in.bed_height_m - bottom_m) * k / (n - 1);
   y.back() = in.bed_height_m;
   const double weight = in.density_difference_kg_m3 * in.gravity_m_s2;
-  return tabulate(law,
-                  BedColumn{&law, interface_stress, pressure_gradient, in.fluid_viscosity_pa_s, weight,
-                            kTopPressure * interface_stress},
+  return tabulate(law, BedColumn{&law, interface_stress, pressure_gradient, in.fluid_viscosity_pa_s, weight},
                   y, options.tolerance);
 }
 

@@ -84,6 +84,28 @@ void expect_targets(const Accuracy& acc) {
   EXPECT_LT(acc.given.u_p_rms_rel, 0.05);
 }
 
+// The image method on a rendered run's frames (bursts of its frames_per_burst; bit_depth for the camera
+// keys), against its truth.
+rc::TruthComparison analyse_rendered(const rc::Experiment& e, const rc::RenderedRun& run,
+                                     const std::vector<cv::Mat>& frames, const char* name,
+                                     int bit_depth = 0) {
+  rc::FrameSet set;
+  set.frames_per_burst = run.options.frames_per_burst;
+  set.bit_depth = bit_depth;
+  const rc::ImageAnalysis a = rc::analyse_frames(e, frames, set, name);
+  return rc::compare_with_truth(e, a, rc::build_profile(e, a), run.truth);
+}
+
+// The targets the optics tests share (h_p, phi, u_p, G with the estimated h_p), printed under `name`.
+void expect_core_targets(const rc::TruthComparison& c, const char* name) {
+  std::printf("%s: h_p error %+.3f d_p, phi RMS %.4f, u_p RMS %.2f %%, G %+.2f %%\n", name, c.h_p_error_d_p,
+              c.phi_rms, 100 * c.u_p_rms_rel, 100 * c.G_rel_error);
+  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3) << name;
+  EXPECT_LT(c.phi_rms, 0.04) << name;
+  EXPECT_LT(c.u_p_rms_rel, 0.05) << name;
+  EXPECT_LT(std::abs(c.G_rel_error), 0.15) << name;
+}
+
 }  // namespace
 
 // Run 1 (borosilicate, 16-bit): seed, laser decay, read noise and burst count all differ from the bundled
@@ -144,21 +166,13 @@ TEST(ImageMethod, CameraResponseAndDarkOffsetAreUndoneWhenStated) {
     std::printf("linear levels against the plain frames: at most %.2f levels apart\n", worst);
     EXPECT_LT(worst, 1.0 / 0.7 + 0.5);
   }
-  const auto naive = rc::analyse_frames(e, frames, set, "naive");
-  const auto c_naive = rc::compare_with_truth(e, naive, rc::build_profile(e, naive), run.truth);
+  const auto c_naive = analyse_rendered(e, run, frames, "naive", p.options.bit_depth);
   e.processing.camera_gamma = 0.7;
   e.processing.dark_level = 300;
-  const auto told = rc::analyse_frames(e, frames, set, "told");
-  const auto c = rc::compare_with_truth(e, told, rc::build_profile(e, told), run.truth);
-  std::printf(
-      "gamma 0.7, dark 300, sheet +-15 %%: phi RMS %.4f (not told %.4f), u_p RMS %.2f %%, h_p %+.3f d_p, "
-      "G %+.2f %% (not told: h_p %+.3f d_p, G %+.2f %%)\n",
-      c.phi_rms, c_naive.phi_rms, 100 * c.u_p_rms_rel, c.h_p_error_d_p, 100 * c.G_rel_error,
-      c_naive.h_p_error_d_p, 100 * c_naive.G_rel_error);
-  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
-  EXPECT_LT(c.phi_rms, 0.04);
-  EXPECT_LT(c.u_p_rms_rel, 0.05);
-  EXPECT_LT(std::abs(c.G_rel_error), 0.15);
+  const auto c = analyse_rendered(e, run, frames, "told", p.options.bit_depth);
+  std::printf("gamma 0.7, dark 300, sheet +-15 %%, not told: phi RMS %.4f, h_p %+.3f d_p, G %+.2f %%\n",
+              c_naive.phi_rms, c_naive.h_p_error_d_p, 100 * c_naive.G_rel_error);
+  expect_core_targets(c, "gamma 0.7, dark 300, sheet +-15 %, told");
   // Not told, the method is nearly as good: phi = phi_c (A - 1)/(A_c - 1) is a ratio of row means against
   // the clear-fluid line, in which a monotonic response and an offset cancel to first order for pixels
   // that are fluid or bead (only blurred edges see the curvature). Measured: phi RMS 0.020 not told, 0.026
@@ -235,16 +249,8 @@ TEST(ImageMethod, FaintBeadsMeetTheTargets) {
   p.options.bursts = 4;
   p.options.bead_level = 0.85;
   const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
-  rc::FrameSet set;
-  set.frames_per_burst = p.options.frames_per_burst;
-  const auto a = rc::analyse_frames(p.experiment, as_float(run.frames), set, "faint");
-  const auto c = rc::compare_with_truth(p.experiment, a, rc::build_profile(p.experiment, a), run.truth);
-  std::printf("beads at 0.85 of the fluid: h_p error %+.3f d_p, phi RMS %.4f, u_p RMS %.2f %%, G %+.2f %%\n",
-              c.h_p_error_d_p, c.phi_rms, 100 * c.u_p_rms_rel, 100 * c.G_rel_error);
-  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
-  EXPECT_LT(c.phi_rms, 0.04);
-  EXPECT_LT(c.u_p_rms_rel, 0.05);
-  EXPECT_LT(std::abs(c.G_rel_error), 0.15);
+  expect_core_targets(analyse_rendered(p.experiment, run, as_float(run.frames), "faint"),
+                      "beads at 0.85 of the fluid");
 }
 
 // Bead-to-bead contrast (render-frames --bead-contrast-spread 0.3: each bead's level 0.2 (1 + 0.3 N(0, 1))):
@@ -260,16 +266,8 @@ TEST(ImageMethod, BeadToBeadContrastLeavesTheTargets) {
   const rc::RenderedRun uniform = rc::render(p.experiment, p.options, p.model);
   const rc::RenderedRun varied = rc::render(q.experiment, q.options, q.model);
   EXPECT_GT(cv::norm(uniform.frames[0], varied.frames[0], cv::NORM_INF), 50.0);
-  rc::FrameSet set;
-  set.frames_per_burst = q.options.frames_per_burst;
-  const auto a = rc::analyse_frames(q.experiment, as_float(varied.frames), set, "varied");
-  const auto c = rc::compare_with_truth(q.experiment, a, rc::build_profile(q.experiment, a), varied.truth);
-  std::printf("bead contrast spread 0.3: h_p %+.3f d_p, phi RMS %.4f, u_p RMS %.2f %%, G %+.2f %%\n",
-              c.h_p_error_d_p, c.phi_rms, 100 * c.u_p_rms_rel, 100 * c.G_rel_error);
-  EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
-  EXPECT_LT(c.phi_rms, 0.04);
-  EXPECT_LT(c.u_p_rms_rel, 0.05);
-  EXPECT_LT(std::abs(c.G_rel_error), 0.15);
+  expect_core_targets(analyse_rendered(q.experiment, varied, as_float(varied.frames), "varied"),
+                      "bead contrast spread 0.3");
 }
 
 // A 12-bit sensor in 16-bit files (render-frames --sensor-bits 12): levels clip at 4095, which the file's

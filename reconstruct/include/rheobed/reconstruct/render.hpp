@@ -90,12 +90,11 @@ struct BedModel {
 // tables. u_p_table: the model's u_p(y) at the bead centre (d_p/40 rows). phi_table: the bead-centre
 // density (as a volume fraction, in [0, phi_c], zero above h_p - R) whose smoothing by the sphere's
 // volume profile, 3/(4R^3)(R^2 - (y - y_c)^2) over |y - y_c| < R, reproduces the model's phi(y) (projected
-// Van Cittert deconvolution; the residual's RMS is returned in `deconvolution_rms`): a packing thinned by
-// it has the model's phi row by row, not a phi smeared over one bead. The velocity is not deconvolved:
-// the coverage-weighted u_p of a row averages u_p(y_c) over the beads cut by it (truth.csv gives what an
-// image sees). law.phi(0) must equal experiment.phi_c (the packing's).
-BedModel frictional_bed(const Experiment& experiment, double h_p_m, const rheology::FrictionalLaw& law,
-                        double* deconvolution_rms = nullptr);
+// Landweber deconvolution): a packing thinned by it has the model's phi row by row, not a phi smeared over
+// one bead, except in the top half diameter, which beads below h_p cannot fill. The velocity is not
+// deconvolved: the coverage-weighted u_p of a row averages u_p(y_c) over the beads cut by it (truth.csv gives
+// what an image sees). law.phi(0) must equal experiment.phi_c (the packing's).
+BedModel frictional_bed(const Experiment& experiment, double h_p_m, const rheology::FrictionalLaw& law);
 
 struct RenderOptions {
   int width_px = 320;
