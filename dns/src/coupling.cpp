@@ -85,28 +85,54 @@ void ParticleCoupling::end_of_stage(int stage, double alpha, double dt) {
     contacts_.clear(n);
     evaluations_ = 0;
   }
-  std::vector<Vec3> before_u(n), before_w(n);
+  std::vector<Vec3> before_u(n), before_w(n), force(n), torque(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 force = (rho_f / w) * ((linear[i] - state_.linear[i]) - ibm_.impulse()[i]);
-    const Vec3 torque = (rho_f / w) * ((angular[i] - state_.angular[i]) - ibm_.angular_impulse()[i]);
-    hydro_force_[i] += (2.0 * alpha) * force;  // the stages' weights 2 alpha_k sum to 1
-    hydro_torque_[i] += (2.0 * alpha) * torque;
-    // The markers' force on the sphere is -rho_f impulse/w; the stage's weight is 2 alpha.
-    const double c = 2.0 * alpha * rho_f / w;
-    for (std::size_t k = 0; k < 9; ++k) hydro_moment_[i][k] -= c * ibm_.moment_impulse()[i][k];
-    const Vec3& q = ibm_.moment_yy_impulse()[i];
-    hydro_moment_[i][9] -= c * q.x, hydro_moment_[i][10] -= c * q.y, hydro_moment_[i][11] -= c * q.z;
+    force[i] = (rho_f / w) * ((linear[i] - state_.linear[i]) - ibm_.impulse()[i]);
+    torque[i] = (rho_f / w) * ((angular[i] - state_.angular[i]) - ibm_.angular_impulse()[i]);
     const double m_f = rho_f * 4.0 / 3.0 * kPi * p.radius[i] * p.radius[i] * p.radius[i];
     const double i_f = 0.4 * m_f * p.radius[i] * p.radius[i];
-    p.f_hydro[i] = force + (c_v * m_f / w) * state_.increment[i];
-    p.t_hydro[i] = torque + (c_v * i_f / w) * state_.angular_increment[i];
+    p.f_hydro[i] = force[i] + (c_v * m_f / w) * state_.increment[i];
+    p.t_hydro[i] = torque[i] + (c_v * i_f / w) * state_.angular_increment[i];
     before_u[i] = p.u[i];
     before_w[i] = p.omega[i];
   }
   if (stage == 0) substeps_ = stage_substeps(options_.substeps, dt, lubrication_limit_);
   const int steps = substeps_[static_cast<std::size_t>(stage)];
-  dem_.advance(w / steps, steps, contacts_);
+  // The share of the stage's sub-steps in which each sphere felt F_h (1 without dry collisions).
+  std::vector<double> wet(n, 1.0);
+  if (!options_.dry_collisions) {
+    dem_.advance(w / steps, steps, contacts_);
+  } else {
+    // One sub-step at a time: a sphere gets no F_h in the sub-steps that begin while it is in a dry
+    // collision (the contacts as the last force evaluation left them), so the fluid's force is off for the
+    // contact's duration to a sub-step, not to a stage.
+    const std::vector<Vec3> f_stage(p.f_hydro.begin(), p.f_hydro.begin() + static_cast<std::ptrdiff_t>(n)),
+        t_stage(p.t_hydro.begin(), p.t_hydro.begin() + static_cast<std::ptrdiff_t>(n));
+    std::vector<int> wet_steps(n, 0);
+    for (int k = 0; k < steps; ++k) {
+      dem_.dry_collisions(dry_);
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool on = dry_[i] == 0;
+        p.f_hydro[i] = on ? f_stage[i] : Vec3{};
+        p.t_hydro[i] = on ? t_stage[i] : Vec3{};
+        wet_steps[i] += on ? 1 : 0;
+      }
+      dem_.advance(w / steps, 1, contacts_);
+    }
+    for (std::size_t i = 0; i < n; ++i) wet[i] = static_cast<double>(wet_steps[i]) / steps;
+  }
   evaluations_ += steps;
+  for (std::size_t i = 0; i < n; ++i) {
+    // The force applied, averaged: the stages' weights 2 alpha_k sum to 1.
+    const double weight = 2.0 * alpha * wet[i];
+    hydro_force_[i] += weight * force[i];
+    hydro_torque_[i] += weight * torque[i];
+    // The markers' force on the sphere is -rho_f impulse/w.
+    const double c = weight * rho_f / w;
+    for (std::size_t k = 0; k < 9; ++k) hydro_moment_[i][k] -= c * ibm_.moment_impulse()[i][k];
+    const Vec3& q = ibm_.moment_yy_impulse()[i];
+    hydro_moment_[i][9] -= c * q.x, hydro_moment_[i][10] -= c * q.y, hydro_moment_[i][11] -= c * q.z;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     state_.increment[i] = p.u[i] - before_u[i];
     state_.angular_increment[i] = p.omega[i] - before_w[i];

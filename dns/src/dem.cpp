@@ -447,7 +447,7 @@ void Dem::migrate(ContactMap& contacts) {
     const auto [a, b] = pairs_[q];
     for (std::uint32_t end : {a, b})
       if (end < owned_ && dest[end] >= 0)
-        records[dest[end]].push_back({p_.id[a], p_.id[b], c.normal, c.tangential, c.spring});
+        records[dest[end]].push_back({p_.id[a], p_.id[b], c.normal, c.tangential, c.spring, c.dry});
   }
   ParticleSet kept;
   std::vector<Contact> walls[2];
@@ -473,7 +473,7 @@ void Dem::migrate(ContactMap& contacts) {
   for (const auto& in :
        {sendrecv(records[0], lower_, upper_, 14, comm_), sendrecv(records[1], upper_, lower_, 16, comm_)})
     for (const ContactRecord& r : in)  // a pair known here already holds the same (bit-identical) history
-      contacts.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true});
+      contacts.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true, r.dry});
   p_ = std::move(kept);
   owned_ = p_.size();
   for (int w = 0; w < 2; ++w) wall_contacts_[w] = std::move(walls[w]);
@@ -599,7 +599,7 @@ void Dem::start_pair(Contact& slot, std::size_t a, std::size_t b, double approac
   // equal spheres: the sphere's weight and R, DESIGN.md §5; for unequal ones the stricter bound).
   const Floor stiffness_floor{std::max(submerged_weight(a), submerged_weight(b)), std::min(ra, rb)};
   const double floor = impact_speed_floor(std::max(p_.density[a], p_.density[b]), 2 * std::min(ra, rb));
-  find_or_start(slot, true, m_eff, ra * rb / (ra + rb), std::max(approach_speed, floor), stiffness_floor);
+  find_or_start(slot, true, m_eff, ra * rb / (ra + rb), approach_speed, floor, stiffness_floor);
 }
 
 // The pair loop, compiled once per combination of the optional parts (no per-pair tests of the options).
@@ -692,8 +692,8 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
     release(wall_contacts_[wall][a]);
   } else {
     const double floor = impact_speed_floor(p_.density[a], 2 * r);
-    Contact* found = find_or_start(wall_contacts_[wall][a], gn > 0, m, r, std::max(gn, floor),
-                                   Floor{submerged_weight(a), r});
+    Contact* found =
+        find_or_start(wall_contacts_[wall][a], gn > 0, m, r, gn, floor, Floor{submerged_weight(a), r});
     if (found) {
       Contact& c = *found;
       fn = normal_force(c.normal, overlap, n, g_n);
@@ -750,13 +750,26 @@ std::vector<Dem::ContactForce> Dem::gather_contacts() const {
 }
 
 Dem::Contact* Dem::find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed,
-                                 const Floor& floor) {
+                                 double speed_floor, const Floor& floor) {
   if (!slot.active) {
     if (!start) return nullptr;
-    slot = make_contact(m_eff, r_eff, speed, floor);
+    slot = make_contact(m_eff, r_eff, std::max(speed, speed_floor), floor);
     slot.active = true;
+    // Wet scenes only: there the floor is the St_crit speed, so "above the floor" is "St above St_crit".
+    slot.dry = o_.lubrication_viscosity.has_value() && speed > speed_floor;
   }
   return &slot;
+}
+
+void Dem::dry_collisions(std::vector<unsigned char>& flags) const {
+  flags.assign(owned_, 0);
+  for (std::size_t q = 0; q < pairs_.size(); ++q)
+    if (const Contact& c = pair_contacts_[q]; c.active && c.dry)
+      for (const std::uint32_t end : {pairs_[q].first, pairs_[q].second})
+        if (end < owned_) flags[end] = 1;
+  for (const auto& walls : wall_contacts_)
+    for (std::size_t i = 0; i < owned_; ++i)
+      if (walls[i].active && walls[i].dry) flags[i] = 1;
 }
 
 void Dem::prepare() {
@@ -989,11 +1002,12 @@ DemState Dem::state() const {
   std::vector<ContactRecord> records;
   for (std::size_t q = 0; q < pairs_.size(); ++q)
     if (const Contact& c = pair_contacts_[q]; c.active)
-      records.push_back({p_.id[pairs_[q].first], p_.id[pairs_[q].second], c.normal, c.tangential, c.spring});
+      records.push_back(
+          {p_.id[pairs_[q].first], p_.id[pairs_[q].second], c.normal, c.tangential, c.spring, c.dry});
   for (int w = 0; w < 2; ++w)
     for (std::size_t i = 0; i < owned_; ++i)
       if (const Contact& c = wall_contacts_[w][i]; c.active)
-        records.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring});
+        records.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring, c.dry});
   if (ranks_ == 1) {
     s.particles = p_;
     s.x_at_build = x_at_build_;
@@ -1044,7 +1058,7 @@ void Dem::restore(const DemState& s) {
   if (s.rank_counts.empty())
     for (std::size_t i = 0; i < s.particles.size(); ++i) file_index.emplace(s.particles.id[i], i);
   for (const auto& r : s.contacts) {
-    Contact c{r.normal, r.tangential, r.spring, true};
+    Contact c{r.normal, r.tangential, r.spring, true, r.dry};
     if (r.second >= 0 && !file_index.empty()) {
       const auto fa = file_index.find(r.first), fb = file_index.find(r.second);
       if (fa != file_index.end() && fb != file_index.end() && fa->second > fb->second)

@@ -123,13 +123,14 @@ void write_dem_checkpoint(const std::filesystem::path& path, const DemState& s, 
     h5::Handle g = h5::create_group(file, "dem");
     write_vec3(g, "x_at_build", s.x_at_build, "m");
     std::vector<std::int64_t> first, second;
-    std::vector<double> kn, dn, kt, dt, sliding;
+    std::vector<double> kn, dn, kt, dt, sliding, dry;
     std::vector<Vec3> xi;
     for (const auto& c : s.contacts) {
       first.push_back(c.first), second.push_back(c.second);
       kn.push_back(c.normal.stiffness), dn.push_back(c.normal.damping);
       kt.push_back(c.tangential.stiffness), dt.push_back(c.tangential.damping);
       xi.push_back(c.spring.xi), sliding.push_back(c.spring.sliding ? 1.0 : 0.0);
+      dry.push_back(c.dry ? 1.0 : 0.0);
     }
     const std::vector<hsize_t> m = {static_cast<hsize_t>(first.size())};
     h5::write_dataset(g, "first", m, first.data(), "1");
@@ -140,6 +141,7 @@ void write_dem_checkpoint(const std::filesystem::path& path, const DemState& s, 
     h5::write_vector(g, "tangential_d", dt, "kg/s");
     write_vec3(g, "xi", xi, "m");
     h5::write_vector(g, "sliding", sliding, "1");
+    h5::write_vector(g, "dry", dry, "1");
     h5::write_attribute(g, "evaluation", static_cast<long long>(s.evaluation));
     if (!s.rank_counts.empty())
       h5::write_attribute(g, "rank_counts",
@@ -182,10 +184,15 @@ DemState read_dem_checkpoint(const std::filesystem::path& path, std::int64_t& st
     const auto dn = h5::read_vector(g, "normal_d"), kt = h5::read_vector(g, "tangential_k"),
                dt = h5::read_vector(g, "tangential_d"), sl = h5::read_vector(g, "sliding");
     const auto xi = read_vec3(g, "xi", m);
-    for (const std::size_t len : {first.size(), second.size(), dn.size(), kt.size(), dt.size(), sl.size()})
+    // "dry" (dry collisions, CouplingOptions::dry_collisions) is absent from files written before it: their
+    // contacts count as wet, the behaviour of those runs.
+    const auto dry = h5::exists(g, "dry") ? h5::read_vector(g, "dry") : std::vector<double>(m, 0.0);
+    for (const std::size_t len :
+         {first.size(), second.size(), dn.size(), kt.size(), dt.size(), sl.size(), dry.size()})
       if (len != m) throw h5::Error("the /dem contact datasets differ in length");
     for (std::size_t i = 0; i < m; ++i)
-      s.contacts.push_back({first[i], second[i], {kn[i], dn[i]}, {kt[i], dt[i]}, {xi[i], sl[i] != 0}});
+      s.contacts.push_back(
+          {first[i], second[i], {kn[i], dn[i]}, {kt[i], dt[i]}, {xi[i], sl[i] != 0}, dry[i] != 0});
     if (extra) extra(file);
   } catch (const h5::Error& e) {
     throw base::InputError(source, "/dem",

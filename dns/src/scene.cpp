@@ -413,6 +413,10 @@ Table<Scene::Ibm> ibm_table() {
   t.number(
       "virtual_mass", "1", "C_v: stabilises light and near-neutral spheres (Schwarz et al. 2015; 0: off)",
       [](Scene::Ibm& b) -> double& { return b.virtual_mass; }, Range::right_open(0, 1));
+  t.boolean("dry_collisions",
+            "true: no hydrodynamic force on a sphere while a contact that started above St_crit lasts "
+            "(PARTIES' DRY_COLLISION; coupling.hpp)",
+            [](Scene::Ibm& b) -> bool& { return b.coupling.dry_collisions; });
   t.number(
       "collision_steps", "1", "N_c: the collision time T_c = N_c dt of the step taken",
       [](Scene::Ibm& b) -> double& { return b.collision_steps; }, Range::greater_than(0));

@@ -150,6 +150,72 @@ TEST(Coupling, SpheresComeToRestOnTheWallsCarriedByTheContact) {
   }
 }
 
+// Dry collisions (CouplingOptions::dry_collisions, PARTIES' DRY_COLLISION): a steel sphere (rho_p/rho_f =
+// 7.8) hits the bottom wall at St ~ 30 with T_c = 10 dt. Without the film (lubrication range 0) the contact
+// alone sets the rebound: with dry collisions the sphere gets no fluid force while the contact lasts (the
+// step-averaged F_h of every step inside the contact is exactly zero), so its speed after the contact over
+// its speed before is e_dry, up to the parts of the steps before and after the contact that the fluid still
+// acts in. The truth is the DEM's own restitution (Dem.NormalImpactRestitutionAndDurationConverge: within
+// 0.1 % at T_c = 10 steps). Without dry collisions the resolved fluid acts on the reversing sphere through
+// the stretched contact and takes half of the rebound. Mutation tried: dry_collisions ignored in
+// end_of_stage (F_h inside the contact 0.37 W, the ratio the wet one's).
+TEST(Coupling, DryCollisionsLeaveTheContactToTheDem) {
+  const Domain d = channel(16, 24, 16, 1e-4);
+  FluidOptions f;
+  f.density = 1000;
+  const double radius = 4 * d.spacing, density = 7800, speed = 0.05;
+  f.viscosity = density * speed * 2 * radius / (9 * 30.0);  // St 30 at the release speed
+  const Slab slab = decompose(d, MPI_COMM_SELF);
+  const double dt = 0.4 * d.spacing / speed, e_dry = 0.97;
+  const double weight = (density - f.density) * 4.0 / 3.0 * kPi * radius * radius * radius * 9.81;
+  double ratio[2] = {0, 0};
+  for (const bool dry : {true, false}) {
+    Fluid fluid(d, slab, f);
+    ImmersedBoundary ibm(d, slab, {3, 0.3});
+    DemOptions o = coupled_dem(d, f, dt, 0.0);
+    o.lubrication_range = 0;  // the contact alone
+    o.restitution = e_dry;
+    o.gravity = {0, 0, 0};
+    ParticleSet p;
+    p.add(0, {0.5 * d.length(0), radius + 6 * d.spacing, 0.5 * d.length(2)}, radius, density, false,
+          {0, -speed, 0});
+    Dem dem(p, o);
+    CouplingOptions co;
+    co.dry_collisions = dry;
+    ParticleCoupling coupling(fluid, ibm, dem, co);
+    double u_in = 0, u_out = 0, largest_inside = 0;  // |F_h| of the steps wholly inside the contact [N]
+    bool touched = false;
+    for (int n = 0; n < 200; ++n) {
+      const double before = dem.particles().u[0].y;
+      fluid.step(dt);
+      if (touched && dem.contacts() > 0)  // in contact at the start and at the end of the step
+        largest_inside = std::max(largest_inside, norm(coupling.step_averaged().f_hydro[0]));
+      if (!touched && dem.contacts() > 0) touched = true, u_in = -before;
+      if (touched && dem.contacts() == 0) {
+        u_out = dem.particles().u[0].y;
+        break;
+      }
+    }
+    ASSERT_TRUE(touched && u_out > 0) << dry;
+    ratio[dry ? 0 : 1] = u_out / u_in;
+    std::printf(
+        "dry collisions %d: u_in %.4g m/s, u_out %.4g m/s, u_out/u_in %.4f (e_dry %.2f), largest |F_h| "
+        "within the contact %.3g W\n",
+        dry, u_in, u_out, u_out / u_in, e_dry, largest_inside / weight);
+    if (dry)
+      EXPECT_EQ(largest_inside, 0.0);  // exactly: the sub-steps inside a dry collision get no F_h
+    else
+      EXPECT_GT(largest_inside, 0.1 * weight);  // measured 0.37 W
+  }
+  // Measured: 0.913 with dry collisions, 0.464 without. The dry run's ratio is below e_dry by what the fluid
+  // takes in the parts of the steps before and after the contact (the wall's squeeze flow and the fluid's
+  // inertia: the approach loses 1.5 % per step just before the contact, and at St 1000 the ratio is 0.936,
+  // so the loss is mostly inertial, not viscous).
+  EXPECT_GT(ratio[0], 0.90);
+  EXPECT_LT(ratio[0], e_dry);
+  EXPECT_LT(ratio[1], 0.6);
+}
+
 // Two spheres whose surfaces are closer than the resolved gap drop the markers within 1.5 lambda of the
 // other's surface (ibm.hpp), and only those; the DEM names the pair only below the gap. Mutation tried:
 // the partner's radius left out of the distance (no marker is dropped).

@@ -5,9 +5,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 
 #include "rheobed/dns/dem.hpp"
+#include "rheobed/dns/particle_io.hpp"
 
 using namespace rheobed::dns;
 
@@ -514,4 +516,59 @@ TEST(Dem, StaticFrictionHoldsARollingSphere) {
                 dem.particles().u[0].x - kR * dem.particles().omega[0].z * -1.0);
     EXPECT_NEAR(a, expected, 5e-3 * expected) << sticking;
   }
+}
+
+// Dry collisions (Dem::dry_collisions, PARTIES' DRY_COLLISION): a contact that starts above St_crit flags
+// its spheres while it lasts; one that starts below (its impact speed floored: enduring contacts) does
+// not, nor does any contact of a scene without a fluid; the flag survives a restart (in memory and through a
+// checkpoint file). The truth is the
+// impact Stokes number rho_p u_in d_p/(9 eta_f) against St_crit = 5, set here by the speed. Mutation
+// tried: the flag set from the floored speed (every wet contact dry) fails the slow impacts.
+TEST(Dem, DryCollisionsAreTheContactsThatStartAboveTheCriticalStokesNumber) {
+  const double eta = kRho * kU * 2 * kR / (9 * 20.0);  // St 20 at kU
+  for (const bool wall : {true, false})
+    for (const double speed : {kU, 0.1 * kU}) {  // St 20 and 2
+      for (const bool wet : {true, false}) {
+        DemOptions o = dry_box();
+        if (wet) o.lubrication_viscosity = eta;  // lubrication_range 0: no film, only the fluid's viscosity
+        ParticleSet p;
+        if (wall) {
+          p.add(0, {0.01, kR + 0.2 * kR, 0.01}, kR, kRho, false, {0, -speed, 0});
+        } else {
+          p.add(0, {0.01 - 1.1 * kR, 0.01, 0.01}, kR, kRho, false, {speed / 2, 0, 0});
+          p.add(1, {0.01 + 1.1 * kR, 0.01, 0.01}, kR, kRho, false, {-speed / 2, 0, 0});
+        }
+        Dem dem(std::move(p), o);
+        const bool expected = wet && speed > 0.5 * kU;
+        std::vector<unsigned char> flags;
+        bool touched = false, checked_restart = false;
+        for (int s = 0; s < 20000; ++s) {
+          dem.step(kTc / 50);
+          dem.dry_collisions(flags);
+          ASSERT_EQ(flags.size(), wall ? 1U : 2U);
+          const bool in_contact = dem.contacts() > 0;
+          touched = touched || in_contact;
+          for (const unsigned char f : flags)
+            ASSERT_EQ(f != 0, in_contact && expected) << wall << ' ' << speed << ' ' << wet << " step " << s;
+          if (in_contact && !checked_restart) {  // mid-contact: a restored copy carries the flag
+            Dem copy(dem.state(), o);
+            std::vector<unsigned char> restored;
+            copy.dry_collisions(restored);
+            EXPECT_EQ(restored, flags);
+            // and so does a checkpoint file (particle_io: /dem/dry)
+            const auto file = std::filesystem::temp_directory_path() / "rheobed_dem_dry_checkpoint.h5";
+            write_dem_checkpoint(file, dem.state(), SnapshotInfo{});
+            std::int64_t step = 0;
+            double time = 0;
+            Dem from_file(read_dem_checkpoint(file, step, time), o);
+            std::filesystem::remove(file);
+            from_file.dry_collisions(restored);
+            EXPECT_EQ(restored, flags);
+            checked_restart = true;
+          }
+          if (touched && !in_contact) break;
+        }
+        EXPECT_TRUE(touched) << wall << ' ' << speed;
+      }
+    }
 }

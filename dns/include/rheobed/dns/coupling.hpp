@@ -35,6 +35,18 @@ namespace rheobed::dns {
 struct CouplingOptions {
   int substeps = 15;               // DEM sub-steps per fluid step (PARTIES' default)
   double exclusion_gap_cells = 2;  // markers are left out between surfaces closer than this x lambda
+  // Dry collisions (PARTIES' DRY_COLLISION, Lagrangian.c): a sphere in a contact that started above St_crit
+  // (Dem::dry_collisions) gets no hydrodynamic force or torque during the DEM sub-steps that begin while the
+  // contact lasts (PARTIES: the stages; measured on the test's impact, stages give u_out/u_in = 0.917 for
+  // e_dry 0.97); the markers still force the fluid to follow it. Why: the adaptive law stretches the
+  // contact to T_c = N_c dt (~10 steps instead of microseconds), and over that time the resolved fluid,
+  // which in reality has no time to act, decelerates the reversing sphere; the rebound then loses what the
+  // film takes on the approach and again on separation, plus a share of the contact (docs/ibm.md,
+  // Gondret). Enduring contacts start below St_crit (their impact speed is floored), so a resting bed keeps
+  // its fluid forces. The snapshots' F_h is the force applied (zero during a dry collision). With a virtual
+  // mass the DEM keeps its added inertia during the collision (the lag term is part of F_h and is dropped).
+  // Off by default (the paper's method as DESIGN.md states it).
+  bool dry_collisions = false;
 };
 
 // The sub-steps of each stage of a step dt: round(N 2 alpha_k), at least 1, and at least 2 alpha_k dt over
@@ -88,8 +100,9 @@ class ParticleCoupling : public StageObserver {
   CouplingState state_;
   std::vector<Vec3> hydro_force_, hydro_torque_;  // averaged over the stages of the current step
   std::vector<std::array<double, 12>> hydro_moment_;
-  Dem::ContactSums contacts_;  // summed over the sub-steps of the current step
-  int evaluations_ = 0;        // sub-steps summed in contacts_
+  Dem::ContactSums contacts_;       // summed over the sub-steps of the current step
+  std::vector<unsigned char> dry_;  // Dem::dry_collisions() before a sub-step
+  int evaluations_ = 0;             // sub-steps summed in contacts_
 };
 
 }  // namespace rheobed::dns

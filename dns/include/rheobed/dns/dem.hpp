@@ -103,12 +103,13 @@ int relax_overlaps_apart(ParticleSet& particles, const DemOptions& options, doub
                          int max_sweeps = 10000);
 
 // One contact's history, for checkpoints: the pair (id, id) or (id, -1 - wall), the coefficients set when
-// it started and the tangential spring.
+// it started, the tangential spring and whether it is a dry collision (Dem::dry_collisions()).
 struct ContactRecord {
   std::int64_t first = 0, second = 0;
   NormalCoefficients normal{};
   TangentialCoefficients tangential{};
   TangentialSpring spring{};
+  bool dry = false;
 };
 
 // Everything a step depends on, so that a restart continues bit for bit: the particles with their forces
@@ -167,6 +168,13 @@ class Dem {
   // Listed pairs of owned spheres whose surfaces are closer than `gap` [m] (the list holds every pair
   // within the skin plus the lubrication range): indices into particles().
   std::vector<std::pair<std::uint32_t, std::uint32_t>> close_pairs(double gap) const;
+  // Per owned sphere, 1 while it is in a dry collision: a live contact (pair or wall) that started with
+  // an impact Stokes number rho_p u_in d_p/(9 eta_f) above St_crit, i.e. whose impact speed was not raised
+  // to the floor (the pair's heavier density over its smaller diameter; impact_speed_floor). Contacts of a
+  // scene without lubrication are never dry (no fluid). PARTIES' DRY_COLLISION (Collision.c
+  // Collision_above_critical) zeroes the hydrodynamic force of such a sphere: the stretched contact then
+  // rebounds with e_dry (coupling.hpp, CouplingOptions::dry_collisions).
+  void dry_collisions(std::vector<unsigned char>& flags) const;
   // Per-contact forces of the last force evaluation, when recording is on (the snapshot writers turn it on):
   // every contact and lubricated gap of an owned sphere once (a pair on the rank that owns its lower-id
   // sphere), the forces on `first` (second = -1 - wall for the walls y = 0 and y = L_y), and the branch
@@ -208,6 +216,7 @@ class Dem {
     TangentialCoefficients tangential;
     TangentialSpring spring;
     bool active = false;
+    bool dry = false;  // started above St_crit (dry_collisions())
   };
   struct Migrant;
   static Migrant pack(const ParticleSet& p, std::size_t i);  // sphere i, without wall contacts
@@ -235,8 +244,9 @@ class Dem {
   struct Floor {
     double load, radius;
   };
+  // `speed` is the approach speed; the contact's coefficients take it raised to `speed_floor`.
   Contact* find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed,
-                         const Floor& floor);
+                         double speed_floor, const Floor& floor);
   static void release(Contact& slot) { slot.active = false; }
   // After a drift (largest squared displacement since the list build; a sphere outside the walls): rebuild
   // or refresh the ghosts, then the forces.
