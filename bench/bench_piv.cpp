@@ -46,6 +46,71 @@ struct Result {
   int vectors = 0, rejected_single = 0, rejected_accuracy = 0;
 };
 
+// Image deformation (PivOptions::deform; OpenPIV's windef 64 -> 32 with the same grid): uniform shifts
+// and a shear layer (u = 4 px tanh((y - H/2)/(H/8)): at 1024^2 a gradient of up to 0.031 px/px, 1 px of
+// displacement change across a 32-px window) on the 1024^2 frames; the error of the valid vectors against
+// the exact displacement (for the shear layer: its mean over the window's rows).
+struct DeformResult {
+  double s_pair = 0, rms_uniform = 0, rms_shear = 0, rms_shear_single = 0;
+  int rejected = 0;
+};
+
+DeformResult measure_deform(int size, int repeat, int threads, int passes, int scale) {
+  const double shifts[][2] = {{1.3, -0.4}, {2.71, 0.55}, {-0.62, 1.93}, {0.18, -2.37}};
+  std::vector<cv::Mat> a, b;
+  for (int s = 0; s < 4; ++s) {
+    const auto im = rc::gaussian_dots(size, size, shifts[s][0], shifts[s][1], 0.05, 3.0, 4000, 100 + s);
+    a.push_back(quantise16(im.a + 200.0f));
+    b.push_back(quantise16(im.b + 200.0f));
+  }
+  const double h = size;
+  auto shear = [h](double y) { return 4.0 * std::tanh((y - 0.5 * h) / (h / 8)); };
+  const auto sh = rc::gaussian_dots(size, size, shear, 0.05, 3.0, 4000, 77);
+  const cv::Mat sa = quantise16(sh.a + 200.0f), sb = quantise16(sh.b + 200.0f);
+  rc::PivOptions o;
+  o.deform = true;
+  o.passes = passes;
+  o.first_window_scale = scale;
+  o.threads = threads;
+  const rc::Piv piv(o);
+  piv.pair(a[0], b[0]);  // warm up
+  DeformResult r;
+  std::vector<double> t;
+  double se = 0;
+  int n = 0;
+  for (int k = 0; k < repeat; ++k) {
+    const int s = k % 4;
+    const auto t0 = Clock::now();
+    const auto f = piv.pair(a[static_cast<std::size_t>(s)], b[static_cast<std::size_t>(s)]);
+    t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    if (k < 4) {
+      r.rejected += f.rejected();
+      for (std::size_t q = 0; q < f.u.size(); ++q)
+        if (f.valid[q]) se += std::pow(f.u[q] - shifts[s][0], 2) + std::pow(f.v[q] - shifts[s][1], 2), n += 2;
+    }
+  }
+  r.s_pair = median(t);
+  r.rms_uniform = std::sqrt(se / n);
+  // The shear layer, against the window-mean displacement (what a window can measure).
+  auto shear_rms = [&](const rc::VectorField& f, int window) {
+    double e2 = 0;
+    int m = 0;
+    for (std::size_t q = 0; q < f.u.size(); ++q) {
+      if (!f.valid[q]) continue;
+      double mean = 0;
+      for (int row = 0; row < window; ++row) mean += shear(f.y[q] - 0.5 * (window - 1) + row);
+      mean /= window;
+      e2 += std::pow(f.u[q] - mean, 2) + std::pow(f.v[q], 2), m += 2;
+    }
+    return std::sqrt(e2 / m);
+  };
+  r.rms_shear = shear_rms(piv.pair(sa, sb), o.window_height);
+  rc::PivOptions single;
+  single.threads = threads;
+  r.rms_shear_single = shear_rms(rc::Piv(single).pair(sa, sb), single.window_height);
+  return r;
+}
+
 Result measure(int size, int repeat, int threads) {
   const double shifts[][2] = {{1.3, -0.4}, {2.71, 0.55}, {-0.62, 1.93}, {0.18, -2.37}};
   std::vector<cv::Mat> a, b;
@@ -119,6 +184,17 @@ int main(int argc, char** argv) {
                 1e3 * r.s_pair_sequence, 1e3 * r.s_pair_accuracy, r.rms_single, r.rms_accuracy,
                 r.rejected_single, r.rejected_accuracy);
   }
+  // Image deformation at 1024^2: OpenPIV's windef settings (32 -> 32, 64 -> 32) and more passes.
+  std::printf(
+      "# image deformation (1024^2, 32-px final windows, 50 %% overlap): %-4s %6s %10s %12s %12s %14s %8s\n",
+      "", "passes", "ms", "rms_uniform", "rms_shear", "rms_shear_1pass", "rejected");
+  DeformResult best;
+  for (const auto& [passes, scale] : {std::pair{2, 1}, {2, 2}, {3, 2}, {4, 2}}) {
+    const DeformResult d = measure_deform(1024, std::max(4, repeat / 2), threads, passes, scale);
+    std::printf("#   first window %2d px %6d %10.2f %12.4f %12.4f %14.4f %8d\n", 32 * scale, passes,
+                1e3 * d.s_pair, d.rms_uniform, d.rms_shear, d.rms_shear_single, d.rejected);
+    if (passes == 2 && scale == 2) best = d;
+  }
   // Decoding, reported apart from PIV.
   const auto im = rc::gaussian_dots(1024, 1024, 1.0, 0.0, 0.05, 3.0, 4000, 1);
   cv::Mat q;
@@ -142,8 +218,9 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "piv pairs_per_s_1024=%.1f pairs_per_s_1024_sequence=%.1f pairs_per_s_1024_accuracy=%.1f "
-      "rms_px_single=%.4f rms_px_accuracy=%.4f pairs_per_s_2048=%.2f threads=%d\n",
+      "rms_px_single=%.4f rms_px_accuracy=%.4f pairs_per_s_2048=%.2f pairs_per_s_1024_deform=%.2f "
+      "rms_px_deform=%.4f rms_px_deform_shear=%.4f threads=%d\n",
       1 / r1024.s_pair, 1 / r1024.s_pair_sequence, 1 / r1024.s_pair_accuracy, r1024.rms_single,
-      r1024.rms_accuracy, 1 / r2048.s_pair, used);
+      r1024.rms_accuracy, 1 / r2048.s_pair, 1 / best.s_pair, best.rms_uniform, best.rms_shear, used);
   return 0;
 }

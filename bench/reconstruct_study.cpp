@@ -5,7 +5,8 @@
 // bed flow the frames were rendered from (its fluid velocity at h_p and its pressure gradient), and the
 // analysis time (frames in memory: decoding excluded).
 //   reconstruct-study [--preset run1|run12] [--seeds N] [--markdown]
-// Knobs: bursts (frames averaged, 10 frames a burst), PIV window width, PIV passes, read noise.
+// Knobs: bursts (frames averaged, 10 frames a burst), PIV window width, PIV passes, PIV mode (ensemble,
+// instantaneous, instantaneous with image deformation), read noise.
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -94,6 +95,13 @@ int main(int argc, char** argv) {
     rc::RenderPreset p = base;
     p.experiment.processing.piv_passes = passes;
     rows.push_back(evaluate("PIV passes", std::to_string(passes), p, seeds));
+  }
+  for (const char* mode : {"ensemble", "instantaneous", "instantaneous+deform"}) {
+    rc::RenderPreset p = base;
+    const std::string m = mode;
+    p.experiment.processing.piv_mode = m == "ensemble" ? rc::PivMode::kEnsemble : rc::PivMode::kInstantaneous;
+    p.experiment.processing.piv_deform = m == "instantaneous+deform";
+    rows.push_back(evaluate("PIV mode", m, p, seeds));
   }
   for (double f : {0.0, 1.0, 4.0, 16.0}) {
     rc::RenderPreset p = base;

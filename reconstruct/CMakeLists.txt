@@ -10,6 +10,7 @@ add_library(rheobed_reconstruct
   src/frames.cpp
   src/grey_level.cpp
   src/piv.cpp
+  src/bspline.cpp
   src/analysis.cpp
   src/truth.cpp
   src/manifest.cpp

@@ -155,16 +155,20 @@ int main(int argc, char** argv) {
     double t = 0, t_contact = std::nan(""), u_in = 0;
     const double t_max = 2 * (release * c.d) / (0.3 * u_impact);  // a sphere slower than 0.3 u: stop anyway
     std::vector<std::pair<double, double>> raw;
-    if (startup_gap > 0) dem.particles().u[0] = {0, -u_impact, 0};
+    bool prescribed = startup_gap > 0;
+    if (prescribed) dem.particles().u[0] = {0, -u_impact, 0};
     while (t < t_max) {
       const double u_before = dem.particles().u[0].y;
       fluid.step(dt);
       t += dt;
       ParticleSet& p = dem.particles();
-      if (startup_gap > 0 &&
-          (p.x[0].y - R) / c.d > startup_gap) {  // prescribed approach (the force is unused)
+      // The prescribed approach (the force is unused), until the gap first falls below startup_gap: only
+      // then (a sphere rebounding above it, St152, must not be pushed down again).
+      if (prescribed && (p.x[0].y - R) / c.d > startup_gap) {
         p.u[0] = {0, -u_impact, 0};
         p.omega[0] = {};
+      } else {
+        prescribed = false;
       }
       const double gap = (p.x[0].y - R) / c.d;
       if (std::isnan(t_contact) && gap <= 0) {

@@ -97,6 +97,10 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
   o.outlier_epsilon = p.outlier_epsilon_px;
   o.unbias = true;  // bead images: see PivOptions
   o.subpixel_offset = true;
+  if (p.piv_deform) {  // instantaneous mode (experiment.cpp checks it)
+    o.deform = true;
+    o.first_window_scale = 2;
+  }
   const Piv piv(o);
   // The bin centred on h_p has beads only in its lower half: its windows cover just [h_p - bin/2, h_p]
   // (half the height, centred a quarter bin below h_p), so that clear fluid does not dilute the sparse

@@ -171,6 +171,10 @@ Table<Processing> processing_table() {
   t.choice<PivMode>("piv_mode", "ensemble correlation per bin, or per-pair vectors",
                     [](Processing& p) -> PivMode& { return p.piv_mode; },
                     {{"ensemble", PivMode::kEnsemble}, {"instantaneous", PivMode::kInstantaneous}});
+  t.boolean("piv_deform",
+            "instantaneous mode: iterative image deformation, pass 1 with windows twice the size (needs "
+            "piv_passes >= 2)",
+            [](Processing& p) -> bool& { return p.piv_deform; });
   t.number(
       "outlier_threshold", "1", "normalised median test threshold",
       [](Processing& p) -> double& { return p.outlier_threshold; }, kPositive);
@@ -208,6 +212,12 @@ const Document<Experiment>& experiment_document() {
                 "expected a density above fluid.density_kg_m3 (a settling bed; p_p needs rho_p > rho_f)");
       if (e.processing.bed_height_m && !(*e.processing.bed_height_m < e.channel_height_m))
         fail.at("processing.bed_height_m", "expected 0 < h_p < channel.height_m");
+      if (e.processing.piv_deform && e.processing.piv_mode != PivMode::kInstantaneous)
+        fail.at("processing.piv_deform",
+                "expected false with piv_mode = \"ensemble\" (image deformation is instantaneous PIV)");
+      if (e.processing.piv_deform && e.processing.piv_passes < 2)
+        fail.at("processing.piv_deform",
+                "expected false with piv_passes = 1 (deformation needs a second pass)");
     });
     return d;
   }();

@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "rheobed/base/stats.hpp"
+#include "rheobed/reconstruct/bspline.hpp"
 
 namespace rheobed::reconstruct {
 namespace {
@@ -81,6 +82,9 @@ struct Piv::Impl {
   mutable std::vector<std::unique_ptr<Workspace>> pool;
   mutable fftwf_complex* spectra[2] = {nullptr, nullptr};
   mutable std::size_t spectra_size = 0;
+  mutable cv::Mat warped[2];  // image deformation: both frames warped by the predictor
+  mutable cv::Mat dense[2];   // the predictor at every pixel (u, v), and its integral images
+  mutable cv::Mat dense_sum[2];
 
   void ensure(int threads) const {
     while (static_cast<int>(pool.size()) < threads) pool.push_back(std::make_unique<Workspace>(w, h, nc));
@@ -252,6 +256,14 @@ void validate(const PivOptions& o, const std::string& source) {
   kPivWindowPx.check(o.window_height, source, "piv.window_height");
   kPivOverlap.check(o.overlap, source, "piv.overlap");
   kPivPasses.check(o.passes, source, "piv.passes");
+  kPivFirstWindowScale.check(o.first_window_scale, source, "piv.first_window_scale");
+  if (o.first_window_scale > 1 && !o.deform)
+    throw base::InputError(
+        source, "piv.first_window_scale",
+        "expected 1 without piv.deform (larger first-pass windows need image deformation)");
+  if (o.first_window_scale > 1 && o.passes < 2)
+    throw base::InputError(source, "piv.first_window_scale",
+                           "expected 1 with a single pass (the first pass's windows would be the result)");
   base::config::Range::greater_than(0).check(o.outlier_threshold, source, "piv.outlier_threshold");
   base::config::Range::at_least(0).check(o.outlier_epsilon, source, "piv.outlier_epsilon");
 }
@@ -259,6 +271,9 @@ void validate(const PivOptions& o, const std::string& source) {
 Piv::Piv(const PivOptions& options) : options_(options) {
   validate(options);
   impl_ = std::make_unique<Impl>(options.window_width, options.window_height);
+  if (options.first_window_scale > 1)
+    first_ = std::make_unique<Impl>(options.window_width * options.first_window_scale,
+                                    options.window_height * options.first_window_scale);
 }
 
 Piv::~Piv() = default;
@@ -350,6 +365,11 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
   for (const auto& f : frames)
     if (f.type() != CV_32F || f.size() != frames[0].size())
       throw std::invalid_argument("PIV: frames must be CV_32F of one size");
+  if (o.deform) {  // every pair on its own (the warped frames differ pair by pair)
+    std::vector<VectorField> out;
+    for (std::size_t f = 1; f < frames.size(); ++f) out.push_back(deformed_pair(frames[f - 1], frames[f]));
+    return out;
+  }
   const int threads = thread_count(o);
   im.ensure(threads);
   auto& pool = im.pool;
@@ -427,7 +447,157 @@ std::vector<VectorField> Piv::sequence(std::span<const cv::Mat> frames) const {
   return out;
 }
 
+namespace {
+
+// Bilinear interpolation of a vector grid's field between its window centres (constant beyond the outer
+// centres; NaN vectors count as zero): per image column the left grid column and weight, per row the same.
+struct GridInterpolation {
+  std::vector<int> i0, j0;
+  std::vector<float> fx, fy;
+  GridInterpolation(const VectorField& f, int cols, int rows) {
+    auto axis = [](int n, int count, const std::vector<double>& centres, std::size_t stride,
+                   std::vector<int>& index, std::vector<float>& weight) {
+      index.resize(static_cast<std::size_t>(n)), weight.resize(static_cast<std::size_t>(n));
+      const double first = centres[0];
+      const double step = count > 1 ? centres[stride] - first : 1.0;
+      for (int p = 0; p < n; ++p) {
+        const double t = count > 1 ? std::clamp((p - first) / step, 0.0, count - 1.0) : 0.0;
+        const int i = std::min(static_cast<int>(t), std::max(0, count - 2));
+        index[static_cast<std::size_t>(p)] = i;
+        weight[static_cast<std::size_t>(p)] = count > 1 ? static_cast<float>(t - i) : 0.0f;
+      }
+    };
+    axis(cols, f.nx, f.x, 1, i0, fx);
+    axis(rows, f.ny, f.y, static_cast<std::size_t>(f.nx), j0, fy);
+  }
+};
+
+}  // namespace
+
+VectorField Piv::deformed_pair(const cv::Mat& a, const cv::Mat& b) const {
+  const PivOptions& o = options_;
+  const Impl& fine = *impl_;
+  const Impl& coarse = first_ ? *first_ : *impl_;
+  const int threads = thread_count(o);
+  fine.ensure(threads);
+  coarse.ensure(threads);
+  // Pass 1: plain correlation of the (larger) windows.
+  PivOptions o1 = o;
+  o1.window_width *= o.first_window_scale;
+  o1.window_height *= o.first_window_scale;
+  VectorField field = make_grid(a.cols, a.rows, o1);
+  {
+    const int sx = step_of(o1.window_width, o1.overlap), sy = step_of(o1.window_height, o1.overlap);
+    const std::size_t n = field.x.size();
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) {
+      auto& ws = *coarse.pool[static_cast<std::size_t>(omp_get_thread_num())];
+      const int i = static_cast<int>(k) % field.nx, j = static_cast<int>(k) / field.nx;
+      const double ea = coarse.spectrum(ws, a, i * sx, j * sy, ws.spec_a);
+      const double eb = coarse.spectrum(ws, b, i * sx, j * sy, ws.spec_b);
+      coarse.cross(ws.spec_a, ws.spec_b, ws.prod, false);
+      const Peak p = coarse.peak(ws, std::sqrt(ea * eb), false, o.unbias);
+      field.u[k] = p.dx, field.v[k] = p.dy, field.peak[k] = p.value;
+      field.valid[k] = std::isfinite(p.dx) ? 1 : 0;
+    }
+  }
+  if (o.passes < 2) {
+    normalised_median_test(field, o.outlier_threshold, o.outlier_epsilon);
+    return field;
+  }
+  // Quintic: on bench-piv's images (dots 3 px across) the cubic spline leaves 0.0087 px (64 -> 32), the
+  // quintic 0.0037 px, for 1.3 x the time of the deformation passes.
+  constexpr int degree = 5;
+  const cv::Mat ca = bspline_coefficients(a, degree, threads), cb = bspline_coefficients(b, degree, threads);
+  const VectorField grid = make_grid(a.cols, a.rows, o);
+  const int sx = step_of(o.window_width, o.overlap), sy = step_of(o.window_height, o.overlap);
+  const std::size_t n = grid.x.size();
+  cv::Mat& wa = fine.warped[0];
+  cv::Mat& wb = fine.warped[1];
+  wa.create(a.rows, a.cols, CV_32F);
+  wb.create(a.rows, a.cols, CV_32F);
+  cv::Mat& du = fine.dense[0];
+  cv::Mat& dv = fine.dense[1];
+  du.create(a.rows, a.cols, CV_32F);
+  dv.create(a.rows, a.cols, CV_32F);
+  for (int pass = 2; pass <= o.passes; ++pass) {
+    VectorField predictor = std::move(field);
+    normalised_median_test(predictor, o.outlier_threshold, o.outlier_epsilon);
+    replace_outliers(predictor);
+    // Both frames warped by half the predictor each way: wa(x) = a(x - d/2), wb(x) = b(x + d/2), so that a
+    // displacement equal to the predictor leaves identical windows.
+    const GridInterpolation g(predictor, a.cols, a.rows);
+    const std::size_t gx = static_cast<std::size_t>(predictor.nx);
+    std::vector<double> gu(predictor.u), gv(predictor.v);  // vectors still missing count as zero
+    for (std::size_t k = 0; k < gu.size(); ++k)
+      if (!std::isfinite(gu[k]) || !std::isfinite(gv[k])) gu[k] = gv[k] = 0.0;
+#pragma omp parallel num_threads(threads)
+    {
+      std::vector<double> row_u(gx), row_v(gx);  // the predictor between the two grid rows about r
+#pragma omp for schedule(static)
+      for (int r = 0; r < a.rows; ++r) {
+        const std::size_t j = static_cast<std::size_t>(g.j0[static_cast<std::size_t>(r)]);
+        const std::size_t j1 = std::min(j + 1, static_cast<std::size_t>(predictor.ny - 1));
+        const double wy = g.fy[static_cast<std::size_t>(r)];
+        for (std::size_t i = 0; i < gx; ++i) {
+          row_u[i] = (1 - wy) * gu[j * gx + i] + wy * gu[j1 * gx + i];
+          row_v[i] = (1 - wy) * gv[j * gx + i] + wy * gv[j1 * gx + i];
+        }
+        float* wa_row = wa.ptr<float>(r);
+        float* wb_row = wb.ptr<float>(r);
+        float* du_row = du.ptr<float>(r);
+        float* dv_row = dv.ptr<float>(r);
+        for (int c = 0; c < a.cols; ++c) {
+          const std::size_t i = static_cast<std::size_t>(g.i0[static_cast<std::size_t>(c)]);
+          const std::size_t i1 = std::min(i + 1, gx - 1);
+          const double wx = g.fx[static_cast<std::size_t>(c)];
+          const double u = (1 - wx) * row_u[i] + wx * row_u[i1], v = (1 - wx) * row_v[i] + wx * row_v[i1];
+          du_row[c] = static_cast<float>(u), dv_row[c] = static_cast<float>(v);
+          wa_row[c] = bspline_sample(ca, c - 0.5 * u, r - 0.5 * v, degree);
+          wb_row[c] = bspline_sample(cb, c + 0.5 * u, r + 0.5 * v, degree);
+        }
+      }
+    }
+    // The correlation measures the residual averaged over the window, so the window's mean warp is what it
+    // is added to (the predictor at the centre would leave the difference between the two: with
+    // uncorrelated predictor errors, half of them stay; measured 0.0245 px against 0.009 at 1024^2).
+    cv::integral(du, fine.dense_sum[0], CV_64F);
+    cv::integral(dv, fine.dense_sum[1], CV_64F);
+    const double cells = static_cast<double>(o.window_width) * o.window_height;
+    auto window_mean = [&](const cv::Mat& sum, int x0, int y0) {
+      const int x1 = x0 + o.window_width, y1 = y0 + o.window_height;
+      return (sum.at<double>(y1, x1) - sum.at<double>(y0, x1) - sum.at<double>(y1, x0) +
+              sum.at<double>(y0, x0)) /
+             cells;
+    };
+    field = grid;
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) {
+      auto& ws = *fine.pool[static_cast<std::size_t>(omp_get_thread_num())];
+      const int i = static_cast<int>(k) % grid.nx, j = static_cast<int>(k) / grid.nx;
+      const double pu = window_mean(fine.dense_sum[0], i * sx, j * sy),
+                   pv = window_mean(fine.dense_sum[1], i * sx, j * sy);
+      const double ea = fine.spectrum(ws, wa, i * sx, j * sy, ws.spec_a);
+      const double eb = fine.spectrum(ws, wb, i * sx, j * sy, ws.spec_b);
+      fine.cross(ws.spec_a, ws.spec_b, ws.prod, false);
+      const Peak p = fine.peak(ws, std::sqrt(ea * eb), false, o.unbias);
+      if (!std::isfinite(p.dx)) {
+        field.u[k] = pu, field.v[k] = pv, field.valid[k] = 0;  // no peak: the predictor, flagged
+        continue;
+      }
+      field.u[k] = pu + p.dx, field.v[k] = pv + p.dy, field.peak[k] = p.value, field.valid[k] = 1;
+    }
+  }
+  normalised_median_test(field, o.outlier_threshold, o.outlier_epsilon);
+  return field;
+}
+
 VectorField Piv::pair(const cv::Mat& a, const cv::Mat& b) const {
+  if (options_.deform) {
+    if (a.type() != CV_32F || b.type() != CV_32F || a.size() != b.size())
+      throw std::invalid_argument("PIV: frames must be CV_32F of one size");
+    return deformed_pair(a, b);
+  }
   const cv::Mat frames[2] = {a, b};
   auto out = sequence(std::span<const cv::Mat>(frames, 2));
   return std::move(out.front());

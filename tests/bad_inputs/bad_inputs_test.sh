@@ -403,6 +403,8 @@ new_row; exp_mut 's/^frames_per_average = .*/frames_per_average = 0/'
 row $F "zero value" "processing.frames_per_average = 0" "exp.toml|processing.frames_per_average" -- recx
 new_row; exp_mut 's/^piv_mode = .*/piv_mode = "turbo"/'
 row $F "unknown value" "processing.piv_mode = \"turbo\"" "exp.toml|processing.piv_mode" -- recx
+new_row; exp_mut 's/^piv_deform = .*/piv_deform = true/'
+row $F "conflicting keys" "processing.piv_deform = true with piv_mode = \"ensemble\"" "exp.toml|processing.piv_deform" -- recx
 new_row; exp_mut 's/^mm_per_pixel = .*/mm_per_pixel = = 0.029/'
 row $F "TOML syntax error" "mm_per_pixel = = 0.029" "exp.toml|line 2" -- recx
 new_row; exp_mut 's/^\[channel\]/[channel/'

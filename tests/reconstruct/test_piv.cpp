@@ -1,9 +1,12 @@
 // PIV against exact displacements: Gaussian-dot images shifted uniformly and by a shear flow.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <functional>
 #include <random>
 
+#include "rheobed/reconstruct/bspline.hpp"
 #include "rheobed/reconstruct/piv.hpp"
 
 namespace rc = rheobed::reconstruct;
@@ -169,4 +172,130 @@ TEST(Piv, FeaturelessWindowsGiveNoVectorAndRowsOutsideTheImageNaN) {
   EXPECT_TRUE(std::isnan(d.dx[0]));  // the window would leave the image
   EXPECT_EQ(d.windows[0], 0);
   EXPECT_THROW(rc::Piv(rc::PivOptions{2, 2}), rheobed::base::InputError);  // below kPivWindowPx
+}
+
+// B-spline interpolation (bspline.hpp) against truths it does not share: a spline of degree n reproduces
+// polynomials of degree <= n exactly (away from the mirrored boundary), passes through every pixel, and
+// a sub-pixel shift of the exact, pixel-integrated rendering of Gaussian dots (gaussian_dots: erf per
+// pixel, not a spline) is matched to a small fraction of the dot level, the quintic closer than the cubic.
+// Mutations tried: the quintic weight w[2]'s t^4 term 30 -> 20 (the cubic-polynomial error 0.2); the
+// column pass skipped (the pixels are no longer reproduced).
+TEST(BSpline, ReproducesPolynomialsPixelsAndShiftedDots) {
+  const int n = 48;
+  cv::Mat poly(n, n, CV_32F);
+  auto f = [](double x, double y) {
+    return 2.0 + 0.3 * x - 0.2 * y + 0.01 * x * y + 0.004 * x * x - 1e-4 * x * x * x + 2e-4 * y * y * x;
+  };
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) poly.at<float>(r, c) = static_cast<float>(f(c, r));
+  for (const int degree : {3, 5}) {
+    const cv::Mat coeff = rc::bspline_coefficients(poly, degree);
+    double worst_pixel = 0, worst_poly = 0;
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c)
+        worst_pixel = std::max(
+            worst_pixel,
+            static_cast<double>(std::abs(rc::bspline_sample(coeff, c, r, degree) - poly.at<float>(r, c))));
+    for (double y = 16.1; y < 32; y += 1.37)
+      for (double x = 16.3; x < 32; x += 1.21)
+        worst_poly = std::max(
+            worst_poly, std::abs(static_cast<double>(rc::bspline_sample(coeff, x, y, degree)) - f(x, y)));
+    EXPECT_LT(worst_pixel, 2e-4) << degree;  // float round-off of values ~10
+    EXPECT_LT(worst_poly, 2e-4) << degree;
+  }
+  // Dots 3 px across (e^-2), shifted by (0.37, -0.61) px: spline of a at x - d against the exact b.
+  const auto im = rc::gaussian_dots(96, 96, 0.37, -0.61, 0.05, 3.0, 1000, 3);
+  double rms[2] = {0, 0};
+  for (const int degree : {3, 5}) {
+    const cv::Mat coeff = rc::bspline_coefficients(im.a, degree);
+    double se = 0;
+    int m = 0;
+    for (int r = 8; r < 88; ++r)
+      for (int c = 8; c < 88; ++c, ++m)
+        se += std::pow(
+            static_cast<double>(rc::bspline_sample(coeff, c - 0.37, r + 0.61, degree) - im.b.at<float>(r, c)),
+            2);
+    rms[degree == 3 ? 0 : 1] = std::sqrt(se / m);
+  }
+  std::printf("shifted dots, RMS interpolation error / level: cubic %.4f, quintic %.4f\n", rms[0] / 1000,
+              rms[1] / 1000);
+  EXPECT_LT(rms[1], rms[0]);
+  EXPECT_LT(rms[1] / 1000, 0.02);
+  EXPECT_THROW(rc::bspline_coefficients(poly, 4), std::invalid_argument);
+}
+
+namespace {
+double deform_rms(const rc::PivOptions& o, const std::function<rc::DotImages(int)>& make,
+                  const std::function<std::array<double, 2>(const rc::VectorField&, std::size_t, int)>& truth,
+                  int images) {
+  const rc::Piv piv(o);
+  double se = 0;
+  int n = 0;
+  for (int s = 0; s < images; ++s) {
+    const auto im = make(s);
+    const auto f = piv.pair(im.a, im.b);
+    for (std::size_t k = 0; k < f.u.size(); ++k) {
+      if (!f.valid[k]) continue;
+      const auto t = truth(f, k, s);
+      se += std::pow(f.u[k] - t[0], 2) + std::pow(f.v[k] - t[1], 2), n += 2;
+    }
+  }
+  return std::sqrt(se / n);
+}
+}  // namespace
+
+// Iterative image deformation (PivOptions::deform) on uniform sub-pixel shifts and on a shear layer
+// (4 px tanh across the image: up to 1 px of displacement change across a 32-px window), against the exact
+// displacement (for the shear layer the window's mean, what a window can measure). Issue 15's target is
+// 0.008 px (OpenPIV's windef 64 -> 32 reaches 0.0084 on these images, bench-piv); measured at 512^2: 0.0036
+// uniform and 0.0069 sheared with 64 -> 32 (the edge windows, whose warped samples leave the image, weigh
+// more at this size than at 1024^2), against 0.031 and 0.031 for the window-offset second pass.
+// Mutation tried: the cubic spline instead of the quintic (uniform 0.0086). (In bench-piv at 1024^2 with
+// the cubic spline, adding the residual to the predictor at the window centre instead of the window's mean
+// warp gave 0.0245 px against 0.0092 for 32 -> 32.)
+TEST(Piv, ImageDeformationReachesThousandthsOfAPixel) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> shift(-3.0, 3.0);
+  std::vector<std::array<double, 2>> shifts(4);
+  for (auto& s : shifts) s = {shift(rng), shift(rng)};
+  const int size = 512;
+  auto uniform = [&](int s) {
+    return rc::gaussian_dots(size, size, shifts[static_cast<std::size_t>(s)][0],
+                             shifts[static_cast<std::size_t>(s)][1], 0.05, 3.0, 1000, 60 + s);
+  };
+  auto uniform_truth = [&](const rc::VectorField&, std::size_t, int s) {
+    return shifts[static_cast<std::size_t>(s)];
+  };
+  auto layer = [&](double y) { return 4.0 * std::tanh((y - 0.5 * size) / 128.0); };  // bench-piv's gradient
+  auto sheared = [&](int s) { return rc::gaussian_dots(size, size, layer, 0.05, 3.0, 1000, 80 + s); };
+  auto sheared_truth = [&](const rc::VectorField& f, std::size_t k, int) {
+    double mean = 0;
+    for (int row = 0; row < 32; ++row) mean += layer(f.y[k] - 15.5 + row);
+    return std::array<double, 2>{mean / 32, 0.0};
+  };
+  rc::PivOptions deform;
+  deform.deform = true;
+  deform.passes = 2;
+  deform.first_window_scale = 2;
+  rc::PivOptions offset;
+  offset.passes = 2;
+  const double d_uniform = deform_rms(deform, uniform, uniform_truth, 4);
+  const double d_sheared = deform_rms(deform, sheared, sheared_truth, 2);
+  const double o_uniform = deform_rms(offset, uniform, uniform_truth, 4);
+  const double o_sheared = deform_rms(offset, sheared, sheared_truth, 2);
+  std::printf(
+      "RMS error: deformation 64 -> 32 uniform %.4f px, sheared %.4f px; window offset %.4f, %.4f px\n",
+      d_uniform, d_sheared, o_uniform, o_sheared);
+  EXPECT_LT(d_uniform, 0.005);
+  EXPECT_LT(d_sheared, 0.008);
+  EXPECT_LT(d_uniform, o_uniform / 4);
+  EXPECT_LT(d_sheared, o_sheared / 4);
+  // Options: a larger first window without deformation, or with a single pass, is refused.
+  rc::PivOptions bad;
+  bad.first_window_scale = 2;
+  bad.passes = 2;
+  EXPECT_THROW(rc::Piv{bad}, rheobed::base::InputError);
+  bad.deform = true;
+  bad.passes = 1;
+  EXPECT_THROW(rc::Piv{bad}, rheobed::base::InputError);
 }

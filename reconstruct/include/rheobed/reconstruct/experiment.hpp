@@ -64,6 +64,9 @@ struct Processing {
   double piv_overlap = 0.5;
   int piv_passes = 4;
   PivMode piv_mode = PivMode::kEnsemble;
+  // Instantaneous mode only: iterative image deformation (PivOptions::deform) from windows twice the size
+  // in pass 1 (windef 64 -> 32 at 32-px windows).
+  bool piv_deform = false;
   // Normalised median test (Westerweel & Scarano 2005): threshold and noise level [px].
   double outlier_threshold = 2.0;
   double outlier_epsilon_px = 0.1;

@@ -42,6 +42,16 @@ struct PivOptions {
   // is unbiased whatever the peak's shape (broad, elongated bead-edge peaks). Off: the classic integer
   // window offset (Westerweel et al. 1997), OpenPIV's practice.
   bool subpixel_offset = false;
+  // Iterative image deformation (Scarano 2002, "Iterative image deformation methods in PIV"; OpenPIV's
+  // windef, PIVlab): every pass after the first correlates windows of both frames warped symmetrically by
+  // the previous pass's displacement field, bilinear between its window centres (frame a sampled at
+  // x - d/2, frame b at x + d/2, by cubic B-splines: bspline.hpp), and adds the residual to the predictor.
+  // Displacement gradients across a window then no longer broaden the peak, and the final peak sits at
+  // zero residual. Instantaneous PIV only (pair, sequence); subpixel_offset is moot with it.
+  bool deform = false;
+  // With deform: pass 1's windows are this many times the window (e.g. 2: 64 -> 32 px), so that the first
+  // predictor holds more particle images and larger displacements; the later passes use the window.
+  int first_window_scale = 1;
 };
 
 // The bounds of the options, written once: Piv's constructor (validate) and experiment.toml's
@@ -49,6 +59,7 @@ struct PivOptions {
 inline constexpr base::config::IntRange kPivWindowPx{4, 1024};
 inline constexpr base::config::IntRange kPivPasses{1, 8};
 inline const base::config::Range kPivOverlap = base::config::Range::right_open(0, 1);
+inline constexpr base::config::IntRange kPivFirstWindowScale{1, 4};
 // InputError naming the option ("piv.window_width") and its bound.
 void validate(const PivOptions& options, const std::string& source = "PIV options");
 
@@ -96,8 +107,11 @@ class Piv {
 
  private:
   struct Impl;
+  // Instantaneous PIV of one pair with image deformation (options.deform).
+  VectorField deformed_pair(const cv::Mat& a, const cv::Mat& b) const;
   PivOptions options_;
   std::unique_ptr<Impl> impl_;
+  std::unique_ptr<Impl> first_;  // pass 1's windows when first_window_scale > 1
 };
 
 // Normalised median test over the 3x3 neighbourhood of each vector (in place on field.valid): a vector is
