@@ -233,9 +233,25 @@ TEST(ImageMethod, MaskImageKeepsAStaticReflectionOutOfPiv) {
   std::printf("masked against the clean frames: u_p RMS %.2f %% of u_p,in over %d bins\n", 100 * vs_clean, n);
   ASSERT_GE(n, 3);
   EXPECT_LT(vs_clean, 0.10);
-  fs::remove_all(dir);
   EXPECT_LT(c.phi_rms, 0.04);
   EXPECT_LT(std::abs(c.h_p_error_d_p), 0.3);
+  // Instantaneous PIV honours the mask too: vectors whose windows touch the reflection are left out
+  // (measured 5.6 % of u_p,in against the clean frames; mutation tried: the mask ignored there, 29.8 %).
+  rc::Experiment ei = e, ci = p.experiment;
+  ei.processing.piv_mode = ci.processing.piv_mode = rc::PivMode::kInstantaneous;
+  const auto ai = rc::analyse_frames(ei, frames, set, "masked, instantaneous");
+  const auto cleani = rc::analyse_frames(ci, as_float(run.frames), set, "clean, instantaneous");
+  double si = 0;
+  int ni = 0;
+  for (std::size_t k = 0; k < ai.bins.interface; ++k)
+    if (ai.bins.y[k] >= cleani.h_c && std::isfinite(ai.u_p[k]) && std::isfinite(cleani.u_p[k]))
+      si += std::pow((ai.u_p[k] - cleani.u_p[k]) / cleani.u_p_in, 2), ++ni;
+  const double vs_clean_i = std::sqrt(si / std::max(ni, 1));
+  std::printf("instantaneous, masked against the clean frames: u_p RMS %.2f %% of u_p,in over %d bins\n",
+              100 * vs_clean_i, ni);
+  ASSERT_GE(ni, 3);
+  EXPECT_LT(vs_clean_i, 0.15);
+  fs::remove_all(dir);
 }
 
 // Faint beads (at 0.85 of the fluid's level instead of 0.2: a contrast of 0.15). The interface's onset is a
