@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <span>
@@ -525,6 +526,103 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   const std::vector<double> tau = rh::mixture_shear_stress(a.bins.y, tau_f, G, a.h_p);
   const rh::RheologyColumns q = rh::rheology_columns(tau, gdot, pp, e.fluid_viscosity_pa_s);
 
+  // Standard errors of the derived columns (first-order propagation, independent bins; docs/reconstruct.md):
+  //  - gamma_dot and p_p are linear in u_p and phi: their errors are those of the finite differences and
+  //    of the integral applied to the bins' standard errors (a bin without one, filled by interpolation, gets
+  //    the largest of the bed's);
+  //  - tau (and the clear fluid's gamma_dot) from h_p's and u_p,in's errors, each by a symmetric
+  //    difference of the whole reconstruction (the fluid above and the stress continuity at h_p);
+  //  - J = eta_f gamma_dot/p_p and mu = tau/p_p in quadrature (gamma_dot and tau are independent of p_p's
+  //    phi errors to first order).
+  const std::size_t nbed = top + 1;
+  auto bed_errors = [&](const std::vector<double>& raw) {
+    std::vector<double> sd(raw.begin(), raw.begin() + static_cast<std::ptrdiff_t>(nbed));
+    double worst = 0;
+    for (double v : sd)
+      if (std::isfinite(v)) worst = std::max(worst, v);
+    for (double& v : sd)
+      if (!std::isfinite(v)) v = worst;
+    return sd;
+  };
+  // sqrt(sum_j (df_k/dx_j)^2 sd_j^2) for a linear map f of the bed bins, column by column of its Jacobian.
+  auto linear_stderr = [&](const std::function<std::vector<double>(const std::vector<double>&)>& f,
+                           const std::vector<double>& sd) {
+    std::vector<double> var(nbed, 0.0), unit(nbed, 0.0);
+    for (std::size_t j = 0; j < nbed; ++j) {
+      if (!(sd[j] > 0)) continue;
+      unit[j] = 1.0;
+      const std::vector<double> col = f(unit);
+      unit[j] = 0.0;
+      for (std::size_t k = 0; k < nbed; ++k) var[k] += col[k] * col[k] * sd[j] * sd[j];
+    }
+    for (double& v : var) v = std::sqrt(v);
+    return var;
+  };
+  std::vector<double> u_sd = bed_errors(a.u_p_stderr);
+  {  // u_p,in: the spread of the per-burst estimates when there are several, else the bin's own
+    std::vector<double> finite;
+    for (double v : a.u_p_in_bursts)
+      if (std::isfinite(v)) finite.push_back(v);
+    if (finite.size() >= 2) u_sd[top] = stderr_of(finite);
+  }
+  const std::vector<double> phi_sd = bed_errors(a.phi_stderr);
+  const std::vector<double> gdot_sd_bed =
+      linear_stderr([&](const std::vector<double>& u) { return rh::shear_rate(y_bed, u); }, u_sd);
+  const std::vector<double> pp_sd_bed = linear_stderr(
+      [&](const std::vector<double>& f) {
+        return rh::particle_pressure(y_bed, f, e.particle_density_kg_m3 - e.fluid_density_kg_m3,
+                                     p.gravity_m_s2, a.h_p);
+      },
+      phi_sd);
+  // tau and the fluid's gamma_dot for a perturbed h_p or u_p,in (the same steps as above).
+  auto fluid_at = [&](double h, double u_in, std::vector<double>& tau_out, std::vector<double>& gdot_out) {
+    if (measured_fluid) {  // the fitted parabola stays; h_p moves the bed's stress line
+      tau_out = rh::mixture_shear_stress(a.bins.y, tau_f, G, h);
+      gdot_out = gdot;
+      return;
+    }
+    std::vector<double> u = u_bed;
+    u[top] = u_in;
+    const rh::ChannelFlow ch{h, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s};
+    rh::FluidReconstruction r = rh::reconstruct_fluid(y_bed, phi_bed, u, ch);
+    if (p.side_wall_correction) {
+      r.flow = rh::CouettePoiseuille::from_flux(
+          r.clear_fluid_flux / rh::side_wall_flux_factor(e.channel_height_m - h, e.channel_width_m),
+          r.interface_velocity, h, e.channel_height_m, e.fluid_viscosity_pa_s);
+      r.interface_stress = r.flow.interface_stress();
+    }
+    tau_out = rh::mixture_shear_stress(a.bins.y, r.interface_stress, r.flow.pressure_gradient, h);
+    gdot_out = gdot;
+    for (std::size_t k = top + 1; k < n; ++k) gdot_out[k] = r.flow.shear_rate(a.bins.y[k]);
+  };
+  std::vector<double> tau_sd(n, 0.0), gdot_fluid_sd(n, 0.0);
+  for (const auto& [dh, du] : {std::pair{a.h_p_stderr, 0.0}, std::pair{0.0, u_sd[top]}}) {
+    if (!(dh > 0 || du > 0)) continue;
+    // h_p +- dh, kept inside the bed's bins (the reconstruction needs h_p within them): a one-sided
+    // difference when h_p + dh would pass the top bin's centre, scaled to the step.
+    const double h_hi = std::min(a.h_p + dh, y_bed.back()), h_lo = std::max(h_hi - 2 * dh, y_bed.front());
+    const double scale = dh > 0 ? (2 * dh) / (h_hi - h_lo) : 1.0;
+    std::vector<double> t_hi, t_lo, g_hi, g_lo;
+    fluid_at(dh > 0 ? h_hi : a.h_p, a.u_p_in + du, t_hi, g_hi);
+    fluid_at(dh > 0 ? h_lo : a.h_p, a.u_p_in - du, t_lo, g_lo);
+    for (std::size_t k = 0; k < n; ++k) {
+      tau_sd[k] += std::pow(0.5 * scale * (t_hi[k] - t_lo[k]), 2);
+      gdot_fluid_sd[k] += std::pow(0.5 * scale * (g_hi[k] - g_lo[k]), 2);
+    }
+  }
+  std::vector<double> gdot_sd(n, kNaN), pp_sd(n, kNaN), J_sd(n, kNaN), mu_sd(n, kNaN);
+  for (std::size_t k = 0; k < n; ++k) {
+    tau_sd[k] = std::sqrt(tau_sd[k]);
+    gdot_sd[k] = k <= top ? gdot_sd_bed[k] : std::sqrt(gdot_fluid_sd[k]);
+    if (k > top) continue;
+    pp_sd[k] = pp_sd_bed[k];
+    if (!(pp[k] > 0)) continue;  // J and mu are undefined where p_p = 0 (at h_p)
+    const double rp = pp_sd[k] / pp[k];
+    if (std::isfinite(q.J[k]))
+      J_sd[k] = std::abs(q.J[k]) * std::hypot(gdot[k] != 0 ? gdot_sd[k] / gdot[k] : 0.0, rp);
+    if (std::isfinite(q.mu[k])) mu_sd[k] = std::hypot(tau_sd[k] / pp[k], q.mu[k] * rp);
+  }
+
   rh::Profile prof;
   prof.set_column("y_m", a.bins.y);
   prof.set_column("phi", phi_col);
@@ -541,6 +639,11 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   std::vector<double> ustd(n, kNaN);
   for (std::size_t k = 0; k <= top; ++k) ustd[k] = a.u_p_stderr[k];
   prof.set_column("u_p_std_m_s", ustd);
+  prof.set_column("gamma_dot_std_1_s", gdot_sd);
+  prof.set_column("tau_std_pa", tau_sd);
+  prof.set_column("p_p_std_pa", pp_sd);
+  prof.set_column("J_std", J_sd);
+  prof.set_column("mu_std", mu_sd);
   prof.set_column("A", a.A, std::string("1"));
   prof.set_column("u_p_valid", std::vector<double>(a.u_p_valid.begin(), a.u_p_valid.end()), std::string("1"));
   prof.set_column("u_p_rejected", std::vector<double>(a.u_p_rejected.begin(), a.u_p_rejected.end()),

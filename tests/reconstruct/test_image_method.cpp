@@ -4,10 +4,12 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include <unistd.h>
 
@@ -317,6 +319,81 @@ TEST(ImageMethod, TwelveBitSensorSaturationIsJudgedAtItsFullScale) {
 // little texture: many vectors fail the median test and the survivors are biased (measured: 33 % RMS
 // error, 27 % rejected, against 2.5 % for the ensemble). That is why the ensemble is the default; the
 // instantaneous mode is for seeded (tracer) images, where the PIV tests above measure it.
+// The standard-error columns of build_profile (first-order propagation of phi_std, u_p_std_m_s and
+// u_p,in's errors) against a Monte Carlo of the same reconstruction: 400 profiles rebuilt from the bins
+// perturbed by Gaussian noise of those standard errors (a different method: no derivative, the whole
+// nonlinear chain), their per-bin standard deviations. Bins below h_p whose u_p and its neighbours were
+// measured (a filled bin's noise is its neighbours' in the Monte Carlo, an independent worst case in
+// the propagation). Measured medians of column/MC over 16 bins: gamma_dot 0.987, p_p 0.996, tau 0.957 (tau
+// is not linear in u_p,in), J 1.007 (6 bins: away from gamma_dot = 0), mu 0.989.
+// Mutation tried: the u_p errors left out of gamma_dot's propagation (the ratio falls to 0).
+TEST(ImageMethod, StandardErrorColumnsMatchAMonteCarloOfTheBins) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 110;
+  p.options.bursts = 4;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  const rc::Experiment& e = p.experiment;
+  // h_p's error is left out of both (its share, the same symmetric difference as dpdx_stderr_pa_m, would
+  // move h_p past the bins the Monte Carlo keeps fixed).
+  rc::ImageAnalysis a = rc::analyse_frames(e, as_float(run.frames), set, "mc");
+  a.h_p_stderr = 0;
+  const auto prof = rc::build_profile(e, a);
+  const std::size_t top = a.bins.interface;
+  double u_in_sd = 0;
+  {
+    double m = 0, s2 = 0;
+    for (double v : a.u_p_in_bursts) m += v;
+    m /= static_cast<double>(a.u_p_in_bursts.size());
+    for (double v : a.u_p_in_bursts) s2 += (v - m) * (v - m);
+    const double nb = static_cast<double>(a.u_p_in_bursts.size());
+    u_in_sd = std::sqrt(s2 / (nb - 1) / nb);
+  }
+  const char* names[] = {"gamma_dot_1_s", "p_p_pa", "tau_pa", "J", "mu"};
+  const char* sd_names[] = {"gamma_dot_std_1_s", "p_p_std_pa", "tau_std_pa", "J_std", "mu_std"};
+  constexpr int kSamples = 400;
+  std::vector<std::vector<double>> sum(5, std::vector<double>(top + 1, 0.0)), sum2 = sum;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> z(0.0, 1.0);
+  for (int s = 0; s < kSamples; ++s) {
+    rc::ImageAnalysis b = a;
+    for (std::size_t k = 0; k <= top; ++k) {
+      if (std::isfinite(a.u_p[k]) && std::isfinite(a.u_p_stderr[k])) b.u_p[k] += a.u_p_stderr[k] * z(rng);
+      if (std::isfinite(a.phi_stderr[k])) b.phi[k] += a.phi_stderr[k] * z(rng);
+    }
+    b.u_p_in += u_in_sd * z(rng);
+    const auto q = rc::build_profile(e, b);
+    for (int c = 0; c < 5; ++c) {
+      const auto col = q.column(names[c]);
+      for (std::size_t k = 0; k <= top; ++k) sum[c][k] += col[k], sum2[c][k] += col[k] * col[k];
+    }
+  }
+  for (int c = 0; c < 5; ++c) {
+    const auto sd = prof.column(sd_names[c]);
+    std::vector<double> ratios;
+    for (std::size_t k = 1; k + 1 < top; ++k) {
+      if (!std::isfinite(a.u_p[k - 1]) || !std::isfinite(a.u_p[k]) || !std::isfinite(a.u_p[k + 1])) continue;
+      const double mean = sum[c][k] / kSamples;
+      const double mc = std::sqrt(std::max(0.0, sum2[c][k] / kSamples - mean * mean));
+      // J takes |gamma_dot|: where gamma_dot is within 3 standard errors of 0 (the static bed) its
+      // distribution is folded and a first-order error does not apply.
+      if (c == 3 && std::abs(prof.column("gamma_dot_1_s")[k]) < 3 * prof.column("gamma_dot_std_1_s")[k])
+        continue;
+      if (mc > 0 && std::isfinite(sd[k])) ratios.push_back(sd[k] / mc);
+    }
+    ASSERT_GE(ratios.size(), 3U) << names[c];
+    std::sort(ratios.begin(), ratios.end());
+    const double med = ratios[ratios.size() / 2];
+    std::printf(
+        "%s: propagated / Monte Carlo standard error over %zu bins: median %.3f, range [%.3f, %.3f]\n",
+        names[c], ratios.size(), med, ratios.front(), ratios.back());
+    EXPECT_NEAR(med, 1.0, 0.1) << names[c];
+    EXPECT_GT(ratios.front(), 0.7) << names[c];
+    EXPECT_LT(ratios.back(), 1.4) << names[c];
+  }
+}
+
 TEST(ImageMethod, EnsembleBeatsInstantaneousVectorsOnBeadImages) {
   rc::RenderPreset p = rc::render_preset("run1");
   p.options.seed = 103;

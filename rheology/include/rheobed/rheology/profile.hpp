@@ -45,6 +45,13 @@ inline constexpr ColumnSpec kProfileColumns[] = {
     {"tau_contact_pa", "Pa", false},
     {"phi_std", "1", false},
     {"u_p_std_m_s", "m/s", false},
+    // Standard errors of the derived columns (image method: propagated from phi_std, u_p_std_m_s, h_p's
+    // and u_p,in's errors; reconstruct/src/analysis.cpp build_profile).
+    {"gamma_dot_std_1_s", "1/s", false},
+    {"tau_std_pa", "Pa", false},
+    {"p_p_std_pa", "Pa", false},
+    {"J_std", "1", false},
+    {"mu_std", "1", false},
     {"static_bed", "1", false},  // 1 where the bed is at rest (image method: below h_s); fits leave these out
 };
 // The unit of a named column, or nullopt for a column the format does not name.
