@@ -165,6 +165,126 @@ TEST(Fluid, TaylorGreenVortexSpatialOrderAndDivergence) {
   EXPECT_NEAR(std::log2(err[0] / err[1]), 2.0, 0.15);
 }
 
+namespace {
+// A periodic n x n x 2 box of side 2 pi holding the Taylor-Green vortex u = sin x cos y, v = -cos x sin y
+// (times `amplitude`), plus `shear` sin(2 y) in u (which makes convection act: the vortex alone is an exact
+// balance of convection and pressure).
+Fluid taylor_green(int n, double nu, Diffusion diffusion, double amplitude = 1.0, double shear = 0.0) {
+  Domain d;
+  d.cells = {n, n, 2};
+  d.spacing = 2 * kPi / n;
+  d.boundary = {Boundary::kPeriodic, Boundary::kPeriodic, Boundary::kPeriodic};
+  FluidOptions o = unit_fluid(diffusion, 0.0);
+  o.viscosity = nu;
+  Fluid f(d, decompose(d, MPI_COMM_SELF), o);
+  const double l = d.spacing;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        f.u[0](i, j, k) =
+            amplitude * std::sin(i * l) * std::cos((j + 0.5) * l) + shear * std::sin(2 * (j + 0.5) * l);
+        f.u[1](i, j, k) = -amplitude * std::cos((i + 0.5) * l) * std::sin(j * l);
+      }
+  return f;
+}
+}  // namespace
+
+// The pressure against the exact one of the Taylor-Green vortex, p = (cos 2x + cos 2y)/4 e^{-4 nu t}
+// (kinematic, at the cell centres, both with their means removed), with Crank-Nicolson:
+//  - in space, at a step small enough for the temporal error not to count: second order (measured 1.91);
+//  - in time, on a fixed grid at diffusion numbers nu dt/lambda^2 of 1.3-5, where the -alpha nu dt lap phi
+//    term of p^k = p^{k-1} + phi - alpha nu dt lap phi matters: the differences between the pressures at
+//    dt, dt/2, dt/4 and a run of 256 steps, each taken at its time level t + 5/6 dt (fluid.hpp), fall at
+//    about second order (measured 3.1e-4, 9.0e-5, 2.8e-5 of the amplitude: orders 1.79, 1.67). Mutation
+//    tried: the lap phi term left out (1.7e-3, 4.3e-4, 1.1e-4: still second order, but 5x larger, and the
+//    bound on the largest step's error fails).
+TEST(Fluid, TaylorGreenPressureAgainstTheExactSolution) {
+  const double nu = 0.5, T = 0.2;
+  auto pressure_error = [&](int n, int steps, Fluid* keep) {
+    Fluid f = taylor_green(n, nu, Diffusion::kCrankNicolson);
+    for (int s = 0; s < steps; ++s) f.step(T / steps);
+    const double l = f.domain().spacing, decay = std::exp(-4 * nu * T);
+    auto exact = [&](int i, int j) {
+      return 0.25 * (std::cos(2 * (i + 0.5) * l) + std::cos(2 * (j + 0.5) * l)) * decay;
+    };
+    double mean_num = 0, mean_exact = 0;
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) mean_num += f.p(i, j, 0), mean_exact += exact(i, j);
+    mean_num /= n * n, mean_exact /= n * n;
+    double e = 0;
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        e = std::max(e, std::abs((f.p(i, j, 0) - mean_num) - (exact(i, j) - mean_exact)));
+    if (keep) *keep = std::move(f);
+    return e / (0.5 * decay);  // relative to the pressure's amplitude
+  };
+  const double s16 = pressure_error(16, 400, nullptr), s32 = pressure_error(32, 800, nullptr);
+  std::vector<Fluid> runs;
+  for (int steps : {4, 8, 16, 256}) {  // the last: the temporal reference on this grid
+    runs.push_back(taylor_green(32, nu, Diffusion::kCrankNicolson));
+    pressure_error(32, steps, &runs.back());
+  }
+  // The pressure after a step belongs to the last RK stage, which spans [t + 2/3 dt, t + dt]: its midpoint
+  // t + 5/6 dt. Each run's pressure is carried to the end time with the exact decay e^{-4 nu dt/6}
+  // (measured without it: first order, 2.7e-3 and 1.35e-3; with it 7.5e-5 and 2.1e-5).
+  constexpr double shift = 1.0 / 6.0;
+  auto diff = [&](const Fluid& a, const Fluid& b, double dta, double dtb) {
+    double ma = 0, mb = 0, e = 0;
+    const double fa = std::exp(-4 * nu * shift * dta), fb = std::exp(-4 * nu * shift * dtb);
+    for (int j = 0; j < 32; ++j)
+      for (int i = 0; i < 32; ++i) ma += a.p(i, j, 0), mb += b.p(i, j, 0);
+    ma /= 1024, mb /= 1024;
+    for (int j = 0; j < 32; ++j)
+      for (int i = 0; i < 32; ++i)
+        e = std::max(e, std::abs(fa * (a.p(i, j, 0) - ma) - fb * (b.p(i, j, 0) - mb)));
+    return e;
+  };
+  const double amplitude = 0.5 * std::exp(-4 * nu * T);
+  const double e4 = diff(runs[0], runs[3], T / 4, T / 256) / amplitude,
+               e8 = diff(runs[1], runs[3], T / 8, T / 256) / amplitude,
+               e16 = diff(runs[2], runs[3], T / 16, T / 256) / amplitude;
+  std::printf(
+      "Taylor-Green pressure: spatial errors %.2e, %.2e (order %.2f); temporal errors at dt = T/4, T/8, T/16 "
+      "%.2e, %.2e, %.2e (orders %.2f, %.2f)\n",
+      s16, s32, std::log2(s16 / s32), e4, e8, e16, std::log2(e4 / e8), std::log2(e8 / e16));
+  EXPECT_NEAR(std::log2(s16 / s32), 2.0, 0.2);
+  EXPECT_LT(s32, 0.01);
+  EXPECT_GT(std::log2(e4 / e8), 1.5);
+  EXPECT_GT(std::log2(e8 / e16), 1.5);
+  EXPECT_LT(e4, 6e-4);  // measured 3.1e-4; without the lap phi term 1.7e-3
+}
+
+// Temporal order with convection (issue 13 §4): the Taylor-Green vortex with a shear wave across it, so that
+// the convective term does not cancel against the pressure, on a fixed 32 x 32 grid; the differences between
+// solutions at dt, dt/2, dt/4, dt/8 fall at the scheme's order (self-convergence: the semi-discrete solution
+// is the reference, so the spatial error does not enter). Crank-Nicolson and RK3 convection: second order.
+// Measured orders 2.30, 2.17. Mutation tried: the second RK3 stage's convective weight gamma_2 = 5/12 -> 1/2
+// (orders 1.15, 1.07).
+TEST(Fluid, TemporalOrderWithConvection) {
+  const double nu = 0.05, T = 0.5;
+  std::vector<Fluid> runs;
+  for (int steps : {10, 20, 40, 80}) {
+    Fluid f = taylor_green(32, nu, Diffusion::kCrankNicolson, 1.0, 0.5);
+    for (int s = 0; s < steps; ++s) f.step(T / steps);
+    runs.push_back(std::move(f));
+  }
+  std::vector<double> diff;
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    double e = 0;
+    for (int c = 0; c < 2; ++c)
+      for (int j = 0; j < 32; ++j)
+        for (int i = 0; i < 32; ++i)
+          e = std::max(e, std::abs(runs[r].u[c](i, j, 0) - runs[r - 1].u[c](i, j, 0)));
+    diff.push_back(e);
+  }
+  const double o1 = std::log2(diff[0] / diff[1]), o2 = std::log2(diff[1] / diff[2]);
+  std::printf(
+      "Taylor-Green with shear, differences between dt halvings: %.2e %.2e %.2e (orders %.2f, %.2f)\n",
+      diff[0], diff[1], diff[2], o1, o2);
+  EXPECT_NEAR(o1, 2.0, 0.4);  // the largest steps still carry some of RK3's third-order part
+  EXPECT_NEAR(o2, 2.0, 0.2);
+}
+
 TEST(Fluid, CouetteIsExact) {
   Domain d = channel(16);
   d.upper_wall_velocity = {1.0, 0, 0};

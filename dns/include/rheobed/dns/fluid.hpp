@@ -89,7 +89,10 @@ class Fluid {
   void fill_all_ghosts();
 
   std::array<Field, 3> u;  // velocity components on their faces [m/s]
-  Field p;                 // kinematic pressure p/rho [m^2/s^2]
+  // Kinematic pressure p/rho [m^2/s^2], after a step that of the last RK stage: second order at
+  // t + 5/6 dt, the midpoint of that stage's interval [t + 2/3 dt, t + dt], not at t + dt (first order
+  // there; tests/dns/test_fluid.cpp, Taylor-Green).
+  Field p;
   const FluidTimers& timers() const { return timers_; }
   double forcing() const { return forcing_; }  // the body force in use [N/m^3] (flow-rate driving adjusts it)
   void set_forcing(double f) { forcing_ = f; }
