@@ -572,3 +572,74 @@ TEST(Dem, DryCollisionsAreTheContactsThatStartAboveTheCriticalStokesNumber) {
       }
     }
 }
+
+// Polydisperse pairs (issue 13 §4): spheres of radii R and 2R (masses 1:8) meeting head-on. Dry: the
+// adaptive law's restitution (within 0.5 %) and duration T_c (within 2 %) hold for the pair's effective
+// mass. Wet: the film on R_eff = 2R/3, ζ_min = 3e-3 x the smaller radius, gives the exact loss of the
+// lubricated approach and rebound, e_wet/e_dry = (e(1 - a/St) - a/St)/e with a = ln(range/ζ_min) + 1 and
+// St = m_eff g_in/(6 pi eta R_eff^2) (the wall formula of Dem.WetImpactRestitutionMatchesTheLubricationFilm
+// with m_eff and R_eff; derived from m_eff dg = 6 pi eta R_eff^2 dζ/ζ). Measured: dry e 0.79955, contact
+// 1.0000 T_c; wet 0.5577 (exact 0.5580) at St 30, 0.8658 (0.8674) at St 100. Mutation tried: ζ_min from the
+// larger radius (0.6096 at St 30).
+TEST(Dem, PolydispersePairsKeepTheLawsOfTheirEffectiveMassAndRadius) {
+  const double ra = kR, rb = 2 * kR, e = 0.8;
+  const double ma = 4.0 / 3.0 * M_PI * ra * ra * ra * kRho, mb = 8 * ma, m_eff = ma * mb / (ma + mb);
+  const double r_eff = ra * rb / (ra + rb);
+  for (const double st : {0.0, 30.0, 100.0}) {  // 0: dry
+    DemOptions o = dry_box();
+    o.restitution = e;
+    if (st > 0) {
+      o.lubrication_viscosity = m_eff * kU / (6 * M_PI * r_eff * r_eff * st);
+      o.lubrication_range = 2 * (2 * ra / 10);
+    }
+    const double dt = kTc / 200;
+    ParticleSet p;
+    const double gap = st > 0 ? 2 * o.lubrication_range : 0.2 * kR;
+    // Momentum zero: u_a = kU mb/(ma + mb), u_b = -kU ma/(ma + mb), relative speed kU.
+    p.add(0, {0.01 - ra - gap / 2, 0.01, 0.01}, ra, kRho, false, {kU * mb / (ma + mb), 0, 0});
+    p.add(1, {0.01 + rb + gap / 2, 0.01, 0.01}, rb, kRho, false, {-kU * ma / (ma + mb), 0, 0});
+    Dem dem(std::move(p), o);
+    double t = 0, start = -1, end = -1;
+    for (int s = 0; s < 200000; ++s) {
+      dem.step(dt);
+      t += dt;
+      if (start < 0 && dem.contacts() > 0) start = t;
+      if (start >= 0 && end < 0 && dem.contacts() == 0) end = t;
+      const auto& q = dem.particles();
+      const double surface_gap = (q.x[1].x - q.x[0].x) - ra - rb;
+      if (end > 0 && surface_gap > (st > 0 ? o.lubrication_range : 0.0)) break;
+    }
+    const auto& q = dem.particles();
+    const double ratio = (q.u[1].x - q.u[0].x) / kU;
+    if (st == 0) {
+      std::printf("R:2R dry: e %.5f (asked %.2f), contact %.4f T_c\n", ratio, e, (end - start) / kTc);
+      EXPECT_NEAR(ratio, e, 0.005 * e);
+      EXPECT_NEAR(end - start, kTc, 0.02 * kTc);
+      continue;
+    }
+    const double a = std::log(o.lubrication_range / (o.min_gap_fraction * ra)) + 1;
+    const double exact = std::max(0.0, (e * (1 - a / st) - a / st) / e);
+    std::printf("R:2R St %.0f: e_wet/e_dry %.4f, exact %.4f\n", st, ratio / e, exact);
+    EXPECT_NEAR(ratio / e, exact, 0.003) << st;
+  }
+}
+
+// A fixed sphere is an immobile boundary that reports its reactions: a mobile sphere settled on top of a
+// fixed one (dry, gravity) is carried by the contact, whose force on the fixed sphere is the mobile one's
+// weight downwards (Newton's third law, to 1e-6), while the fixed sphere does not move. Mutation tried:
+// the pair force not added to a fixed sphere (its reaction reads 0).
+TEST(Dem, FixedSphereReportsTheReaction) {
+  DemOptions o = dry_box();
+  o.gravity = {0, -9.81, 0};
+  ParticleSet p;
+  p.add(0, {0.01, kR, 0.01}, kR, kRho, true);              // fixed, on the floor
+  p.add(1, {0.01, 3 * kR + 1e-6, 0.01}, kR, kRho, false);  // resting on it
+  Dem dem(std::move(p), o);
+  for (int s = 0; s < 100000; ++s) dem.step(kTc / 100);
+  const auto& q = dem.particles();
+  const double W = q.mass(1) * 9.81;
+  EXPECT_EQ(q.x[0].y, kR);
+  EXPECT_EQ(norm(q.u[0]), 0.0);
+  EXPECT_NEAR(q.f_normal[1].y, W, 1e-6 * W);
+  EXPECT_NEAR(q.f_normal[0].y, -W, 1e-6 * W);
+}
