@@ -643,3 +643,70 @@ TEST(Dem, FixedSphereReportsTheReaction) {
   EXPECT_NEAR(q.f_normal[1].y, W, 1e-6 * W);
   EXPECT_NEAR(q.f_normal[0].y, -W, 1e-6 * W);
 }
+
+// Oblique sphere-sphere impacts (issue 13 §4), equal spheres in the centre-of-mass frame, normal speed kU
+// and tangential speed v_t (friction 0.15): whatever the regime, linear and angular momentum about the
+// centre of mass are conserved (the pair forces are equal and opposite, the torques those of the contact
+// point; to the overlap's lever arm) and the normal restitution is e; sliding through the whole contact
+// (large v_t), the tangential impulse is mu times the normal one (Coulomb), and each sphere spins up by
+// R J_t/I, the same for both; sticking (small v_t), the contact points end nearly rolling. Measured
+// (sliding): J_t/J_n 0.1501 at v_t 0.3 and 1.0, omega within 1e-3 of R J_t/I. Mutations tried: the torque on
+// the second sphere with the opposite sign (fails); the Coulomb cap at 2 mu (J_t/J_n 0.300).
+TEST(Dem, ObliqueImpactsBetweenSpheres) {
+  const double mu = 0.15;
+  for (double vt : {0.01, 0.03, 0.3, 1.0}) {  // relative tangential speed: sticking ... sliding
+    DemOptions o = dry_box();
+    o.friction = mu;
+    // A short contact, so that the spheres slide past each other by little while it lasts (v_t T_c = 0.004 R
+    // at the largest v_t).
+    const double tc = 2e-6;
+    o.collision_time = tc;
+    const double dt = tc / 200;
+    ParticleSet p;
+    const double gap = 5 * kU * dt;
+    p.add(0, {0.01 - kR - gap / 2, 0.01, 0.01}, kR, kRho, false, {kU / 2, -vt / 2, 0});
+    p.add(1, {0.01 + kR + gap / 2, 0.01, 0.01}, kR, kRho, false, {-kU / 2, vt / 2, 0});
+    Dem dem(std::move(p), o);
+    const double m = dem.particles().mass(0), I = dem.particles().inertia(0);
+    // L_z about the centre of mass (which stays at x = 0.01, y = 0.01): sum of r x m u + I omega.
+    auto L = [&] {
+      const auto& q = dem.particles();
+      double l = 0;
+      for (int i = 0; i < 2; ++i)
+        l += m * ((q.x[i].x - 0.01) * q.u[i].y - (q.x[i].y - 0.01) * q.u[i].x) + I * q.omega[i].z;
+      return l;
+    };
+    const double L0 = L();
+    bool touched = false;
+    for (int s = 0; s < 5000; ++s) {
+      dem.step(dt);
+      touched = touched || dem.contacts() > 0;
+      if (touched && dem.contacts() == 0) break;
+    }
+    ASSERT_TRUE(touched);
+    const auto& q = dem.particles();
+    EXPECT_NEAR(q.u[0].x + q.u[1].x, 0.0, 1e-12);  // momentum
+    EXPECT_NEAR(q.u[0].y + q.u[1].y, 0.0, 1e-12);
+    EXPECT_NEAR(L(), L0, 1e-3 * std::abs(L0)) << "v_t " << vt;
+    // The line of centres turns a little while the spheres slide past each other: normal and tangential
+    // components along the mean of its first (x) and last directions.
+    const Vec3 d_end = q.x[1] - q.x[0];
+    const Vec3 n_end = (1.0 / norm(d_end)) * d_end;
+    const Vec3 n_mid = (1.0 / norm(n_end + Vec3{1, 0, 0})) * (n_end + Vec3{1, 0, 0});
+    const Vec3 t_mid{-n_mid.y, n_mid.x, 0};
+    const double e = dot(q.u[1] - q.u[0], n_end) / kU;
+    EXPECT_NEAR(e, 0.97, 0.01) << "v_t " << vt;
+    const Vec3 impulse = m * (q.u[1] - Vec3{-kU / 2, vt / 2, 0});  // on sphere 1
+    const double jn = dot(impulse, n_mid), jt = dot(impulse, t_mid);
+    EXPECT_NEAR(q.omega[0].z, q.omega[1].z, 1e-9 * std::abs(q.omega[0].z) + 1e-12) << "v_t " << vt;
+    if (vt >= 0.3) {
+      std::printf("oblique pair, v_t %.2f: J_t/J_n %.4f (mu %.2f), omega %.4g (R J_t/I %.4g)\n", vt,
+                  std::abs(jt / jn), mu, q.omega[1].z, kR * std::abs(jt) / I);
+      EXPECT_NEAR(std::abs(jt / jn), mu, 0.01 * mu) << "v_t " << vt;
+      EXPECT_NEAR(std::abs(q.omega[1].z), kR * std::abs(jt) / I, 1e-3 * kR * std::abs(jt) / I);
+    } else {  // the contact points' relative tangential velocity nearly vanishes
+      const double slip = (q.u[0].y - q.u[1].y) + kR * (q.omega[0].z + q.omega[1].z);
+      EXPECT_LT(std::abs(slip), 0.5 * vt) << "v_t " << vt;
+    }
+  }
+}
