@@ -710,3 +710,35 @@ TEST(Dem, ObliqueImpactsBetweenSpheres) {
     }
   }
 }
+
+// A sphere settling onto the wall through the lubrication film (issue 13 §4), overdamped: its submerged
+// weight W against the film force 6 pi eta R^2 v/ζ gives the analytic approach ζ(t) = ζ_0 exp(-t/t_s), t_s =
+// 6 pi eta R^2/W (inertia neglected: its relaxation time m ζ/(6 pi eta R^2) is 1e-4 t_s here). Measured:
+// ζ(t_s)/ζ_0 = 0.36787 and ζ(2 t_s)/ζ_0 = 0.13533 (exact 0.36788, 0.13534). Mutation tried: the wall's
+// film with R_eff = R/2 (a quarter of the force: 0.018 at t_s).
+TEST(Dem, SettlingThroughTheWallFilmFollowsTheOverdampedApproach) {
+  DemOptions o = dry_box();
+  o.gravity = {0, -9.81, 0};
+  o.fluid_density = 1000;
+  o.lubrication_viscosity = 1.0;
+  o.lubrication_range = 2e-4;
+  ParticleSet p;
+  const double zeta0 = 1e-4;
+  p.add(0, {0.01, kR + zeta0, 0.01}, kR, kRho);
+  const double weight = (kRho - o.fluid_density) * 4.0 / 3.0 * M_PI * kR * kR * kR * 9.81;
+  const double c = 6 * M_PI * *o.lubrication_viscosity * kR * kR, ts = c / weight;
+  p.u[0] = {0, -weight * zeta0 / c, 0};  // the film's terminal velocity at zeta_0: no start-up transient
+  Dem dem(std::move(p), o);
+  const double dt = 1e-6;
+  double t = 0;
+  for (const double target : {1.0, 2.0}) {
+    const auto steps = static_cast<std::int64_t>(std::lround(target * ts / dt)) -
+                       static_cast<std::int64_t>(std::lround(t / dt));
+    dem.advance(dt, steps);
+    t += static_cast<double>(steps) * dt;
+    const double zeta = dem.particles().x[0].y - kR;
+    std::printf("film settling: zeta(%.0f t_s)/zeta_0 = %.5f (exact %.5f)\n", target, zeta / zeta0,
+                std::exp(-t / ts));
+    EXPECT_NEAR(zeta / zeta0, std::exp(-t / ts), 1e-4) << target;
+  }
+}
