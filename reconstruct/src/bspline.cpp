@@ -150,4 +150,57 @@ float bspline_sample(const cv::Mat& c, double x, double y, int degree) {
   return v;
 }
 
+namespace {
+template <int kDegree>
+void sample_block(const cv::Mat& c, const float* x, const float* y, int n, float* out) {
+  constexpr int kTaps = kDegree + 1, kBlock = 64;
+  constexpr int kBack = kDegree == 5 ? 2 : 1;  // taps before floor(x)
+  const float hi_x = static_cast<float>(c.cols - 2 * kSplinePad),
+              hi_y = static_cast<float>(c.rows - 2 * kSplinePad);
+  alignas(64) float wx[kTaps][kBlock], wy[kTaps][kBlock];
+  alignas(64) int ix[kBlock], iy[kBlock];
+  for (int k0 = 0; k0 < n; k0 += kBlock) {
+    const int m = std::min(kBlock, n - k0);
+#pragma omp simd
+    for (int k = 0; k < m; ++k) {
+      const float px = std::min(std::max(x[k0 + k], -1.0f), hi_x),
+                  py = std::min(std::max(y[k0 + k], -1.0f), hi_y);
+      // floor for px >= -1: truncation of px + 8, less 8
+      const int fx = static_cast<int>(px + 8.0f) - 8, fy = static_cast<int>(py + 8.0f) - 8;
+      const float tx = px - static_cast<float>(fx), ty = py - static_cast<float>(fy);
+      ix[k] = fx - kBack + kSplinePad, iy[k] = fy - kBack + kSplinePad;
+      float a[kTaps], b[kTaps];
+      if constexpr (kDegree == 5) {
+        quintic_weights(tx, a);
+        quintic_weights(ty, b);
+      } else {
+        cubic_weights(tx, a);
+        cubic_weights(ty, b);
+      }
+      for (int q = 0; q < kTaps; ++q) wx[q][k] = a[q], wy[q][k] = b[q];
+    }
+    for (int k = 0; k < m; ++k) {
+      float v = 0;
+      for (int r = 0; r < kTaps; ++r) {
+        const float* p = c.ptr<float>(iy[k] + r) + ix[k];
+        float s = 0;
+        for (int q = 0; q < kTaps; ++q) s += wx[q][k] * p[q];
+        v += wy[r][k] * s;
+      }
+      out[k0 + k] = v;
+    }
+  }
+}
+}  // namespace
+
+void bspline_sample(const cv::Mat& c, const float* x, const float* y, int n, float* out, int degree) {
+  if (degree == 5)
+    sample_block<5>(c, x, y, n, out);
+  else if (degree == 3)
+    sample_block<3>(c, x, y, n, out);
+  else
+    throw std::invalid_argument("B-spline interpolation: expected degree 3 or 5, got " +
+                                std::to_string(degree));
+}
+
 }  // namespace rheobed::reconstruct

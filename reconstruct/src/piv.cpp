@@ -534,6 +534,7 @@ VectorField Piv::deformed_pair(const cv::Mat& a, const cv::Mat& b) const {
 #pragma omp parallel num_threads(threads)
     {
       std::vector<double> row_u(gx), row_v(gx);  // the predictor between the two grid rows about r
+      std::vector<float> xa(static_cast<std::size_t>(a.cols)), ya(xa.size()), xb(xa.size()), yb(xa.size());
 #pragma omp for schedule(static)
       for (int r = 0; r < a.rows; ++r) {
         const std::size_t j = static_cast<std::size_t>(g.j0[static_cast<std::size_t>(r)]);
@@ -553,9 +554,12 @@ VectorField Piv::deformed_pair(const cv::Mat& a, const cv::Mat& b) const {
           const double wx = g.fx[static_cast<std::size_t>(c)];
           const double u = (1 - wx) * row_u[i] + wx * row_u[i1], v = (1 - wx) * row_v[i] + wx * row_v[i1];
           du_row[c] = static_cast<float>(u), dv_row[c] = static_cast<float>(v);
-          wa_row[c] = bspline_sample(ca, c - 0.5 * u, r - 0.5 * v, degree);
-          wb_row[c] = bspline_sample(cb, c + 0.5 * u, r + 0.5 * v, degree);
+          const std::size_t cc = static_cast<std::size_t>(c);
+          xa[cc] = static_cast<float>(c - 0.5 * u), ya[cc] = static_cast<float>(r - 0.5 * v);
+          xb[cc] = static_cast<float>(c + 0.5 * u), yb[cc] = static_cast<float>(r + 0.5 * v);
         }
+        bspline_sample(ca, xa.data(), ya.data(), a.cols, wa_row, degree);
+        bspline_sample(cb, xb.data(), yb.data(), a.cols, wb_row, degree);
       }
     }
     // The correlation measures the residual averaged over the window, so the window's mean warp is what it

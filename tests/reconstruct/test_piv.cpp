@@ -222,6 +222,21 @@ TEST(BSpline, ReproducesPolynomialsPixelsAndShiftedDots) {
   EXPECT_LT(rms[1], rms[0]);
   EXPECT_LT(rms[1] / 1000, 0.02);
   EXPECT_THROW(rc::bspline_coefficients(poly, 4), std::invalid_argument);
+  // The block sampler (what the image deformation uses) is the point sampler, positions outside clamped
+  // alike.
+  for (const int degree : {3, 5}) {
+    const cv::Mat coeff = rc::bspline_coefficients(im.a, degree);
+    std::vector<float> x, y, out(200);
+    for (int k = 0; k < 200; ++k)
+      x.push_back(static_cast<float>(-3 + 0.53 * k)), y.push_back(static_cast<float>(100 - 0.61 * k));
+    rc::bspline_sample(coeff, x.data(), y.data(), 200, out.data(), degree);
+    for (int k = 0; k < 200; ++k)
+      EXPECT_NEAR(
+          out[static_cast<std::size_t>(k)],
+          rc::bspline_sample(coeff, x[static_cast<std::size_t>(k)], y[static_cast<std::size_t>(k)], degree),
+          1e-3)
+          << degree << " " << k;
+  }
 }
 
 namespace {

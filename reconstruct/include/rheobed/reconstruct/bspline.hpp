@@ -23,4 +23,9 @@ cv::Mat bspline_coefficients(const cv::Mat& image, int degree = 3, int threads =
 // [-1, cols] x [-1, rows] of the image.
 float bspline_sample(const cv::Mat& coefficients, double x, double y, int degree = 3);
 
+// The same at n positions (x[k], y[k]) into out[k]: the weights of a block of positions first (a loop the
+// compiler vectorises), then the sums; equal to bspline_sample to float round-off.
+void bspline_sample(const cv::Mat& coefficients, const float* x, const float* y, int n, float* out,
+                    int degree = 3);
+
 }  // namespace rheobed::reconstruct
