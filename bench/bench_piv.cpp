@@ -41,6 +41,16 @@ cv::Mat quantise16(const cv::Mat& f) {
   return back;
 }
 
+// The four uniform sub-pixel shifts and their 16-bit frame pairs (offset 200, peak 4000).
+constexpr double shifts[][2] = {{1.3, -0.4}, {2.71, 0.55}, {-0.62, 1.93}, {0.18, -2.37}};
+void uniform_pairs(int size, std::vector<cv::Mat>& a, std::vector<cv::Mat>& b) {
+  for (int s = 0; s < 4; ++s) {
+    const auto im = rc::gaussian_dots(size, size, shifts[s][0], shifts[s][1], 0.05, 3.0, 4000, 100 + s);
+    a.push_back(quantise16(im.a + 200.0f));
+    b.push_back(quantise16(im.b + 200.0f));
+  }
+}
+
 struct Result {
   double s_pair = 0, s_pair_sequence = 0, s_pair_accuracy = 0, rms_single = 0, rms_accuracy = 0;
   int vectors = 0, rejected_single = 0, rejected_accuracy = 0;
@@ -56,13 +66,8 @@ struct DeformResult {
 };
 
 DeformResult measure_deform(int size, int repeat, int threads, int passes, int scale) {
-  const double shifts[][2] = {{1.3, -0.4}, {2.71, 0.55}, {-0.62, 1.93}, {0.18, -2.37}};
   std::vector<cv::Mat> a, b;
-  for (int s = 0; s < 4; ++s) {
-    const auto im = rc::gaussian_dots(size, size, shifts[s][0], shifts[s][1], 0.05, 3.0, 4000, 100 + s);
-    a.push_back(quantise16(im.a + 200.0f));
-    b.push_back(quantise16(im.b + 200.0f));
-  }
+  uniform_pairs(size, a, b);
   const double h = size;
   auto shear = [h](double y) { return 4.0 * std::tanh((y - 0.5 * h) / (h / 8)); };
   const auto sh = rc::gaussian_dots(size, size, shear, 0.05, 3.0, 4000, 77);
@@ -112,13 +117,8 @@ DeformResult measure_deform(int size, int repeat, int threads, int passes, int s
 }
 
 Result measure(int size, int repeat, int threads) {
-  const double shifts[][2] = {{1.3, -0.4}, {2.71, 0.55}, {-0.62, 1.93}, {0.18, -2.37}};
   std::vector<cv::Mat> a, b;
-  for (int s = 0; s < 4; ++s) {
-    const auto im = rc::gaussian_dots(size, size, shifts[s][0], shifts[s][1], 0.05, 3.0, 4000, 100 + s);
-    a.push_back(quantise16(im.a + 200.0f));
-    b.push_back(quantise16(im.b + 200.0f));
-  }
+  uniform_pairs(size, a, b);
   Result r;
   for (int passes : {1, 2}) {
     rc::PivOptions o;

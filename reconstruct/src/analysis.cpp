@@ -177,27 +177,14 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
   } else {
     // processing.mask_image: a vector whose window, at the a-frame's (x - d/2) or the b-frame's (x + d/2)
     // position, touches a masked pixel is left out (counted as rejected), as the ensemble leaves such windows
-    // out. The excluded pixels as an integral image: four lookups per window.
-    cv::Mat blocked;
-    if (!excluded.empty()) {
-      cv::Mat ones = excluded.colRange(col0, col1) != 0;
-      ones.setTo(1, ones);
-      cv::integral(ones, blocked, CV_32S);
-    }
+    // out (the window about each end's centre, a pixel wider on each side).
+    const ExcludedPixels blocked(excluded.empty() ? cv::Mat() : cv::Mat(excluded.colRange(col0, col1)));
     auto masked = [&](const VectorField& f, std::size_t q) {
-      if (blocked.empty()) return false;
       const double hw = 0.5 * o.window_width, hh = 0.5 * o.window_height;
-      for (const double side : {-0.5, 0.5}) {
-        const double cx = f.x[q] + side * f.u[q], cy = f.y[q] + side * f.v[q];
-        const int x0 = std::clamp(static_cast<int>(std::floor(cx - hw)), 0, blocked.cols - 1);
-        const int y0 = std::clamp(static_cast<int>(std::floor(cy - hh)), 0, blocked.rows - 1);
-        const int x1 = std::clamp(static_cast<int>(std::ceil(cx + hw)) + 1, 0, blocked.cols - 1);
-        const int y1 = std::clamp(static_cast<int>(std::ceil(cy + hh)) + 1, 0, blocked.rows - 1);
-        if (blocked.at<int>(y1, x1) - blocked.at<int>(y0, x1) - blocked.at<int>(y1, x0) +
-                blocked.at<int>(y0, x0) >
-            0)
+      for (const double side : {-0.5, 0.5})
+        if (blocked.touches(f.x[q] + side * f.u[q] - hw, f.y[q] + side * f.v[q] - hh, o.window_width + 1,
+                            o.window_height + 1))
           return true;
-      }
       return false;
     };
     for (int b = 0; b < set.bursts; ++b) {

@@ -247,6 +247,23 @@ struct Piv::Impl {
   }
 };
 
+ExcludedPixels::ExcludedPixels(const cv::Mat& mask) {
+  if (mask.empty()) return;
+  cv::Mat ones = mask != 0;
+  ones.setTo(1, ones);
+  cv::integral(ones, sum_, CV_32S);
+}
+
+bool ExcludedPixels::touches(double x, double y, int w, int h) const {
+  if (sum_.empty()) return false;
+  const int x0 = std::max(0, static_cast<int>(std::floor(x))),
+            y0 = std::max(0, static_cast<int>(std::floor(y)));
+  const int x1 = std::min(sum_.cols - 1, static_cast<int>(std::ceil(x)) + w);
+  const int y1 = std::min(sum_.rows - 1, static_cast<int>(std::ceil(y)) + h);
+  if (x1 <= x0 || y1 <= y0) return false;
+  return sum_.at<int>(y1, x1) - sum_.at<int>(y0, x1) - sum_.at<int>(y1, x0) + sum_.at<int>(y0, x0) > 0;
+}
+
 int VectorField::rejected() const {
   return static_cast<int>(std::count(valid.begin(), valid.end(), 0));
 }
@@ -624,27 +641,10 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
   const int sx = step_of(o.window_width, o.overlap);
   std::vector<int> x0s;
   for (int x0 = col0; x0 + im.w <= col1; x0 += sx) x0s.push_back(x0);
-  // Excluded pixels: an integral image, so that a window's count is four lookups.
-  cv::Mat blocked;
-  if (excluded && !excluded->empty()) {
-    if (excluded->size() != a.front()->size() || excluded->type() != CV_8U)
-      throw std::invalid_argument("PIV: the excluded-pixel mask must be CV_8U of the images' size");
-    cv::Mat ones = *excluded != 0;
-    ones.setTo(1, ones);
-    cv::integral(ones, blocked, CV_32S);
-  }
-  // Whether the w x h window whose top-left corner is at (x, y), sub-pixel, touches an excluded pixel.
-  auto touches = [&](double x, double y) {
-    if (blocked.empty()) return false;
-    const int x0 = std::max(0, static_cast<int>(std::floor(x))),
-              y0 = std::max(0, static_cast<int>(std::floor(y)));
-    const int x1 = std::min(blocked.cols - 1, static_cast<int>(std::ceil(x)) + im.w);
-    const int y1 = std::min(blocked.rows - 1, static_cast<int>(std::ceil(y)) + im.h);
-    if (x1 <= x0 || y1 <= y0) return false;
-    return blocked.at<int>(y1, x1) - blocked.at<int>(y0, x1) - blocked.at<int>(y1, x0) +
-               blocked.at<int>(y0, x0) >
-           0;
-  };
+  if (excluded && !excluded->empty() && (excluded->size() != a.front()->size() || excluded->type() != CV_8U))
+    throw std::invalid_argument("PIV: the excluded-pixel mask must be CV_8U of the images' size");
+  const ExcludedPixels blocked = excluded ? ExcludedPixels(*excluded) : ExcludedPixels();
+  auto touches = [&](double x, double y) { return blocked.touches(x, y, im.w, im.h); };
   const int threads = thread_count(o);
   im.ensure(threads);
   auto& pool = im.pool;

@@ -137,39 +137,11 @@ TEST(Fluid, DecayingShearWaveSpatialOrder) {
 
 // The Taylor-Green vortex exercises convection and the pressure: u = sin x cos y, v = -cos x sin y decays
 // as exp(-2 nu t) with the nonlinear term balanced by the pressure.
-TEST(Fluid, TaylorGreenVortexSpatialOrderAndDivergence) {
-  std::vector<double> err;
-  const double nu = 0.1, T = 0.5;
-  for (int n : {16, 32}) {
-    Domain d;
-    d.cells = {n, n, 2};
-    d.spacing = 2 * kPi / n;
-    d.boundary = {Boundary::kPeriodic, Boundary::kPeriodic, Boundary::kPeriodic};
-    FluidOptions o = unit_fluid(Diffusion::kCrankNicolson, 0.0);
-    o.viscosity = nu;
-    Fluid f(d, decompose(d, MPI_COMM_SELF), o);
-    const double l = d.spacing;
-    for (int k = 0; k < 2; ++k)
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          f.u[0](i, j, k) = std::sin(i * l) * std::cos((j + 0.5) * l);
-          f.u[1](i, j, k) = -std::cos((i + 0.5) * l) * std::sin(j * l);
-        }
-    const int steps = 10 * n / 16 * 8;
-    for (int s = 0; s < steps; ++s) f.step(T / steps);
-    EXPECT_LT(f.diagnostics().max_divergence, 1e-12);
-    err.push_back(max_error_u(f, [&](int i, int j, int) {
-      return std::sin(i * l) * std::cos((j + 0.5) * l) * std::exp(-2 * nu * T);
-    }));
-  }
-  EXPECT_NEAR(std::log2(err[0] / err[1]), 2.0, 0.15);
-}
-
 namespace {
 // A periodic n x n x 2 box of side 2 pi holding the Taylor-Green vortex u = sin x cos y, v = -cos x sin y
-// (times `amplitude`), plus `shear` sin(2 y) in u (which makes convection act: the vortex alone is an exact
+// plus `shear` sin(2 y) in u (which makes convection act: the vortex alone is an exact
 // balance of convection and pressure).
-Fluid taylor_green(int n, double nu, Diffusion diffusion, double amplitude = 1.0, double shear = 0.0) {
+Fluid taylor_green(int n, double nu, Diffusion diffusion, double shear = 0.0) {
   Domain d;
   d.cells = {n, n, 2};
   d.spacing = 2 * kPi / n;
@@ -181,13 +153,28 @@ Fluid taylor_green(int n, double nu, Diffusion diffusion, double amplitude = 1.0
   for (int k = 0; k < 2; ++k)
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
-        f.u[0](i, j, k) =
-            amplitude * std::sin(i * l) * std::cos((j + 0.5) * l) + shear * std::sin(2 * (j + 0.5) * l);
-        f.u[1](i, j, k) = -amplitude * std::cos((i + 0.5) * l) * std::sin(j * l);
+        f.u[0](i, j, k) = std::sin(i * l) * std::cos((j + 0.5) * l) + shear * std::sin(2 * (j + 0.5) * l);
+        f.u[1](i, j, k) = -std::cos((i + 0.5) * l) * std::sin(j * l);
       }
   return f;
 }
 }  // namespace
+
+TEST(Fluid, TaylorGreenVortexSpatialOrderAndDivergence) {
+  std::vector<double> err;
+  const double nu = 0.1, T = 0.5;
+  for (int n : {16, 32}) {
+    Fluid f = taylor_green(n, nu, Diffusion::kCrankNicolson);
+    const double l = f.domain().spacing;
+    const int steps = 10 * n / 16 * 8;
+    for (int s = 0; s < steps; ++s) f.step(T / steps);
+    EXPECT_LT(f.diagnostics().max_divergence, 1e-12);
+    err.push_back(max_error_u(f, [&](int i, int j, int) {
+      return std::sin(i * l) * std::cos((j + 0.5) * l) * std::exp(-2 * nu * T);
+    }));
+  }
+  EXPECT_NEAR(std::log2(err[0] / err[1]), 2.0, 0.15);
+}
 
 // The pressure against the exact one of the Taylor-Green vortex, p = (cos 2x + cos 2y)/4 e^{-4 nu t}
 // (kinematic, at the cell centres, both with their means removed), with Crank-Nicolson:
@@ -200,9 +187,13 @@ Fluid taylor_green(int n, double nu, Diffusion diffusion, double amplitude = 1.0
 //    bound on the largest step's error fails).
 TEST(Fluid, TaylorGreenPressureAgainstTheExactSolution) {
   const double nu = 0.5, T = 0.2;
-  auto pressure_error = [&](int n, int steps, Fluid* keep) {
+  auto run = [&](int n, int steps) {
     Fluid f = taylor_green(n, nu, Diffusion::kCrankNicolson);
     for (int s = 0; s < steps; ++s) f.step(T / steps);
+    return f;
+  };
+  auto pressure_error = [&](const Fluid& f) {
+    const int n = f.domain().cells[0];
     const double l = f.domain().spacing, decay = std::exp(-4 * nu * T);
     auto exact = [&](int i, int j) {
       return 0.25 * (std::cos(2 * (i + 0.5) * l) + std::cos(2 * (j + 0.5) * l)) * decay;
@@ -215,15 +206,11 @@ TEST(Fluid, TaylorGreenPressureAgainstTheExactSolution) {
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i)
         e = std::max(e, std::abs((f.p(i, j, 0) - mean_num) - (exact(i, j) - mean_exact)));
-    if (keep) *keep = std::move(f);
     return e / (0.5 * decay);  // relative to the pressure's amplitude
   };
-  const double s16 = pressure_error(16, 400, nullptr), s32 = pressure_error(32, 800, nullptr);
+  const double s16 = pressure_error(run(16, 400)), s32 = pressure_error(run(32, 800));
   std::vector<Fluid> runs;
-  for (int steps : {4, 8, 16, 256}) {  // the last: the temporal reference on this grid
-    runs.push_back(taylor_green(32, nu, Diffusion::kCrankNicolson));
-    pressure_error(32, steps, &runs.back());
-  }
+  for (int steps : {4, 8, 16, 256}) runs.push_back(run(32, steps));  // the last: the temporal reference
   // The pressure after a step belongs to the last RK stage, which spans [t + 2/3 dt, t + dt]: its midpoint
   // t + 5/6 dt. Each run's pressure is carried to the end time with the exact decay e^{-4 nu dt/6}
   // (measured without it: first order, 2.7e-3 and 1.35e-3; with it 7.5e-5 and 2.1e-5).
@@ -264,7 +251,7 @@ TEST(Fluid, TemporalOrderWithConvection) {
   const double nu = 0.05, T = 0.5;
   std::vector<Fluid> runs;
   for (int steps : {10, 20, 40, 80}) {
-    Fluid f = taylor_green(32, nu, Diffusion::kCrankNicolson, 1.0, 0.5);
+    Fluid f = taylor_green(32, nu, Diffusion::kCrankNicolson, 0.5);
     for (int s = 0; s < steps; ++s) f.step(T / steps);
     runs.push_back(std::move(f));
   }

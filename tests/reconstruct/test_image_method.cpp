@@ -225,13 +225,18 @@ TEST(ImageMethod, MaskImageKeepsAStaticReflectionOutOfPiv) {
   // Against the same frames without the reflection, bin by bin below the top bin (the window count
   // on the sparse top layer drops from 9 to 5 per pair, and the top bin then passes its tests in 1 burst of
   // 4; the profile's u_p RMS against the truth is 12.9 %, against 68.9 % with the mutation).
+  // The u_p RMS of a masked analysis against a clean one over [h_c, h_p), in units of u_p,in; n: the bins.
+  auto against_clean = [](const rc::ImageAnalysis& masked, const rc::ImageAnalysis& clean, int& n) {
+    double s2 = 0;
+    n = 0;
+    for (std::size_t k = 0; k < masked.bins.interface; ++k)
+      if (masked.bins.y[k] >= clean.h_c && std::isfinite(masked.u_p[k]) && std::isfinite(clean.u_p[k]))
+        s2 += std::pow((masked.u_p[k] - clean.u_p[k]) / clean.u_p_in, 2), ++n;
+    return std::sqrt(s2 / std::max(n, 1));
+  };
   const auto clean = rc::analyse_frames(p.experiment, as_float(run.frames), set, "clean");
-  double s2 = 0;
   int n = 0;
-  for (std::size_t k = 0; k < a.bins.interface; ++k)
-    if (a.bins.y[k] >= clean.h_c && std::isfinite(a.u_p[k]) && std::isfinite(clean.u_p[k]))
-      s2 += std::pow((a.u_p[k] - clean.u_p[k]) / clean.u_p_in, 2), ++n;
-  const double vs_clean = std::sqrt(s2 / std::max(n, 1));
+  const double vs_clean = against_clean(a, clean, n);
   std::printf("masked against the clean frames: u_p RMS %.2f %% of u_p,in over %d bins\n", 100 * vs_clean, n);
   ASSERT_GE(n, 3);
   EXPECT_LT(vs_clean, 0.10);
@@ -243,12 +248,8 @@ TEST(ImageMethod, MaskImageKeepsAStaticReflectionOutOfPiv) {
   ei.processing.piv_mode = ci.processing.piv_mode = rc::PivMode::kInstantaneous;
   const auto ai = rc::analyse_frames(ei, frames, set, "masked, instantaneous");
   const auto cleani = rc::analyse_frames(ci, as_float(run.frames), set, "clean, instantaneous");
-  double si = 0;
   int ni = 0;
-  for (std::size_t k = 0; k < ai.bins.interface; ++k)
-    if (ai.bins.y[k] >= cleani.h_c && std::isfinite(ai.u_p[k]) && std::isfinite(cleani.u_p[k]))
-      si += std::pow((ai.u_p[k] - cleani.u_p[k]) / cleani.u_p_in, 2), ++ni;
-  const double vs_clean_i = std::sqrt(si / std::max(ni, 1));
+  const double vs_clean_i = against_clean(ai, cleani, ni);
   std::printf("instantaneous, masked against the clean frames: u_p RMS %.2f %% of u_p,in over %d bins\n",
               100 * vs_clean_i, ni);
   ASSERT_GE(ni, 3);

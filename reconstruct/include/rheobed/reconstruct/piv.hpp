@@ -63,6 +63,19 @@ inline constexpr base::config::IntRange kPivFirstWindowScale{1, 4};
 // InputError naming the option ("piv.window_width") and its bound.
 void validate(const PivOptions& options, const std::string& source = "PIV options");
 
+// Pixels no PIV window may touch (non-zero in a CV_8U mask: a reflection masked by processing.mask_image),
+// kept as an integral image, so that whether a window touches one is four lookups.
+class ExcludedPixels {
+ public:
+  ExcludedPixels() = default;
+  explicit ExcludedPixels(const cv::Mat& mask);  // an empty mask: nothing excluded
+  // Whether the w x h window whose top-left corner is at (x, y) [px, sub-pixel] touches an excluded pixel.
+  bool touches(double x, double y, int w, int h) const;
+
+ private:
+  cv::Mat sum_;
+};
+
 struct VectorField {
   int nx = 0, ny = 0;                // vectors per row and per column of the grid
   std::vector<double> x, y;          // window centres [px], row-major (ny rows of nx)
