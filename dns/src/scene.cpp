@@ -1,6 +1,7 @@
 #include "rheobed/dns/scene.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "rheobed/base/config.hpp"
@@ -119,6 +120,31 @@ Table<FluidOptions> driving_table() {
     if (f.flow_rate && f.body_force != 0)
       fail.at("driving", "give body_force_n_m3 or flow_rate_m2_s, not both");
   });
+  return t;
+}
+
+Table<PaperDriving> paper_run_table() {
+  Table<PaperDriving> t(
+      "paper_run",
+      "The body force of a row of the paper's tab:bed_runs instead of [driving] (scene.hpp PaperDriving; "
+      "docs/dns.md \"Reference runs\"): F from Re_ref or from Sh_ref, which the table cannot both satisfy.");
+  t.choice<PaperRun>("run", "the row: its forcing is x1, 1/4, 1/2, 1/8 of Re67's",
+                     [](PaperDriving& d) -> PaperRun& { return d.run; },
+                     {{"Re67", PaperRun::kRe67},
+                      {"Re17", PaperRun::kRe17},
+                      {"Re33", PaperRun::kRe33},
+                      {"Re8", PaperRun::kRe8}})
+      .required();
+  t.choice<PaperMatch>(
+       "match",
+       "the number kept: \"Re\": F = 12 eta^2 Re_ref/(rho_f y_ref^3); \"Sh\": F = 2 Sh_ref (rho_p - rho_f) "
+       "g d_p/y_ref (Sh of Re17 and Re33 unswapped)",
+       [](PaperDriving& d) -> PaperMatch& { return d.match; },
+       {{"Re", PaperMatch::kReynolds}, {"Sh", PaperMatch::kShields}})
+      .required();
+  t.number(
+      "reference_height_m", "m", "y_ref (default L_y/3, the paper's 10 of 30 d_p)",
+      [](PaperDriving& d) -> std::optional<double>& { return d.reference_height; }, Range::greater_than(0));
   return t;
 }
 
@@ -464,6 +490,17 @@ void scene_rules(const Scene& sc, const Fail& fail) {
   if (sc.initial == InitialKind::kShearWave && sc.domain.wall(1))
     fail.at("initial.kind", "shear_wave needs a periodic y");
   if (sc.ibm && !sc.coupled()) fail.at("ibm", "immersed boundaries need [fluid] and [particles]");
+  if (const auto& pr = sc.paper_run) {
+    if (!fluid) fail.at("paper_run", "drives a fluid: add [fluid]");
+    if (sc.fluid.body_force != 0 || sc.fluid.flow_rate)
+      fail.at("paper_run", "gives the body force: remove [driving]");
+    if (pr->match == PaperMatch::kShields && !sc.particles)
+      fail.at("paper_run.match", "\"Sh\" needs particles (their submerged weight d_p); use \"Re\"");
+    if (pr->reference_height && !(*pr->reference_height < d.length(1)))
+      fail.at("paper_run.reference_height_m", "expected a height below L_y = " + num(d.length(1)) + " m");
+    if (sc.initial == InitialKind::kPoiseuille)
+      fail.at("initial.kind", "a poiseuille start would fill the bed: start a [paper_run] from rest");
+  }
   if (!sc.track.empty() && !sc.particles) fail.at("output.track", "tracks need particles");
   if (!sc.particles) return;
   const Scene::Particles& p = *sc.particles;
@@ -502,6 +539,7 @@ const Document<Scene>& scene_document() {
     d.table(walls_table(), Document<Scene>::member(&Scene::domain));
     d.table(fluid_table(), with_fluid(&Scene::fluid));
     d.table(driving_table(), with_fluid(&Scene::fluid));
+    d.table(paper_run_table(), Document<Scene>::optional_member(&Scene::paper_run));
     d.table(time_table(), Document<Scene>::root());
     d.table(solver_table(), Document<Scene>::member(&Scene::fluid));
     d.table(initial_table(), Document<Scene>::root());
@@ -542,6 +580,42 @@ void resolve(Scene& sc) {
 }
 
 }  // namespace
+
+const PaperRunRow& paper_run_row(PaperRun run) {
+  // tab:bed_runs as printed, but the Sh of Re17 and Re33 swapped back (Re and Sh both scale with F).
+  static const PaperRunRow rows[] = {{"Re67", 66.7, 11.1, 1.0, 0.0, 10.0, 0.0, 0.0, ""},
+                                     {"Re17", 16.7, 2.77, 0.25, 10.0, 47.2, 16.0, 47.2, "Re67"},
+                                     {"Re33", 33.3, 5.53, 0.5, 10.0, 58.8, 44.0, 52.15, "Re67"},
+                                     {"Re8", 8.33, 1.38, 0.125, 47.2, 92.05, 77.0, 92.05, "Re17"}};
+  return rows[static_cast<int>(run)];
+}
+
+PaperDrivingFigures paper_driving(const Scene& scene, std::optional<double> particle_density,
+                                  std::optional<double> particle_diameter, double gravity) {
+  const PaperDriving& pr = scene.paper_run.value();
+  const double rho = scene.fluid.density, eta = scene.fluid.viscosity;
+  const double y = pr.reference_height.value_or(scene.domain.length(1) / 3);
+  const PaperRunRow& base = paper_run_row(PaperRun::kRe67);
+  const bool weight = particle_density && particle_diameter;
+  const double submerged = weight ? (*particle_density - rho) * std::abs(gravity) * *particle_diameter
+                                  : std::numeric_limits<double>::quiet_NaN();
+  if (pr.match == PaperMatch::kShields && !(submerged > 0))
+    throw SceneError(scene.source, "paper_run.match",
+                     "\"Sh\" needs one density above the fluid's and one diameter of the mobile spheres, "
+                     "and gravity");
+  // Re67's force under the match; every run is a fraction of it (x1, 1/4, 1/2, 1/8, as the paper states:
+  // the printed Re and Sh of the other rows are these fractions rounded to three figures).
+  const double f_base = pr.match == PaperMatch::kReynolds ? 12 * eta * eta * base.reynolds / (rho * y * y * y)
+                                                          : 2 * base.shields * submerged / y;
+  PaperDrivingFigures f;
+  f.y_ref = y;
+  f.body_force = paper_run_row(pr.run).forcing_fraction * f_base;
+  f.u_ref = f.body_force * y * y / (12 * eta);
+  f.reynolds = rho * f.u_ref * y / eta;
+  f.shields = f.body_force * y / 2 / submerged;
+  f.t_base = y / (1.5 * f_base * y * y / (12 * eta));
+  return f;
+}
 
 ParticleSet scene_spheres(const Scene::Particles& particles) {
   ParticleSet p;

@@ -114,6 +114,42 @@ Simulation::Simulation(const Scene& scene, MPI_Comm comm, std::filesystem::path 
     }
   fluid_->fill_all_ghosts();
   if (scene_.coupled()) build_particles(scene_dir);
+  if (scene_.paper_run) drive_paper_run();
+}
+
+void Simulation::drive_paper_run() {
+  // Match "Sh" takes the submerged weight of the mobile spheres: one density and one diameter (scene.hpp).
+  std::optional<double> density, diameter;
+  double gravity = 0;
+  if (dem_) {
+    const ParticleSet& p = dem_->particles();
+    bool uniform = true;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.fixed[i]) continue;
+      if (!density) density = p.density[i], diameter = 2 * p.radius[i];
+      uniform = uniform && std::abs(p.density[i] - *density) <= 1e-9 * *density &&
+                std::abs(2 * p.radius[i] - *diameter) <= 1e-9 * *diameter;
+    }
+    if (!uniform) {
+      if (scene_.paper_run->match == PaperMatch::kShields)
+        throw SceneError(scene_.source, "paper_run.match",
+                         "\"Sh\" needs mobile spheres of one density and one diameter; use \"Re\"");
+      density.reset(), diameter.reset();
+    }
+    const Vec3 g = dem_->options().gravity;
+    gravity = std::sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
+  }
+  paper_ = paper_driving(scene_, density, diameter, gravity);
+  fluid_->set_forcing(paper_->body_force);
+  std::ostringstream line;
+  const PaperRunRow& row = paper_run_row(scene_.paper_run->run);
+  line << "paper run " << row.name << " (match "
+       << (scene_.paper_run->match == PaperMatch::kReynolds ? "Re" : "Sh")
+       << "): F_x = " << paper_->body_force << " N/m^3, Re_ref = " << paper_->reynolds
+       << ", Sh_ref = " << paper_->shields << ", y_ref = " << paper_->y_ref << " m, u_ref = " << paper_->u_ref
+       << " m/s, t_base = " << paper_->t_base << " s (the run spans t/t_base " << row.t_start << "-"
+       << row.t_end << ")";
+  if (slab_.rank == 0) reporter_.progress(line.str());
 }
 
 Simulation::~Simulation() = default;
@@ -355,7 +391,9 @@ void Simulation::restart(const std::filesystem::path& path) {
   MPI_Bcast(header, 3, MPI_DOUBLE, 0, comm_);
   time_ = header[0];
   step_ = static_cast<std::int64_t>(header[1]);
-  fluid_->set_forcing(header[2]);
+  // The forcing a flow rate had reached; a body force is the scene's (a restart that accepts a new force
+  // takes it: before 2026-12-23 the checkpoint's force was kept, so a run chain never changed its forcing).
+  if (scene_.fluid.flow_rate) fluid_->set_forcing(header[2]);
   for (Variable v : {0, 1, 2, kPressure}) scatter(v, fields[v + 1]);
   fluid_->fill_all_ghosts();
 }

@@ -38,6 +38,32 @@ using SceneError = base::InputError;
 
 enum class InitialKind { kRest, kPoiseuille, kCouette, kShearWave };
 
+// The driving of a row of the paper's tab:bed_runs ([paper_run]; DESIGN.md §5 "Reference runs"). The table's
+// Re_ref and Sh_ref cannot both hold: both scale with F, and with Ga = 0.85 the printed definitions give
+// Re_ref/Sh_ref = (y_ref/d_p)^2 Ga^2/6 = 12.0 at y_ref = 10 d_p, while the table has 6.0 (and its Sh of Re17
+// and Re33 are swapped: forcing x1/4 has Sh 2.77). So the scene names the number the run keeps:
+//   match = "Re": F = 12 eta_f^2 Re_ref/(rho_f y_ref^3)               (then Sh_ref = Re_ref/12 at the paper's
+//   Ga) match = "Sh": F = 2 Sh_ref (rho_p - rho_f)|g| d_p/y_ref            (then Re_ref = 12 Sh_ref)
+// with u_ref = F y_ref^2/(12 eta_f), sigma_ref = F y_ref/2 (F > 0 drives +x; the paper's f_b,x < 0 is the
+// same force), and the run's times in t_base = y_ref/(1.5 u_base), u_base = u_ref of Re67 under the same
+// match.
+enum class PaperRun { kRe67, kRe17, kRe33, kRe8 };
+enum class PaperMatch { kReynolds, kShields };
+struct PaperDriving {
+  PaperRun run = PaperRun::kRe67;
+  PaperMatch match = PaperMatch::kReynolds;
+  std::optional<double> reference_height;  // y_ref [m] (default L_y/3: the paper's 10 of 30 d_p)
+};
+// A row of tab:bed_runs: Re_ref, Sh_ref (the swap corrected), the forcing relative to Re67's, and the
+// simulated and averaged intervals in t_base.
+struct PaperRunRow {
+  const char* name;
+  double reynolds, shields, forcing_fraction;
+  double t_start, t_end, t_avg_start, t_avg_end;  // [t_base]; Re67 (the initialisation) averages nothing
+  const char* from;                               // the run it continues ("" for Re67, from the bed)
+};
+const PaperRunRow& paper_run_row(PaperRun run);
+
 struct Scene {
   std::string source = "<memory>";  // the file it was parsed from (named in errors; not a key)
   std::string name = "scene";
@@ -72,8 +98,19 @@ struct Scene {
     double collision_steps = 10;  // N_c: T_c = N_c dt of the step taken (DESIGN.md §5, PARTIES' 10)
   };
   std::optional<Ibm> ibm;
+  std::optional<PaperDriving> paper_run;  // [paper_run]: the body force follows from a row of tab:bed_runs
   bool coupled() const { return has_fluid && particles.has_value(); }
 };
+
+// The figures of a [paper_run] scene: F [N/m^3], Re_ref, Sh_ref, u_ref [m/s], t_base [s], y_ref [m]. Match
+// "Sh" needs the particles' submerged weight: one density and one diameter of the mobile spheres, and the
+// gravity of the DEM (InputError naming `source` and particles.initial otherwise); match "Re" needs only the
+// fluid (the Sh it reports then takes rho_p and d_p when given, else NaN).
+struct PaperDrivingFigures {
+  double body_force, reynolds, shields, u_ref, t_base, y_ref;
+};
+PaperDrivingFigures paper_driving(const Scene& scene, std::optional<double> particle_density,
+                                  std::optional<double> particle_diameter, double gravity);
 
 // The spheres given in the scene (particles.spheres), ids 0, 1, ... in their order.
 ParticleSet scene_spheres(const Scene::Particles& particles);

@@ -31,6 +31,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,7 @@ class Simulation {
  private:
   void open_outputs();
   void build_particles(const std::filesystem::path& scene_dir);
+  void drive_paper_run();  // [paper_run]: F from the row and the mobile spheres
   SnapshotInfo snapshot_info() const;
   void write_particle_xdmf(std::size_t count) const;
   void record_series(double dt, const FluidDiagnostics& g);
@@ -105,8 +107,9 @@ class Simulation {
   std::unique_ptr<Dem> dem_;  // the coupled scene's particles (absent in a flow without them)
   std::unique_ptr<ImmersedBoundary> ibm_;
   std::unique_ptr<ParticleCoupling> coupling_;
-  double collision_steps_ = 0;   // N_c
-  ParticleTracks tracks_;        // [output] track
+  std::optional<PaperDrivingFigures> paper_;  // [paper_run]: its force and figures
+  double collision_steps_ = 0;                // N_c
+  ParticleTracks tracks_;                     // [output] track
   std::vector<int> side_walls_;  // x or z walls (the fluid's only): spheres must keep 2 lambda away
   void check_side_walls() const;
   std::int64_t step_ = 0;
