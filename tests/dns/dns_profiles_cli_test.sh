@@ -41,6 +41,21 @@ echo $? >"$tmp/rc"
 check "profiles: the window, its blocks and the exclusion (h5py)" rc 0
 [ "$(cat "$tmp/rc")" = 0 ] || cat "$tmp/py.out"
 
+# The reduced run (the fluid as plane averages, as datasets/dns bundles runs): dns-profiles reads it to the
+# same Profile, bit for bit, and its snapshots are far smaller. Mutation tried: fluid_planes() leaving out
+# <u v> (uv zero in the reduced file): tau_convective_pa differs and the h5diff fails.
+run "$prof" "$tmp/run" --from 0 --to 1 --out "$tmp/r/full.h5" --reduced-run "$tmp/reduced"
+check "reduced run: exit 0" rc 0
+check "reduced run: a run directory" test -s "$tmp/reduced/scene.toml" -a -s "$tmp/reduced/snapshots/snap_00000020.h5"
+run "$prof" "$tmp/reduced" --from 0 --to 1 --out "$tmp/r/reduced.h5"
+check "reduced run: dns-profiles reads it" rc 0
+check "reduced run: the same Profile bit for bit" h5diff "$tmp/r/full.h5" "$tmp/r/reduced.h5" /profile /profile
+full_size=$(stat -c %s "$tmp/run/snapshots/snap_00000020.h5") small_size=$(stat -c %s "$tmp/reduced/snapshots/snap_00000020.h5")
+check "reduced run: a tenth of the snapshot or less ($small_size of $full_size bytes)" test $((small_size * 10)) -lt "$full_size"
+/usr/bin/python3 -c "import h5py; f = h5py.File('$tmp/reduced/snapshots/snap_00000010.h5', 'r+'); del f['fluid_planes/uv']"
+run "$prof" "$tmp/reduced" --from 0 --to 1 --out "$tmp/bad/p.h5"
+check "reduced run without uv: 2" rc 2; check "reduced run without uv: names the field" err_has "fluid_planes"
+
 if [ -x "$fit" ]; then
   run "$fit" "$tmp/p/p.block_1.h5" "$tmp/p/p.block_2.h5" --scheme replicates --bootstrap 50 --out "$tmp/fit.json"
   check "fit-rheology reads the blocks as replicates" rc 0

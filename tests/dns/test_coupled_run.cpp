@@ -226,3 +226,75 @@ TEST(CoupledScene, InlineSpheresAndSideWalls) {
                 .find("particles.spheres"),
             std::string::npos);
 }
+
+// [paper_run]: the body force of a row of tab:bed_runs. The expected forces are written out by hand from the
+// definitions (scene.hpp), not taken from paper_driving(): y_ref = L_y/3 = 0.8 mm, d_p = 0.8 mm, Re17 is a
+// quarter of Re67's forcing. Match "Re": F = 12 eta^2 66.7/(rho y^3)/4; match "Sh": F = 2 11.1 (2100 -
+// 1000) 9.81 d_p/y/4. A chain continues with a new row: the restart takes the new row's force.
+// Mutations tried: the restart's set_forcing(checkpoint's force) kept for body forces (the restarted run
+// keeps Re67's force: the two forcing EXPECTs after the restart fail); Re17's forcing fraction 1/2 instead of
+// 1/4 in paper_run_row (every force EXPECT fails). The rows' printed Re and Sh of Re17 and Re33 are not used
+// for the force (Re67's times the fraction), so swapping them back changes only the table.
+TEST(CoupledScene, PaperRunDrivesTheForceOfItsRow) {
+  Dir dir("paper_run");
+  write_spheres(dir.path / "spheres.h5");
+  auto scene = [&](const std::string& run, const std::string& match, int steps,
+                   const std::string& extra = "") {
+    std::string s = coupled_scene(steps, extra);
+    s.replace(s.find("[driving]\nbody_force_n_m3 = 2000\n"), 33,
+              "[paper_run]\nrun = \"" + run + "\"\nmatch = \"" + match + "\"\n");
+    s.replace(s.find("kind = \"poiseuille\""), 19, "kind = \"rest\"");
+    s.replace(s.find("cfl = 0.5\n"), 10, "cfl = 0.5\nmax_dt_s = 2e-6\n");  // Re67 here: u_ref ~ 2.5 m/s
+    return s;
+  };
+  const double eta = 0.03, rho = 1000, y = 8e-4, d_p = 8e-4;
+  const double f_re = 12 * eta * eta * 66.7 / (rho * y * y * y) / 4;
+  const double f_sh = 2 * 11.1 * (2100 - 1000) * 9.81 * d_p / y / 4;
+  for (const auto& [match, force] : {std::pair<std::string, double>{"Re", f_re}, {"Sh", f_sh}}) {
+    const Scene s = parse_scene(scene("Re17", match, 2), (dir.path / "p.toml").string());
+    ASSERT_TRUE(s.paper_run.has_value());
+    EXPECT_EQ(to_toml(parse_scene(to_toml(s), "resolved")), to_toml(s));
+    Simulation sim(s, MPI_COMM_SELF, dir.path / ("p" + match), rheobed::base::silent_reporter(), {},
+                   dir.path);
+    EXPECT_NEAR(sim.fluid().forcing(), force, 1e-12 * force) << match;
+    const PaperDrivingFigures f = paper_driving(s, 2100, d_p, 9.81);
+    EXPECT_NEAR(f.reynolds, rho * (force * y * y / (12 * eta)) * y / eta, 1e-9) << match;
+    EXPECT_NEAR(f.shields, force * y / 2 / ((2100 - 1000) * 9.81 * d_p), 1e-9) << match;
+  }
+  // Refused, naming the key: a [driving] beside it, "Sh" without particles, y_ref above L_y, a poiseuille
+  // start.
+  const std::string with_force = scene("Re17", "Re", 2, "[driving]\nbody_force_n_m3 = 1\n");
+  EXPECT_NE(error_of(with_force).find("field 'paper_run'"), std::string::npos) << error_of(with_force);
+  std::string flow = scene("Re67", "Sh", 2);
+  flow.replace(flow.find("[particles]\ninitial = \"spheres.h5\"\n"), 35, "");
+  flow.replace(flow.find("track = [2, 1]\n"), 15, "");
+  EXPECT_NE(error_of(flow).find("paper_run.match"), std::string::npos) << error_of(flow);
+  std::string high = scene("Re67", "Re", 2);
+  high.replace(high.find("match = \"Re\"\n"), 13, "match = \"Re\"\nreference_height_m = 0.01\n");
+  EXPECT_NE(error_of(high).find("paper_run.reference_height_m"), std::string::npos) << error_of(high);
+  std::string poiseuille = scene("Re67", "Re", 2);
+  poiseuille.replace(poiseuille.find("kind = \"rest\""), 13, "kind = \"poiseuille\"");
+  EXPECT_NE(error_of(poiseuille).find("initial.kind"), std::string::npos) << error_of(poiseuille);
+  // The chain: Re67 for 4 steps, then Re17 from its checkpoint (a new row is a physics change to accept).
+  Simulation first(parse_scene(scene("Re67", "Re", 4), (dir.path / "a.toml").string()), MPI_COMM_SELF,
+                   dir.path / "a", rheobed::base::silent_reporter(), {}, dir.path);
+  first.run();
+  EXPECT_NEAR(first.fluid().forcing(), 4 * f_re, 1e-12 * f_re);
+  const Scene next = parse_scene(scene("Re17", "Re", 8), (dir.path / "b.toml").string());
+  Simulation refused(next, MPI_COMM_SELF, dir.path / "r", rheobed::base::silent_reporter(), {}, dir.path);
+  try {
+    refused.restart(dir.path / "a" / "checkpoint.h5");
+    ADD_FAILURE() << "a restart into another row must be accepted explicitly";
+  } catch (const rheobed::base::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("paper_run.run"), std::string::npos) << e.what();
+  }
+  Simulation second(next, MPI_COMM_SELF, dir.path / "b", rheobed::base::silent_reporter(), {}, dir.path);
+  second.accept_scene_changes();
+  second.restart(dir.path / "a" / "checkpoint.h5");
+  EXPECT_EQ(second.step(), 4);
+  EXPECT_NEAR(second.fluid().forcing(), f_re, 1e-12 * f_re);
+  second.run();
+  h5::Handle series = h5::open_file_readonly(dir.path / "b" / "series.h5");
+  const auto forcing = h5::read_vector(series, "body_force_n_m3");
+  EXPECT_NEAR(forcing.back(), f_re, 1e-12 * f_re);
+}

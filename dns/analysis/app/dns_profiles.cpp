@@ -11,6 +11,10 @@
 // `fit-rheology profile.block_*.h5 --scheme replicates`. Time blocks rather than running statistics in
 // run-dns: the blocks need no change of the engine or its checkpoints, any window can be re-cut after the
 // run, and a block longer than the flow's correlation time is an honest replicate.
+// --reduced-run DIR2 also writes the window as a run directory of reduced snapshots (DIR2/scene.toml and
+// DIR2/snapshots/snap_*.h5 with /fluid_planes instead of /fluid: depth_profiles.hpp FluidPlanes), which
+// dns-profiles reads to the same Profile bit for bit, at a thousandth of the size of the fluid fields: how
+// datasets/dns bundles runs.
 // Exit 0 on success, 2 on bad input (one line naming the file and the field), 1 on an internal failure.
 // Outputs are written atomically after the whole window was read.
 #include <CLI/CLI.hpp>
@@ -20,6 +24,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -57,7 +62,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "dns-profiles: run-dns snapshots -> coarse-grained depth profiles and stress balances -> "
       "rheology profile"};
-  fs::path dir, out, csv, summary, plots;
+  fs::path dir, out, csv, summary, plots, reduced;
   double t0 = 0, t1 = 0;
   int blocks = 1;
   da::AnalysisOptions options;
@@ -77,6 +82,9 @@ int main(int argc, char** argv) {
   app.add_option("--exclude-below-y-ref", options.exclude_below_y_ref,
                  "leave out the rows below this times y_ref (the paper: 0.68; 0 keeps all)");
   app.add_option("--interface-phi", options.interface_phi, "h_p where phi falls through this value");
+  app.add_option("--reduced-run", reduced,
+                 "also write the window's snapshots with the fluid reduced to its plane averages here (a run "
+                 "directory dns-profiles reads to the same Profile)");
   return rheobed::base::run_program("dns-profiles", app, argc, argv, [&] {
     using rheobed::base::UsageError;
     if (dir.empty()) throw UsageError("DIR", "is required (see --help)");
@@ -113,8 +121,11 @@ int main(int argc, char** argv) {
                                        " blocks (the window's snapshots)");
     std::vector<fs::path> inputs = {dir / "scene.toml"};
     for (const auto& e : window) inputs.push_back(e.path);
-    std::vector<rheobed::base::OutputPath> outputs = {
-        {"--out", out}, {"--csv", csv}, {"--summary", summary}, {"--plots", plots, true}};
+    std::vector<rheobed::base::OutputPath> outputs = {{"--out", out},
+                                                      {"--csv", csv},
+                                                      {"--summary", summary},
+                                                      {"--plots", plots, true},
+                                                      {"--reduced-run", reduced, true}};
     if (blocks > 1)
       for (int k = 1; k <= blocks; ++k) {
         outputs.push_back({"--blocks", block_path(out, k)});
@@ -131,6 +142,16 @@ int main(int argc, char** argv) {
     const std::size_t n = window.size();
     for (std::size_t i = 0; i < n; ++i) {
       const da::Snapshot s = da::read_snapshot(window[i].path);
+      if (!reduced.empty()) {
+        if (i == 0) {
+          rheobed::base::create_output_directory(reduced / "snapshots");
+          std::ifstream in(dir / "scene.toml");
+          std::stringstream text;
+          text << in.rdbuf();
+          rheobed::base::write_text_atomically(reduced / "scene.toml", text.str());
+        }
+        da::write_reduced_snapshot(reduced / "snapshots" / window[i].path.filename(), s);
+      }
       if (!whole) whole.emplace(s, options);
       whole->add(s);
       if (blocks > 1) {

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
+#include "rheobed/base/atomic_file.hpp"
 #include "rheobed/base/constants.hpp"
 #include "rheobed/base/error.hpp"
 #include "rheobed/base/h5.hpp"
@@ -86,8 +88,56 @@ Snapshot read_snapshot(const fs::path& path) {
                              std::string("expected the fluid's u and v (") + e.what() + ")");
     }
     s.fluid = std::move(f);
+  } else if (h5::exists(file, "fluid_planes")) {
+    const auto ny = static_cast<std::size_t>(s.header.cells[1]);
+    FluidPlanes f;
+    f.dy = s.header.domain_m[1] / static_cast<double>(ny);
+    try {
+      h5::Handle g = h5::open_group(file, "fluid_planes");
+      for (auto [name, to, n] : {std::tuple{"gamma", &f.gamma, ny},
+                                 {"gamma_u", &f.gamma_u, ny},
+                                 {"u", &f.u, ny},
+                                 {"shear_all", &f.shear_all, ny + 1},
+                                 {"shear_fluid", &f.shear_fluid, ny + 1},
+                                 {"uv", &f.uv, ny + 1}}) {
+        *to = h5::read_vector(g, name);
+        if (to->size() != n)
+          throw base::InputError(
+              source, std::string("/fluid_planes/") + name,
+              "expected " + std::to_string(n) + " values (cells[1]" + (n > ny ? " + 1)" : ")"));
+        for (double x : *to)
+          if (!std::isfinite(x))
+            throw base::InputError(source, std::string("/fluid_planes/") + name, "expected finite values");
+      }
+    } catch (const h5::Error& e) {
+      throw base::InputError(source, "/fluid_planes",
+                             std::string("expected the fluid's plane averages (") + e.what() + ")");
+    }
+    s.planes = std::move(f);
   }
   return s;
+}
+
+void write_reduced_snapshot(const fs::path& path, const Snapshot& s) {
+  const std::optional<FluidPlanes> planes =
+      s.planes ? s.planes : (s.fluid ? std::optional(fluid_planes(*s.fluid, s.particles)) : std::nullopt);
+  base::write_hdf5_atomically(path, [&](hid_t file) {
+    base::write_snapshot_header(file, s.header);
+    if (s.particles.size() > 0) base::write_particle_records(file, s.particles);
+    if (s.contacts) base::write_contact_records(file, *s.contacts);
+    if (planes) {
+      h5::Handle g = h5::create_group(file, "fluid_planes");
+      h5::write_attribute(g, "about",
+                          "plane averages of the fluid (dns-profiles, depth_profiles.hpp FluidPlanes): rows "
+                          "(cells[1]) gamma, gamma_u, u; faces (cells[1] + 1) shear_all, shear_fluid, uv");
+      h5::write_vector(g, "gamma", planes->gamma, "1");
+      h5::write_vector(g, "gamma_u", planes->gamma_u, "m/s");
+      h5::write_vector(g, "u", planes->u, "m/s");
+      h5::write_vector(g, "shear_all", planes->shear_all, "1/s");
+      h5::write_vector(g, "shear_fluid", planes->shear_fluid, "1/s");
+      h5::write_vector(g, "uv", planes->uv, "m^2/s^2");
+    }
+  });
 }
 
 std::vector<SnapshotEntry> list_snapshots(const fs::path& dir) {
@@ -144,10 +194,10 @@ WindowAverage::WindowAverage(const Snapshot& first, const AnalysisOptions& optio
   phi_.assign(n, 0), phi_slice_.assign(n, 0), phi_u_.assign(n, 0);
   tau_branch_.assign(n, 0), p_branch_.assign(n, 0), dipole_.assign(n, 0);
   for (auto& a : above_) a.assign(n, 0);
-  fluid_ = first.fluid.has_value();
+  fluid_ = first.fluid || first.planes;
   if (fluid_) {
-    ny_ = first.fluid->cells[1];
-    dy_grid_ = first.fluid->spacing[1];
+    ny_ = first.header.cells[1];
+    dy_grid_ = first.header.domain_m[1] / static_cast<double>(ny_);
     const auto rows = static_cast<std::size_t>(ny_);
     rows_gamma_.assign(rows, 0), rows_gamma_u_.assign(rows, 0);
     faces_shear_fluid_.assign(rows + 1, 0), faces_shear_all_.assign(rows + 1, 0),
@@ -160,14 +210,14 @@ void WindowAverage::add(const Snapshot& s) {
   for (int a = 0; a < 3; ++a)
     if (s.header.domain_m[a] != header_.domain_m[a] || s.header.cells[a] != header_.cells[a])
       throw base::InputError(source, "domain_m", "expected the window's domain and cells (another run?)");
-  if (s.fluid.has_value() != fluid_)
+  if ((s.fluid || s.planes) != fluid_)
     throw base::InputError(source, "/fluid",
-                           fluid_ ? "expected /fluid as the window's first snapshot has"
+                           fluid_ ? "expected /fluid (or /fluid_planes) as the window's first snapshot has"
                                   : "expected no /fluid, as the window's first snapshot");
   add_particles(s.particles);
   if (!s.particles.d_hydro.empty()) ++with_dipoles_;
   if (s.contacts) add_contacts(*s.contacts, s.particles, source), ++with_contacts_;
-  if (fluid_) add_fluid(*s.fluid, s.particles);
+  if (fluid_) add_fluid(s.planes ? *s.planes : fluid_planes(*s.fluid, s.particles));
   body_force_sum_ += s.header.body_force_x;
   t_last_ = s.header.time_s;
   if (count_ == 0) t_first_ = s.header.time_s;
@@ -260,7 +310,7 @@ void WindowAverage::add_contacts(const base::ContactRecords& c, const base::Part
   }
 }
 
-void WindowAverage::add_fluid(const FluidField& f, const base::ParticleRecords& p) {
+FluidPlanes fluid_planes(const FluidField& f, const base::ParticleRecords& p) {
   const std::int64_t nx = f.cells[0], ny = f.cells[1], nz = f.cells[2];
   const double dx = f.spacing[0], dy = f.spacing[1], dz = f.spacing[2];
   auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
@@ -298,7 +348,11 @@ void WindowAverage::add_fluid(const FluidField& f, const base::ParticleRecords& 
     }
   }
   const double plane = static_cast<double>(nx * nz);
-  std::vector<double> u_mean(static_cast<std::size_t>(ny), 0);
+  FluidPlanes out;
+  out.dy = dy;
+  const auto rows = static_cast<std::size_t>(ny);
+  out.gamma.assign(rows, 0), out.gamma_u.assign(rows, 0), out.u.assign(rows, 0);
+  out.shear_all.assign(rows + 1, 0), out.shear_fluid.assign(rows + 1, 0), out.uv.assign(rows + 1, 0);
   for (std::int64_t j = 0; j < ny; ++j) {
     double g = 0, gu = 0, um = 0;
     for (std::int64_t k = 0; k < nz; ++k)
@@ -307,9 +361,9 @@ void WindowAverage::add_fluid(const FluidField& f, const base::ParticleRecords& 
         um += u;
         if (!in_u[at(i, j, k)]) g += 1, gu += u;
       }
-    rows_gamma_[static_cast<std::size_t>(j)] += g / plane;
-    rows_gamma_u_[static_cast<std::size_t>(j)] += gu / plane;
-    u_mean[static_cast<std::size_t>(j)] = um / plane;
+    out.gamma[static_cast<std::size_t>(j)] = g / plane;
+    out.gamma_u[static_cast<std::size_t>(j)] = gu / plane;
+    out.u[static_cast<std::size_t>(j)] = um / plane;
   }
   for (std::int64_t j = 0; j <= ny; ++j) {
     double sf = 0, sa = 0, uv = 0;
@@ -336,12 +390,20 @@ void WindowAverage::add_fluid(const FluidField& f, const base::ParticleRecords& 
         if (!in_e[edge(i, j, k)]) sf += s;
         uv += uvp;
       }
-    faces_shear_all_[static_cast<std::size_t>(j)] += sa / plane;
-    faces_shear_fluid_[static_cast<std::size_t>(j)] += sf / plane;
-    faces_uv_[static_cast<std::size_t>(j)] += uv / plane;
+    out.shear_all[static_cast<std::size_t>(j)] = sa / plane;
+    out.shear_fluid[static_cast<std::size_t>(j)] = sf / plane;
+    out.uv[static_cast<std::size_t>(j)] = uv / plane;
   }
-  if (count_ == 0) first_u_ = u_mean;
-  last_u_ = std::move(u_mean);
+  return out;
+}
+
+void WindowAverage::add_fluid(const FluidPlanes& f) {
+  for (std::size_t r = 0; r < rows_gamma_.size(); ++r)
+    rows_gamma_[r] += f.gamma[r], rows_gamma_u_[r] += f.gamma_u[r];
+  for (std::size_t r = 0; r < faces_uv_.size(); ++r)
+    faces_shear_all_[r] += f.shear_all[r], faces_shear_fluid_[r] += f.shear_fluid[r], faces_uv_[r] += f.uv[r];
+  if (count_ == 0) first_u_ = f.u;
+  last_u_ = f.u;
 }
 
 rheology::Profile WindowAverage::full_profile() const {

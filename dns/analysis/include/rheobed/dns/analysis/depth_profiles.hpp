@@ -75,15 +75,33 @@ struct FluidField {
   std::vector<double> u, v;
 };
 
+// What the balances take from one snapshot's fluid: plane averages over x and z on the grid's rows (cells[1]
+// values at the u points) and faces (cells[1] + 1 at the xy-edges, j = 0 the bottom wall), with the
+// indicator gamma (0 inside a sphere) from the snapshot's particles:
+//   rows   gamma = <gamma>, gamma_u = <gamma u>, u = <u>
+//   faces  shear_all = <du/dy + dv/dx>, shear_fluid = <gamma (du/dy + dv/dx)>, uv = <u v>
+// A snapshot's /fluid reduces to these; a reduced snapshot (write_reduced_snapshot: /fluid_planes instead
+// of /fluid) gives the same profile, bit for bit, at a thousandth of the size: datasets/dns bundles them.
+struct FluidPlanes {
+  double dy = 0;
+  std::vector<double> gamma, gamma_u, u;
+  std::vector<double> shear_all, shear_fluid, uv;
+};
+FluidPlanes fluid_planes(const FluidField& f, const base::ParticleRecords& p);
+
 struct Snapshot {
   std::filesystem::path path;
   base::SnapshotHeader header;
   base::ParticleRecords particles;               // empty when the snapshot has no /particles
   std::optional<base::ContactRecords> contacts;  // /contacts, when the snapshot has them
-  std::optional<FluidField> fluid;
+  std::optional<FluidField> fluid;               // /fluid
+  std::optional<FluidPlanes> planes;             // or /fluid_planes (a reduced snapshot)
 };
 // InputError naming the file and the field for anything that does not follow the schema.
 Snapshot read_snapshot(const std::filesystem::path& path);
+// The snapshot with its fluid reduced to /fluid_planes (header, /particles and /contacts as they are),
+// written atomically.
+void write_reduced_snapshot(const std::filesystem::path& path, const Snapshot& snapshot);
 
 struct AnalysisOptions {
   double kernel_width_d_p = 1.5;      // the kernel's half support in particle diameters (the paper's |r|)
@@ -109,7 +127,7 @@ class WindowAverage {
 
  private:
   void add_particles(const base::ParticleRecords& p);
-  void add_fluid(const FluidField& f, const base::ParticleRecords& p);
+  void add_fluid(const FluidPlanes& f);
   void add_contacts(const base::ContactRecords& c, const base::ParticleRecords& p, const std::string& source);
 
   AnalysisOptions options_;
