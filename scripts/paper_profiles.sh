@@ -2,8 +2,8 @@
 # dns-profiles over the averaging window of each run of a chain written by scripts/paper_runs.sh (tab:bed_runs:
 # Re17 [16, 47.2], Re33 [44, 52.15], Re8 [77, 92.05] t_base), with four time blocks, and the bundle of
 # datasets/dns/: per run the Profile (h5, csv, json), its blocks, the run's series, its resolved scene, its
-# log and wall time, and the window's first and last snapshots without the fluid fields (particles and
-# contacts only).
+# log and wall time, and the window as a reduced run (reduced/: dns-profiles --reduced-run, the fluid as its
+# plane averages, deflated), which dns-profiles reads to the same Profile.
 #
 #   scripts/paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs "Re17 Re33 Re8"] [--blocks N] [--plots]
 set -euo pipefail
@@ -35,34 +35,13 @@ for run in $runs; do
   t1=$(awk -v a="${avg1[$run]}" -v b="$t_base" 'BEGIN { printf "%.9g", a * b + 1e-9 }')
   plot_args=()
   ((plots)) && plot_args=(--plots "$out/plots")
+  rm -rf "$out/reduced"
   "$bin/dns/analysis/dns-profiles" "$dir" --from "$t0" --to "$t1" --blocks "$blocks" --out "$out/profile.h5" \
-    --csv "$out/profile.csv" --summary "$out/profile.json" "${plot_args[@]}"
-  cp "$dir/scene.toml" "$dir/series.h5" "$dir/run.log" "$dir/wall.txt" "$out/"
-  # The window's first and last snapshots, without the fluid (0.1 of the size).
-  mapfile -t snaps < <(/usr/bin/python3 - "$dir/snapshots" "$t0" "$t1" <<'EOF'
-import glob, sys, h5py
-d, t0, t1 = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-inside = []
-for f in sorted(glob.glob(d + "/snap_*.h5")):
-    with h5py.File(f, "r") as h:
-        if t0 <= float(h.attrs["time_s"]) <= t1:
-            inside.append(f)
-print(inside[0]); print(inside[-1])
-EOF
-  )
-  for s in "${snaps[@]}"; do
-    /usr/bin/python3 - "$s" "$out/snapshots/$(basename "$s")" <<'EOF'
-import sys, h5py
-src, dst = sys.argv[1], sys.argv[2]
-with h5py.File(src, "r") as a, h5py.File(dst + ".tmp", "w") as b:
-    for k, v in a.attrs.items():
-        b.attrs[k] = v
-    for name in ("particles", "contacts"):
-        if name in a:
-            a.copy(name, b)
-import os
-os.replace(dst + ".tmp", dst)
-EOF
+    --csv "$out/profile.csv" --summary "$out/profile.json" --reduced-run "$out/reduced" "${plot_args[@]}"
+  # The reduced snapshots deflated (h5repack): what the bundle holds; dns-profiles reads them as they are.
+  for f in "$out"/reduced/snapshots/snap_*.h5; do
+    h5repack -f GZIP=6 "$f" "$f.gz.h5" && mv "$f.gz.h5" "$f"
   done
+  cp "$dir/scene.toml" "$dir/series.h5" "$dir/run.log" "$dir/wall.txt" "$out/"
   echo "paper_profiles.sh: $run window [$t0, $t1] s -> $out"
 done

@@ -289,6 +289,34 @@ ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path) {
   ParticleSnapshot s;
   s.header = read_snapshot_header(file, source);
   s.particles = read_particle_records(file, source);
+  // <u>(y) on the rows: u of /fluid (cells[2] x cells[1] x cells[0], x fastest) averaged over x and z, or
+  // /fluid_planes/u as it is; q = sum over rows of <u> dy.
+  const auto ny = static_cast<std::size_t>(s.header.cells[1]);
+  const double dy = s.header.domain_m[1] / static_cast<double>(s.header.cells[1]);
+  try {
+    std::vector<double> u;
+    std::string field;
+    if (h5::exists(file, "fluid_planes/u")) {
+      field = "/fluid_planes/u";
+      u = h5::read_vector(h5::open_group(file, "fluid_planes"), "u");
+      if (u.size() != ny) throw InputError(source, field, "expected cells[1] values");
+    } else if (h5::exists(file, "fluid/u")) {
+      field = "/fluid/u";
+      u = h5::read_dataset<double>(h5::open_group(file, "fluid"), "u");
+      const std::size_t plane = static_cast<std::size_t>(s.header.cells[0] * s.header.cells[2]);
+      if (u.size() != plane * ny)
+        throw InputError(source, field, "expected cells[2] x cells[1] x cells[0] values");
+    }
+    if (!field.empty()) {
+      double q = 0;
+      for (double x : u) q += x;
+      q *= dy / static_cast<double>(u.size() / ny);
+      if (!std::isfinite(q)) throw InputError(source, field, "expected finite values");
+      s.flow_rate_m2_s = q;
+    }
+  } catch (const h5::Error& e) {
+    throw InputError(source, "/fluid", std::string("expected the fluid's u (") + e.what() + ")");
+  }
   return s;
 }
 

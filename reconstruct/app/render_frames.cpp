@@ -9,8 +9,10 @@
 //
 // Writes DIR/frame_BBB_FF.{tif,png}, DIR/experiment.toml, DIR/truth.csv, DIR/truth.json (atomically).
 // Options not given keep the preset's values. With --snapshot the beads come from DNS snapshots (one per
-// burst, cycled) instead of the preset's bed model. Exit 0 on success, 2 on bad usage or input (one line
-// on stderr), 1 on an internal failure.
+// burst, cycled) instead of the preset's bed model; --preset dns also takes the experiment (channel, fluid,
+// beads, Q_f, phi_c, image scale, frame interval) from them, with the camera of --optics (render.hpp
+// dns_preset): the closed loop DNS -> frames -> reconstruct-images. Exit 0 on success, 2 on bad usage or
+// input (one line on stderr), 1 on an internal failure.
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <filesystem>
@@ -40,7 +42,15 @@ int main(int argc, char** argv) {
   bool overwrite = false;
   app.add_option("--out", out, "output directory (created; refused if not empty without --overwrite)")
       ->required();
-  app.add_option("--preset", preset, "run1 (borosilicate, 16-bit TIFF) or run12 (PMMA, 8-bit PNG)")
+  app.add_option("--preset", preset,
+                 "run1 (borosilicate, 16-bit TIFF), run12 (PMMA, 8-bit PNG), or dns: the experiment of the "
+                 "--snapshot files' run (the closed loop) with the camera of --optics")
+      ->capture_default_str();
+  std::string optics = "run12";
+  double displacement = 2;
+  app.add_option("--optics", optics, "dns preset: the camera of run1 or run12")->capture_default_str();
+  app.add_option("--displacement-px", displacement,
+                 "dns preset: the frame interval moves the 95th percentile of |u_x| of the beads this far")
       ->capture_default_str();
   auto* o_seed = app.add_option("--seed", seed, "random seed (packings, thinning, drift, noise)")
                      ->check(CLI::NonNegativeNumber);
@@ -99,7 +109,9 @@ int main(int argc, char** argv) {
       }
     };
     as_usage([&] {
-      p = rc::render_preset(preset);
+      if (preset == "dns" && snapshots.empty())
+        throw std::invalid_argument("--preset dns: expected --snapshot files (the run to image)");
+      p = preset == "dns" ? rc::dns_preset(snapshots, optics, displacement) : rc::render_preset(preset);
       rc::RenderOptions& o = p.options;
       if (*o_seed) o.seed = seed;
       if (*o_bursts) o.bursts = bursts;

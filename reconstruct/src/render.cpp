@@ -930,4 +930,71 @@ RenderPreset render_preset(const std::string& name) {
   return p;
 }
 
+RenderPreset dns_preset(const std::vector<fs::path>& snapshots, const std::string& optics,
+                        double displacement_px) {
+  if (snapshots.empty()) throw std::invalid_argument("snapshots: the dns preset needs --snapshot files");
+  if (!(displacement_px > 0)) throw std::invalid_argument("displacement_px: expected a number > 0");
+  RenderPreset p = render_preset(optics);
+  Experiment& e = p.experiment;
+  double q_sum = 0, phi_sum = 0, d_p = 0, rho_p = 0;
+  std::vector<double> speeds;
+  for (const fs::path& file : snapshots) {
+    const base::ParticleSnapshot snap = base::read_particle_snapshot(file);
+    const auto& h = snap.header;
+    const base::ParticleRecords& r = snap.particles;
+    if (!snap.flow_rate_m2_s)
+      throw std::invalid_argument(file.string() +
+                                  ": expected the fluid (/fluid or /fluid_planes) for the flow rate Q_f");
+    if (file == snapshots.front()) {
+      e.channel_height_m = h.domain_m[1];
+      e.channel_width_m = h.domain_m[2];
+      e.fluid_viscosity_pa_s = h.fluid_viscosity;
+      e.fluid_density_kg_m3 = h.fluid_density;
+    } else if (h.domain_m[1] != e.channel_height_m || h.domain_m[2] != e.channel_width_m) {
+      throw std::invalid_argument(file.string() + ": expected the first snapshot's domain (another run?)");
+    }
+    q_sum += *snap.flow_rate_m2_s;
+    double top = 0;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      top = std::max(top, r.x[i][1] + r.radius[i]);
+      if (r.fixed[i]) continue;
+      if (d_p == 0) d_p = 2 * r.radius[i], rho_p = r.density[i];
+      if (std::abs(2 * r.radius[i] - d_p) > 1e-9 * d_p || std::abs(r.density[i] - rho_p) > 1e-9 * rho_p)
+        throw std::invalid_argument(file.string() +
+                                    ": the dns preset needs mobile spheres of one size and density");
+      speeds.push_back(std::abs(r.u[i][0]));
+    }
+    // phi over [2 d_p, top - 4 d_p]: the exact volume of the mobile spheres' slices in the slab.
+    const double lo = 2 * d_p, hi = top - 4 * d_p;
+    if (!(hi > lo))
+      throw std::invalid_argument(file.string() + ": the bed is too shallow for phi_c (< 6 d_p)");
+    double volume = 0;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (r.fixed[i]) continue;
+      const double R = r.radius[i], y = r.x[i][1];
+      const double a = std::clamp(lo - y, -R, R), b = std::clamp(hi - y, -R, R);
+      volume += std::numbers::pi * (R * R * (b - a) - (b * b * b - a * a * a) / 3);
+    }
+    phi_sum += volume / (h.domain_m[0] * h.domain_m[2] * (hi - lo));
+  }
+  const double n = static_cast<double>(snapshots.size());
+  e.flow_rate_m3_s = q_sum / n * e.channel_width_m;
+  e.particle_diameter_m = d_p;
+  e.particle_density_kg_m3 = rho_p;
+  e.phi_c = phi_sum / n;
+  RenderOptions& o = p.options;
+  e.mm_per_pixel = e.channel_height_m / (o.height_px - 15) * 1e3;
+  e.y_zero_row = 14.5 + e.channel_height_m / e.pixel_m();
+  std::sort(speeds.begin(), speeds.end());
+  const double u95 =
+      speeds.empty() ? 0 : speeds[static_cast<std::size_t>(0.95 * static_cast<double>(speeds.size() - 1))];
+  if (!(u95 > 0))
+    throw std::invalid_argument("snapshots: the mobile spheres are at rest (no frame interval)");
+  e.frame_interval_s = displacement_px * e.pixel_m() / u95;
+  const double y_top = e.y_of_row(15), y_bottom = e.y_of_row(o.height_px - 1);
+  o.y0_m = (y_top - 0.75 * y_bottom) / 0.25;
+  e.processing.frames_per_average = o.frames_per_burst;
+  return p;
+}
+
 }  // namespace rheobed::reconstruct

@@ -56,6 +56,34 @@ check "reduced run: a tenth of the snapshot or less ($small_size of $full_size b
 run "$prof" "$tmp/reduced" --from 0 --to 1 --out "$tmp/bad/p.h5"
 check "reduced run without uv: 2" rc 2; check "reduced run without uv: names the field" err_has "fluid_planes"
 
+# The closed loop's renderer (render-frames --preset dns): the experiment of the reduced run's snapshots.
+# Its Q_f is q L_z with q the flow rate of the series at the same step (the mean of <u> over the rows); its
+# phi_c the bed's packing. Mutation tried: q without the dy factor (Q_f 8000 times too large: the flow-rate
+# check fails).
+render=$build/reconstruct/render-frames
+if [ -x "$render" ]; then
+  run "$render" --preset dns --snapshot "$tmp/reduced/snapshots/snap_00000020.h5" --bursts 1 \
+      --frames-per-burst 2 --out "$tmp/frames"
+  check "render-frames --preset dns: exit 0" rc 0
+  /usr/bin/python3 - "$tmp" <<'PY' >"$tmp/py2.out" 2>&1
+import sys, tomllib, h5py, numpy as np
+d = sys.argv[1]
+e = tomllib.load(open(d + "/frames/experiment.toml", "rb"))
+s = h5py.File(d + "/run/series.h5")
+step = np.asarray(s["step"][:])
+q = float(np.asarray(s["flow_rate_m2_s"][:])[step == 20][0])
+assert np.isclose(e["fluid"]["flow_rate_m3_s"], q * 5e-3, rtol=1e-9), (e["fluid"]["flow_rate_m3_s"], q * 5e-3)
+assert e["channel"]["height_m"] == 0.016 and e["channel"]["width_m"] == 0.005
+assert 0.5 < e["particles"]["phi_c"] < 0.65, e["particles"]["phi_c"]
+assert e["particles"]["diameter_m"] == 1e-3 and np.isclose(e["particles"]["density_kg_m3"], 2100)
+PY
+  echo $? >"$tmp/rc"
+  check "render-frames --preset dns: Q_f, the channel and phi_c of the run" rc 0
+  [ "$(cat "$tmp/rc")" = 0 ] || cat "$tmp/py2.out"
+  run "$render" --preset dns --out "$tmp/frames_bad"
+  check "render-frames --preset dns without snapshots: 2" rc 2; check "names --snapshot" err_has "snapshot"
+fi
+
 if [ -x "$fit" ]; then
   run "$fit" "$tmp/p/p.block_1.h5" "$tmp/p/p.block_2.h5" --scheme replicates --bootstrap 50 --out "$tmp/fit.json"
   check "fit-rheology reads the blocks as replicates" rc 0

@@ -108,6 +108,9 @@ void write_particle_snapshot(const std::filesystem::path& path, const SnapshotHe
 struct ParticleSnapshot {
   SnapshotHeader header;
   ParticleRecords particles;
+  // The flow rate per unit width q = integral_0^L_y <u> dy [m^2/s] of a snapshot with its fluid (/fluid/u,
+  // or a reduced snapshot's /fluid_planes/u: dns-profiles --reduced-run); empty without either.
+  std::optional<double> flow_rate_m2_s;
 };
 // From an open file; `source` names it in errors.
 SnapshotHeader read_snapshot_header(hid_t file, const std::string& source);

@@ -198,4 +198,17 @@ struct RenderPreset {
 };
 RenderPreset render_preset(const std::string& name);
 
+// The closed loop (issue 16; docs/closed-loop.md): a DNS run imaged with a preset's camera. The experiment
+// is the run's, from its snapshots: channel.height_m = L_y and width_m = L_z, Q_f = q L_z with q the mean
+// flow rate per unit width of the snapshots (their /fluid or /fluid_planes; std::invalid_argument naming the
+// file if one has neither), eta_f and rho_f from the header, d_p and rho_p of the mobile spheres (one of
+// each), phi_c the mean volume fraction of the mobile spheres' exact slices between 2 d_p above the bottom
+// wall and 4 d_p below the bed's top (the highest bead's top; the bed's own packing, which the image method
+// takes as known, as the experiments do). The image scale puts the channel below the preset's 15 wall rows
+// of a frame of the preset's height; the frame interval moves the 95th percentile of the mobile spheres'
+// |u_x| by `displacement_px` per frame. The camera (levels, noise, blur, format, the sheet's decay) is the
+// preset's (`optics`: "run1" or "run12"); bursts and frames per burst too.
+RenderPreset dns_preset(const std::vector<std::filesystem::path>& snapshots, const std::string& optics,
+                        double displacement_px = 2);
+
 }  // namespace rheobed::reconstruct
