@@ -11,7 +11,9 @@
 # (6) the coupled engine: the reduced bed sheared by a viscous layer, 30 steps on 2 ranks, and
 # dns-profiles on its snapshots: the depth profiles, both stress balances and their figures (a start-up
 # transient of 0.03 s, not a steady state); (7) fit-rheology on the bundled DNS run's time blocks
-# (datasets/dns/).
+# (datasets/dns/); (8) the paper's run chain on the narrowed bed: dns-profiles on the bundled runs and
+# fit-rheology on DNS and image profiles together, with the paper's section 5 figures (out/figures/);
+# (9) the closed loop DNS -> frames -> reconstruct-images and the image method's bias against J.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}
@@ -69,5 +71,29 @@ OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe
 # four time blocks) through fit-rheology as replicates of one run, beside the image method's fit of (2).
 "$bin/fits/fit-rheology" datasets/dns/sheared_bed_reduced/profile.block_*.h5 --scheme replicates \
   --out "$out/fits/dns_sheared_bed_reduced.json" --plots "$out/fits/dns_sheared_bed_reduced"
+# (8) the paper's run chain on the narrowed bed (datasets/dns/paper_narrow, docs/reference-runs.md): dns-profiles
+# on the bundled reduced runs of Re17, Re33 and Re8 (their averaging windows; the fluid as plane averages), with
+# the stress-balance figures; fit-rheology on the three DNS profiles and the two image profiles together, with
+# the paper's section 5 figures; then the same fit of the DNS runs alone.
+paper=datasets/dns/paper_narrow/match_re
+dns_runs=()
+for run in Re17 Re33 Re8; do
+  "$bin/dns/analysis/dns-profiles" "$paper/$run/reduced" --from 0 --to 1e9 --out "$out/dns/paper/$run.h5" \
+    --csv "$out/dns/paper/$run.csv" --summary "$out/dns/paper/$run.json" --plots "$out/dns/paper/${run}_balances"
+  dns_runs+=("$out/dns/paper/$run.h5")
+done
+"$bin/fits/fit-rheology" "${dns_runs[@]}" "$out/experiments/run1.h5" "$out/experiments/run12.h5" \
+  --out "$out/fits/expsim.json" --plots "$out/fits/expsim"
+"$bin/fits/fit-rheology" "${dns_runs[@]}" --out "$out/fits/dns_paper.json" --plots "$out/fits/dns_paper"
+/usr/bin/python3 scripts/compare_fits.py "$out/fits/dns_vs_image.csv" \
+  "DNS Re17 Re33 Re8 (narrowed bed, d_p/lambda = 8)=$out/fits/dns_paper.json" \
+  "image method, bundled frames=$out/fits/experiments.json" \
+  "DNS and images together=$out/fits/expsim.json"
+# (9) the closed loop (docs/closed-loop.md): frames rendered from the bundled DNS snapshots, reconstruct-images
+# on them, against the DNS's own profile of the same snapshots: the image method's bias against J.
+scripts/closed_loop.sh "$out/closed_loop" --bursts 8 Re17="$paper/Re17/reduced" Re33="$paper/Re33/reduced" \
+  Re8="$paper/Re8/reduced"
+# The paper's figures under the paper's names, with the data behind them (out/figures/figures.txt).
+scripts/collect_figures.sh "$out"
 echo "demo: results in $out/ (correlations/, experiments/, fits/, dns/); certified values in $data/truth.json," \
   "frame truths in datasets/frames/*/truth.json"

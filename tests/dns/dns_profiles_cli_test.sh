@@ -23,6 +23,11 @@ for f in p.h5 p.csv s.json p.block_1.h5 p.block_2.h5 p.block_1.csv plots/fig_bed
 done
 check "profiles: the summary has h_p and sigma_ref" grep -q '"sigma_ref_pa"' "$tmp/p/s.json"
 check "profiles: the balance columns" grep -q '^y_m,.*,tau_residual_pa' "$tmp/p/p.csv"
+# Single-snapshot profiles: the window's time average is their trapezoidal combination.
+for step in 5 10 15 20; do
+  t=$(awk -v s=$step 'BEGIN { printf "%.6f", s * 1e-3 }')
+  "$prof" "$tmp/run" --from "$t" --to "$t" --out "$tmp/p/one_$step.h5" >/dev/null 2>&1
+done
 /usr/bin/python3 - "$tmp/p" <<'PY' >"$tmp/py.out" 2>&1
 import sys, h5py, numpy as np
 d = sys.argv[1]
@@ -32,10 +37,17 @@ assert y[0] >= 0.68 * f.attrs["y_ref_m"], "rows below 0.68 y_ref are excluded"
 assert f.attrs["snapshots"] == 4 and np.isclose(f.attrs["t0"], 0.005) and np.isclose(f.attrs["t1"], 0.02)
 b1, b2 = h5py.File(d + "/p.block_1.h5"), h5py.File(d + "/p.block_2.h5")
 assert b1.attrs["snapshots"] == 2 and b2.attrs["snapshots"] == 2 and np.isclose(b2.attrs["t0"], 0.015)
-# The whole window is the mean of its two equal blocks (every column is linear in the snapshots but u_p,
-# u_f and the rates, which are ratios).
+# The window is the trapezoidal rule over its snapshots' times (0.005 ... 0.02 s: weights 1/2, 1, 1, 1/2 of
+# the spacing), each block the same over its own two (every column is linear in the snapshots but u_p, u_f
+# and the rates, which are ratios). Mutation tried: dns-profiles adding every snapshot with weight 1 (equal
+# weights: the whole-window assertion fails).
+one = [h5py.File(d + "/one_%d.h5" % s) for s in (5, 10, 15, 20)]
 for c in ("phi", "p_p_pa", "tau_contact_pa", "tau_viscous_pa"):
-    assert np.allclose(f["profile/" + c][:], 0.5 * (b1["profile/" + c][:] + b2["profile/" + c][:]), rtol=1e-12, atol=1e-15), c
+    v = [o["profile/" + c][:] for o in one]
+    tol = 1e-12 * max(np.abs(x).max() for x in v)
+    assert np.allclose(f["profile/" + c][:], (0.5 * v[0] + v[1] + v[2] + 0.5 * v[3]) / 3, rtol=0, atol=tol), c
+    assert np.allclose(b1["profile/" + c][:], 0.5 * (v[0] + v[1]), rtol=0, atol=tol), c
+    assert np.allclose(b2["profile/" + c][:], 0.5 * (v[2] + v[3]), rtol=0, atol=tol), c
 PY
 echo $? >"$tmp/rc"
 check "profiles: the window, its blocks and the exclusion (h5py)" rc 0

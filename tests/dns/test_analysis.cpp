@@ -371,3 +371,20 @@ TEST(DepthProfiles, IndicatorLeavesTheSpheresOutOfTheFluidAverage) {
 }
 
 }  // namespace
+
+// The window's time weights (dns-profiles): the trapezoidal rule over uneven times sums to the span and
+// integrates a linear function exactly; a single sample, or samples at one time, weigh 1 each. Mutation
+// tried: equal weights (the linear integral's EXPECT fails: 0.5 * (t_0 + t_n) != the mean of the samples
+// for uneven times).
+TEST(Analysis, TrapezoidWeightsIntegrateLinearFunctionsOverUnevenTimes) {
+  const std::vector<double> t = {0.1, 0.15, 0.3, 0.32, 0.5};
+  const std::vector<double> w = rheobed::dns::analysis::trapezoid_weights(t);
+  ASSERT_EQ(w.size(), t.size());
+  double sum = 0, integral = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) sum += w[i], integral += w[i] * (2 * t[i] + 1);
+  EXPECT_NEAR(sum, 0.4, 1e-15);
+  EXPECT_NEAR(integral, (0.5 * 0.5 + 0.5) - (0.1 * 0.1 + 0.1), 1e-15);  // integral of 2t + 1
+  EXPECT_EQ(rheobed::dns::analysis::trapezoid_weights({0.2}), std::vector<double>{1.0});
+  EXPECT_EQ(rheobed::dns::analysis::trapezoid_weights({0.2, 0.2}), (std::vector<double>{1.0, 1.0}));
+  EXPECT_TRUE(rheobed::dns::analysis::trapezoid_weights({}).empty());
+}

@@ -4,12 +4,12 @@
 //   dns-profiles DIR --from T0 --to T1 --out profile.h5 [--csv profile.csv] [--summary s.json]
 //                [--plots DIR] [--kernel-width-d-p 1.5] [--dy-d-p 0.1] [--blocks N]
 //                [--y-ref-m Y] [--exclude-below-y-ref 0.68] [--interface-phi 0.05]
-// The snapshots DIR/snapshots/snap_*.h5 with T0 <= time_s <= T1 are averaged with equal weights (the
-// method: depth_profiles.hpp, docs/dns-profiles.md). --blocks N also cuts them into N consecutive blocks of
-// (nearly) equal snapshot counts and writes each as its own Profile, OUT with ".block_K" before the
-// extension (profile.block_1.h5, ...; the CSV likewise): independent replicates of one run for
-// `fit-rheology profile.block_*.h5 --scheme replicates`. Time blocks rather than running statistics in
-// run-dns: the blocks need no change of the engine or its checkpoints, any window can be re-cut after the
+// The snapshots DIR/snapshots/snap_*.h5 with T0 <= time_s <= T1 are averaged in time by the trapezoidal
+// rule over their times (the method: depth_profiles.hpp, docs/dns-profiles.md). --blocks N also cuts them
+// into N consecutive blocks of (nearly) equal snapshot counts and writes each as its own Profile, OUT with
+// ".block_K" before the extension (profile.block_1.h5, ...; the CSV likewise): independent replicates of one
+// run for `fit-rheology profile.block_*.h5 --scheme replicates`. Time blocks rather than running statistics
+// in run-dns: the blocks need no change of the engine or its checkpoints, any window can be re-cut after the
 // run, and a block longer than the flow's correlation time is an honest replicate.
 // --reduced-run DIR2 also writes the window as a run directory of reduced snapshots (DIR2/scene.toml and
 // DIR2/snapshots/snap_*.h5 with /fluid_planes instead of /fluid: depth_profiles.hpp FluidPlanes), which
@@ -140,6 +140,20 @@ int main(int argc, char** argv) {
     std::optional<da::WindowAverage> whole;
     std::vector<std::optional<da::WindowAverage>> parts(static_cast<std::size_t>(blocks));
     const std::size_t n = window.size();
+    // Time weights by the trapezoidal rule, over the whole window and over each block's own snapshots.
+    std::vector<double> times(n);
+    for (std::size_t i = 0; i < n; ++i) times[i] = window[i].time_s;
+    const std::vector<double> weight = da::trapezoid_weights(times);
+    std::vector<double> block_weight(n, 1.0);
+    for (std::size_t lo = 0; blocks > 1 && lo < n;) {
+      const std::size_t b = lo * static_cast<std::size_t>(blocks) / n;
+      std::size_t hi = lo;
+      while (hi < n && hi * static_cast<std::size_t>(blocks) / n == b) ++hi;
+      const std::vector<double> w =
+          da::trapezoid_weights(std::vector<double>(times.begin() + lo, times.begin() + hi));
+      std::copy(w.begin(), w.end(), block_weight.begin() + lo);
+      lo = hi;
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const da::Snapshot s = da::read_snapshot(window[i].path);
       if (!reduced.empty()) {
@@ -153,11 +167,11 @@ int main(int argc, char** argv) {
         da::write_reduced_snapshot(reduced / "snapshots" / window[i].path.filename(), s);
       }
       if (!whole) whole.emplace(s, options);
-      whole->add(s);
+      whole->add(s, weight[i]);
       if (blocks > 1) {
         auto& part = parts[i * static_cast<std::size_t>(blocks) / n];
         if (!part) part.emplace(s, options);
-        part->add(s);
+        part->add(s, block_weight[i]);
       }
       const auto now = std::chrono::steady_clock::now();
       if (now - last_report > std::chrono::seconds(2) && i + 1 < n) {

@@ -166,6 +166,17 @@ std::vector<SnapshotEntry> list_snapshots(const fs::path& dir) {
   return out;
 }
 
+std::vector<double> trapezoid_weights(const std::vector<double>& t) {
+  std::vector<double> w(t.size(), 0.0);
+  if (t.empty()) return w;
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) {
+    const double h = 0.5 * (t[i + 1] - t[i]);
+    w[i] += h, w[i + 1] += h;
+  }
+  if (!(t.back() > t.front())) std::fill(w.begin(), w.end(), 1.0);
+  return w;
+}
+
 WindowAverage::WindowAverage(const Snapshot& first, const AnalysisOptions& options)
     : options_(options), header_(first.header), kernel_([&] {
         const std::string source = first.path.string();
@@ -205,7 +216,7 @@ WindowAverage::WindowAverage(const Snapshot& first, const AnalysisOptions& optio
   }
 }
 
-void WindowAverage::add(const Snapshot& s) {
+void WindowAverage::add(const Snapshot& s, double weight) {
   const std::string source = s.path.string();
   for (int a = 0; a < 3; ++a)
     if (s.header.domain_m[a] != header_.domain_m[a] || s.header.cells[a] != header_.cells[a])
@@ -214,11 +225,15 @@ void WindowAverage::add(const Snapshot& s) {
     throw base::InputError(source, "/fluid",
                            fluid_ ? "expected /fluid (or /fluid_planes) as the window's first snapshot has"
                                   : "expected no /fluid, as the window's first snapshot");
+  if (!(weight > 0) || !std::isfinite(weight))
+    throw std::invalid_argument("WindowAverage::add: expected a finite weight > 0");
+  w_ = weight;
   add_particles(s.particles);
   if (!s.particles.d_hydro.empty()) ++with_dipoles_;
   if (s.contacts) add_contacts(*s.contacts, s.particles, source), ++with_contacts_;
   if (fluid_) add_fluid(s.planes ? *s.planes : fluid_planes(*s.fluid, s.particles));
-  body_force_sum_ += s.header.body_force_x;
+  body_force_sum_ += w_ * s.header.body_force_x;
+  weight_sum_ += w_;
   t_last_ = s.header.time_s;
   if (count_ == 0) t_first_ = s.header.time_s;
   ++count_;
@@ -239,6 +254,7 @@ void WindowAverage::add_particles(const base::ParticleRecords& p) {
     const auto& fl = p.f_lubrication[i];
     const double rho_f = header_.fluid_density, rho_p = p.density[i];
     q.fill(0);
+    const double V_w = w_ * V;  // the snapshot's weight in the window's time average
     if (fixed) {
       q[kFixedHydroX] = fh[0];
     } else {
@@ -251,19 +267,21 @@ void WindowAverage::add_particles(const base::ParticleRecords& p) {
       q[kLubY] = fl[1];
       mass += rho_p * V, volume += V;
     }
+    for (double& x : q) x *= w_;
     // Point kernel and slices.
     const auto [lo, hi] = reach(y_, ys - R, ys + R, w);
     for (std::size_t j = lo; j < hi; ++j) {
       const double W = kernel_.weight(y_[j], ys);
-      phi_[j] += V * W;
-      phi_u_[j] += V * p.u[i][0] * W;
-      phi_slice_[j] += kernel_.slice(y_[j], ys, R);
+      phi_[j] += V_w * W;
+      phi_u_[j] += V_w * p.u[i][0] * W;
+      phi_slice_[j] += w_ * kernel_.slice(y_[j], ys, R);
     }
     if (!p.d_hydro.empty()) {  // the markers' force moments: D_xy (row x, column y), then Q_yy,x
       const double dxy = p.d_hydro[i][1], qx = p.q_hydro_yy.empty() ? 0.0 : p.q_hydro_yy[i][0];
       const auto [d_lo, d_hi] = reach(y_, ys, ys, w);
       for (std::size_t j = d_lo; j < d_hi; ++j)
-        dipole_[j] += dxy * kernel_.above_slope(y_[j], ys) + 0.5 * qx * kernel_.above_curvature(y_[j], ys);
+        dipole_[j] +=
+            w_ * (dxy * kernel_.above_slope(y_[j], ys) + 0.5 * qx * kernel_.above_curvature(y_[j], ys));
     }
     // Integrals from y to the top: 1 below the kernel, exact across it, 0 above it (up to the top image).
     const auto [a_lo, a_hi] = reach(y_, ys, ys, w);
@@ -304,8 +322,8 @@ void WindowAverage::add_contacts(const base::ContactRecords& c, const base::Part
     const auto [j0, j1] = reach(y_, std::min(ya, ye), std::max(ya, ye), w);
     for (std::size_t j = j0; j < j1; ++j) {
       const double dc = kernel_.above(y_[j], ya) - kernel_.above(y_[j], ye);
-      tau_branch_[j] -= fx * dc;
-      p_branch_[j] += fy * dc;
+      tau_branch_[j] -= w_ * fx * dc;
+      p_branch_[j] += w_ * fy * dc;
     }
   }
 }
@@ -399,16 +417,17 @@ FluidPlanes fluid_planes(const FluidField& f, const base::ParticleRecords& p) {
 
 void WindowAverage::add_fluid(const FluidPlanes& f) {
   for (std::size_t r = 0; r < rows_gamma_.size(); ++r)
-    rows_gamma_[r] += f.gamma[r], rows_gamma_u_[r] += f.gamma_u[r];
+    rows_gamma_[r] += w_ * f.gamma[r], rows_gamma_u_[r] += w_ * f.gamma_u[r];
   for (std::size_t r = 0; r < faces_uv_.size(); ++r)
-    faces_shear_all_[r] += f.shear_all[r], faces_shear_fluid_[r] += f.shear_fluid[r], faces_uv_[r] += f.uv[r];
+    faces_shear_all_[r] += w_ * f.shear_all[r], faces_shear_fluid_[r] += w_ * f.shear_fluid[r],
+        faces_uv_[r] += w_ * f.uv[r];
   if (count_ == 0) first_u_ = f.u;
   last_u_ = f.u;
 }
 
 rheology::Profile WindowAverage::full_profile() const {
   const std::size_t n = y_.size();
-  const double c = count_ ? 1.0 / static_cast<double>(count_) : 0.0;
+  const double c = weight_sum_ > 0 ? 1.0 / weight_sum_ : 0.0;
   const double inv = c / area_;
   const double eta = header_.fluid_viscosity, rho_f = header_.fluid_density;
   std::vector<double> phi(n), phi_slice(n), u_p(n);

@@ -4,7 +4,7 @@
 //
 // Particles (every snapshot): coarse grained with the mirrored Roma kernel of depth_kernel.hpp, averaged
 // over x and z exactly (sums over particles of the 1-D kernel) and over the snapshots of the window with
-// equal weights:
+// the weights add() is given (dns-profiles: the trapezoidal rule over their times):
 //   phi        point-particle coarse graining sum_p V_p W(y - y_p)/(L_x L_z) (the paper's eq:cg_general):
 //              the Profile's phi, the interface h_p (at phi = interface_phi, 0.05 after Biegert 2017) and
 //              p_p use it, so that p_p = (rho_p - rho_f)|g| integral_y^L phi exactly;
@@ -116,7 +116,13 @@ struct AnalysisOptions {
 class WindowAverage {
  public:
   WindowAverage(const Snapshot& first, const AnalysisOptions& options);
-  void add(const Snapshot& snapshot);
+  // `weight`: the snapshot's share of the window's time (dns-profiles: the trapezoidal rule over the
+  // snapshots' times; see trapezoid_weights). Every sum is weighted by it and the profile divides by their
+  // total, so that the time means of the terms agree with the fluid acceleration term
+  // rho_f [integral <u>(t_last) - integral <u>(t_first)]/(t_last - t_first), which is exact for the time
+  // integral: with equal weights a window that starts in a transient does not close (the narrowed bed's
+  // Re17 window: 15 % of sigma_ref against 1.0 % with the trapezoidal rule, docs/dns-profiles.md).
+  void add(const Snapshot& snapshot, double weight = 1.0);
   std::size_t snapshots() const { return count_; }
   // The full-depth profile: every column and scalar above, every row of the output grid.
   rheology::Profile full_profile() const;
@@ -137,6 +143,7 @@ class WindowAverage {
   std::vector<double> y_;
   std::size_t count_ = 0;
   double t_first_ = 0, t_last_ = 0, body_force_sum_ = 0, rho_p_ = 0;
+  double w_ = 1, weight_sum_ = 0;  // the current snapshot's weight, and the window's total
   // Particle sums over snapshots, on the output grid (not yet divided by area or count).
   std::vector<double> phi_, phi_slice_, phi_u_;
   enum Integral { kWeight, kContactX, kLubX, kAccelX, kFixedHydroX, kContactY, kHydroY, kLubY, kIntegrals };
@@ -161,5 +168,9 @@ struct SnapshotEntry {
   std::int64_t step;
 };
 std::vector<SnapshotEntry> list_snapshots(const std::filesystem::path& run_dir);
+
+// The trapezoidal rule's weights of samples at increasing times: (t_1 - t_0)/2, (t_2 - t_0)/2, ...,
+// (t_n - t_{n-1})/2; one sample (or samples at one time) weighs 1.
+std::vector<double> trapezoid_weights(const std::vector<double>& times);
 
 }  // namespace rheobed::dns::analysis

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The closed loop DNS -> frames -> reconstruct-images (issue 16; docs/closed-loop.md). For each run directory
+# given (a run-dns output or a bundled reduced run: scene.toml and snapshots/ with the fluid or its plane
+# averages), N snapshots spread evenly over its snapshots become N bursts of frames (render-frames --preset
+# dns: the run's own experiment, the camera of run12, the beads moved by their DNS velocities within a
+# burst); reconstruct-images turns them into a rheology profile, dns-profiles turns the same N snapshots into
+# the DNS's own, and closed_loop.py compares them row by row against J; fit-rheology fits both sides.
+#
+#   scripts/closed_loop.sh OUT_DIR [--bursts N] [--j-max J] LABEL=RUN_DIR [LABEL=RUN_DIR ...]
+set -euo pipefail
+src=$(cd "$(dirname "$0")/.." && pwd)
+bin=${RHEOBED_BIN:-$src/build/release}
+out=${1:?usage: closed_loop.sh OUT_DIR [--bursts N] LABEL=RUN_DIR ...}
+shift
+bursts=8 jmax=0.01
+runs=()
+while (($#)); do
+  case $1 in
+    --bursts) bursts=$2; shift 2 ;;
+    --j-max) jmax=$2; shift 2 ;;
+    *=*) runs+=("$1"); shift ;;
+    *) echo "closed_loop.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+((${#runs[@]})) || { echo "closed_loop.sh: give at least one LABEL=RUN_DIR" >&2; exit 2; }
+mkdir -p "$out"
+pairs=() dns_profiles=() image_profiles=()
+for spec in "${runs[@]}"; do
+  label=${spec%%=*} dir=${spec#*=}
+  mapfile -t all < <(ls "$dir"/snapshots/snap_*.h5 | sort)
+  n=${#all[@]}
+  ((n > 0)) || { echo "closed_loop.sh: $dir has no snapshots" >&2; exit 2; }
+  k=$((bursts < n ? bursts : n))
+  pick=()
+  for ((i = 0; i < k; i++)); do pick+=("${all[$((i * n / k))]}"); done
+  # The DNS side on exactly these snapshots: a run directory of links to them.
+  sel=$out/$label/selected
+  rm -rf "$sel" && mkdir -p "$sel/snapshots"
+  cp "$dir/scene.toml" "$sel/"
+  for s in "${pick[@]}"; do ln -s "$(cd "$(dirname "$s")" && pwd)/$(basename "$s")" "$sel/snapshots/"; done
+  "$bin/dns/analysis/dns-profiles" "$sel" --from 0 --to 1e9 --out "$out/$label/dns.h5" \
+    --csv "$out/$label/dns.csv" >"$out/$label/dns-profiles.log"
+  rm -rf "$out/$label/frames"
+  "$bin/reconstruct/render-frames" --preset dns --snapshot "${pick[@]}" --bursts "$k" \
+    --out "$out/$label/frames" >"$out/$label/render.log"
+  "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" --meta "$out/$label/frames/experiment.toml" \
+    --out "$out/$label/image.h5" --csv "$out/$label/image.csv" --summary "$out/$label/image.json" \
+    >"$out/$label/reconstruct.log" 2>&1
+  pairs+=("$label=$out/$label/dns.h5,$out/$label/image.h5")
+  dns_profiles+=("$out/$label/dns.h5") image_profiles+=("$out/$label/image.h5")
+  # The frames are a few MB each run: kept only as their truth and experiment.
+  find "$out/$label/frames" -name 'frame_*' -delete
+done
+/usr/bin/python3 "$src/scripts/closed_loop.py" "$out" "${pairs[@]}"
+"$bin/fits/fit-rheology" "${dns_profiles[@]}" --j-max "$jmax" --out "$out/fit_dns.json" >/dev/null
+"$bin/fits/fit-rheology" "${image_profiles[@]}" --j-max "$jmax" --out "$out/fit_image.json" >/dev/null
+/usr/bin/python3 "$src/scripts/compare_fits.py" "$out/fit_image_vs_dns.csv" \
+  "DNS coarse grained (same snapshots)=$out/fit_dns.json" "image method on the rendered frames=$out/fit_image.json"
