@@ -4,7 +4,9 @@
 # averages), N snapshots spread evenly over its snapshots become N bursts of frames (render-frames --preset
 # dns: the run's own experiment, the camera of run12, the beads moved by their DNS velocities within a
 # burst); reconstruct-images turns them into a rheology profile, dns-profiles turns the same N snapshots into
-# the DNS's own, and closed_loop.py compares them row by row against J; fit-rheology fits both sides.
+# the DNS's own, and closed_loop.py compares them row by row against J (OUT/bias_vs_J.*; OUT/measured_fluid/
+# the same with the DNS's u_f given to the image method as a measured fluid profile); fit-rheology fits every
+# side.
 #
 #   scripts/closed_loop.sh OUT_DIR [--bursts N] [--j-max J] LABEL=RUN_DIR [LABEL=RUN_DIR ...]
 set -euo pipefail
@@ -24,7 +26,7 @@ while (($#)); do
 done
 ((${#runs[@]})) || { echo "closed_loop.sh: give at least one LABEL=RUN_DIR" >&2; exit 2; }
 mkdir -p "$out"
-pairs=() dns_profiles=() image_profiles=()
+pairs=() pairs_mf=() dns_profiles=() image_profiles=() image_mf_profiles=()
 for spec in "${runs[@]}"; do
   label=${spec%%=*} dir=${spec#*=}
   mapfile -t all < <(ls "$dir"/snapshots/snap_*.h5 | sort)
@@ -46,13 +48,28 @@ for spec in "${runs[@]}"; do
   "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" --meta "$out/$label/frames/experiment.toml" \
     --out "$out/$label/image.h5" --csv "$out/$label/image.csv" --summary "$out/$label/image.json" \
     >"$out/$label/reconstruct.log" 2>&1
+  # The variant with the fluid measured: the DNS's own <u_f>(y) above h_p (its profile's u_f_m_s, smoothed by
+  # the coarse-graining kernel) instead of the Couette-Poiseuille reconstruction from Q_f, which separates
+  # the reconstruction's bias (through the pore flux, i.e. phi) from the rest.
+  sed 's|^\[fluid\]$|[fluid]\nvelocity_profile = "../dns.csv"|' "$out/$label/frames/experiment.toml" \
+    >"$out/$label/frames/experiment_measured_fluid.toml"
+  "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" \
+    --meta "$out/$label/frames/experiment_measured_fluid.toml" --out "$out/$label/image_measured_fluid.h5" \
+    --csv "$out/$label/image_measured_fluid.csv" --summary "$out/$label/image_measured_fluid.json" \
+    >"$out/$label/reconstruct_measured_fluid.log" 2>&1
   pairs+=("$label=$out/$label/dns.h5,$out/$label/image.h5")
+  pairs_mf+=("$label=$out/$label/dns.h5,$out/$label/image_measured_fluid.h5")
   dns_profiles+=("$out/$label/dns.h5") image_profiles+=("$out/$label/image.h5")
+  image_mf_profiles+=("$out/$label/image_measured_fluid.h5")
   # The frames are a few MB each run: kept only as their truth and experiment.
   find "$out/$label/frames" -name 'frame_*' -delete
 done
 /usr/bin/python3 "$src/scripts/closed_loop.py" "$out" "${pairs[@]}"
+/usr/bin/python3 "$src/scripts/closed_loop.py" "$out/measured_fluid" "${pairs_mf[@]}"
 "$bin/fits/fit-rheology" "${dns_profiles[@]}" --j-max "$jmax" --out "$out/fit_dns.json" >/dev/null
 "$bin/fits/fit-rheology" "${image_profiles[@]}" --j-max "$jmax" --out "$out/fit_image.json" >/dev/null
+"$bin/fits/fit-rheology" "${image_mf_profiles[@]}" --j-max "$jmax" --out "$out/fit_image_measured_fluid.json" \
+  >/dev/null
 /usr/bin/python3 "$src/scripts/compare_fits.py" "$out/fit_image_vs_dns.csv" \
-  "DNS coarse grained (same snapshots)=$out/fit_dns.json" "image method on the rendered frames=$out/fit_image.json"
+  "DNS coarse grained (same snapshots)=$out/fit_dns.json" "image method on the rendered frames=$out/fit_image.json" \
+  "image method, the DNS's u_f as the measured fluid=$out/fit_image_measured_fluid.json"

@@ -3,21 +3,24 @@
 # Re17 [16, 47.2], Re33 [44, 52.15], Re8 [77, 92.05] t_base), with four time blocks, and the bundle of
 # datasets/dns/: per run the Profile (h5, csv, json), its blocks, the run's series, its resolved scene, its
 # log and wall time, and the window as a reduced run (reduced/: dns-profiles --reduced-run, the fluid as its
-# plane averages, deflated), which dns-profiles reads to the same Profile.
+# plane averages, deflated, without /contacts: bundle_snapshots.py), which dns-profiles reads to the same
+# Profile but for the branch-vector columns.
 #
 #   scripts/paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs "Re17 Re33 Re8"] [--blocks N] [--plots]
+#                             [--keep-contacts]
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
 bin=${RHEOBED_BIN:-$src/build/release}
 chain=${1:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots]}
 bundle=${2:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots]}
 shift 2
-runs="Re17 Re33 Re8" blocks=4 plots=0
+runs="Re17 Re33 Re8" blocks=4 plots=0 keep_contacts=0
 while (($#)); do
   case $1 in
     --runs) runs=$2; shift 2 ;;
     --blocks) blocks=$2; shift 2 ;;
     --plots) plots=1; shift ;;
+    --keep-contacts) keep_contacts=1; shift ;;
     *) echo "paper_profiles.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -38,10 +41,10 @@ for run in $runs; do
   rm -rf "$out/reduced"
   "$bin/dns/analysis/dns-profiles" "$dir" --from "$t0" --to "$t1" --blocks "$blocks" --out "$out/profile.h5" \
     --csv "$out/profile.csv" --summary "$out/profile.json" --reduced-run "$out/reduced" "${plot_args[@]}"
-  # The reduced snapshots deflated (h5repack): what the bundle holds; dns-profiles reads them as they are.
-  for f in "$out"/reduced/snapshots/snap_*.h5; do
-    h5repack -f GZIP=6 "$f" "$f.gz.h5" && mv "$f.gz.h5" "$f"
-  done
+  # The bundle's reduced snapshots: deflated, without /contacts unless --keep-contacts (bundle_snapshots.py).
+  keep=()
+  ((keep_contacts)) && keep=(--keep-contacts)
+  /usr/bin/python3 "$src/scripts/bundle_snapshots.py" "${keep[@]}" "$out"/reduced/snapshots/snap_*.h5
   cp "$dir/scene.toml" "$dir/series.h5" "$dir/run.log" "$dir/wall.txt" "$out/"
   echo "paper_profiles.sh: $run window [$t0, $t1] s -> $out"
 done
