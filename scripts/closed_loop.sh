@@ -42,6 +42,9 @@ for spec in "${runs[@]}"; do
   for s in "${pick[@]}"; do ln -s "$(cd "$(dirname "$s")" && pwd)/$(basename "$s")" "$sel/snapshots/"; done
   "$bin/dns/analysis/dns-profiles" "$sel" --from 0 --to 1e9 --out "$out/$label/dns.h5" \
     --csv "$out/$label/dns.csv" >"$out/$label/dns-profiles.log"
+  # ... and with the clear fluid above h_p: the measured fluid profile of the variant below.
+  "$bin/dns/analysis/dns-profiles" "$sel" --from 0 --to 1e9 --keep-above-interface \
+    --out "$out/$label/dns_with_fluid.h5" --csv "$out/$label/dns_with_fluid.csv" >>"$out/$label/dns-profiles.log"
   rm -rf "$out/$label/frames"
   "$bin/reconstruct/render-frames" --preset dns --snapshot "${pick[@]}" --bursts "$k" \
     --out "$out/$label/frames" >"$out/$label/render.log"
@@ -51,7 +54,7 @@ for spec in "${runs[@]}"; do
   # The variant with the fluid measured: the DNS's own <u_f>(y) above h_p (its profile's u_f_m_s, smoothed by
   # the coarse-graining kernel) instead of the Couette-Poiseuille reconstruction from Q_f, which separates
   # the reconstruction's bias (through the pore flux, i.e. phi) from the rest.
-  sed 's|^\[fluid\]$|[fluid]\nvelocity_profile = "../dns.csv"|' "$out/$label/frames/experiment.toml" \
+  sed 's|^\[fluid\]$|[fluid]\nvelocity_profile = "../dns_with_fluid.csv"|' "$out/$label/frames/experiment.toml" \
     >"$out/$label/frames/experiment_measured_fluid.toml"
   "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" \
     --meta "$out/$label/frames/experiment_measured_fluid.toml" --out "$out/$label/image_measured_fluid.h5" \

@@ -86,7 +86,7 @@ done
   --out "$out/fits/expsim.json" --plots "$out/fits/expsim"
 "$bin/fits/fit-rheology" "${dns_runs[@]}" --out "$out/fits/dns_paper.json" --plots "$out/fits/dns_paper"
 /usr/bin/python3 scripts/compare_fits.py "$out/fits/dns_vs_image.csv" \
-  "DNS Re17 Re33 Re8 (narrowed bed, d_p/lambda = 8)=$out/fits/dns_paper.json" \
+  "DNS Re17 Re33 Re8 (narrowed bed, d_p/lambda 8)=$out/fits/dns_paper.json" \
   "image method, bundled frames=$out/fits/experiments.json" \
   "DNS and images together=$out/fits/expsim.json"
 # (9) the closed loop (docs/closed-loop.md): frames rendered from the bundled DNS snapshots, reconstruct-images

@@ -32,7 +32,7 @@ cp "$chain/t_base.txt" "$bundle/"
 for run in $runs; do
   dir=$chain/$run out=$bundle/$run
   [[ -d $dir/snapshots ]] || { echo "paper_profiles.sh: $dir has no snapshots (has the run finished?)" >&2; exit 2; }
-  mkdir -p "$out/snapshots"
+  mkdir -p "$out"
   # The window in seconds; 1e-9 s of slack so that snapshots on its edges are inside.
   t0=$(awk -v a="${avg0[$run]}" -v b="$t_base" 'BEGIN { printf "%.9g", a * b - 1e-9 }')
   t1=$(awk -v a="${avg1[$run]}" -v b="$t_base" 'BEGIN { printf "%.9g", a * b + 1e-9 }')

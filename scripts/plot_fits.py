@@ -135,7 +135,9 @@ def main(directory):
     mu_b = m1 + (m2 - m1) / (1 + i0 / J) + J + 2.5 * pc * np.sqrt(J)
     phi_b = pc / (1 + np.sqrt(J))
     ax[1].semilogx(J, np.log(pts["mu"][good] / mu_b), "o", ms=3, mfc="none", label=r"$\ln(\mu/\mu_B)$")
-    ax[1].semilogx(J, np.log(pts["phi"][good] / phi_b), "s", ms=3, mfc="none", label=r"$\ln(\phi/\phi_B)$")
+    pos = pts["phi"][good] > 0  # a DNS row above the bed can have phi = 0: no log there
+    ax[1].semilogx(J[pos], np.log(pts["phi"][good][pos] / phi_b[pos]), "s", ms=3, mfc="none",
+                   label=r"$\ln(\phi/\phi_B)$")
     ax[1].axhline(0, color="k", lw=0.8)
     ax[1].set_xlabel("$J$")
     ax[1].set_ylabel("log residual, fitted Boyer law")

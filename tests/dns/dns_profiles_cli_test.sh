@@ -34,6 +34,8 @@ d = sys.argv[1]
 f = h5py.File(d + "/p.h5")
 y = f["profile/y_m"][:]
 assert y[0] >= 0.68 * f.attrs["y_ref_m"], "rows below 0.68 y_ref are excluded"
+# ... and those above h_p (mutation tried: profile() keeping them: this fails).
+assert y[-1] <= f.attrs["h_p_m"] and y[-1] > f.attrs["h_p_m"] - f.attrs["dy_m"], (y[-1], f.attrs["h_p_m"])
 assert f.attrs["snapshots"] == 4 and np.isclose(f.attrs["t0"], 0.005) and np.isclose(f.attrs["t1"], 0.02)
 b1, b2 = h5py.File(d + "/p.block_1.h5"), h5py.File(d + "/p.block_2.h5")
 assert b1.attrs["snapshots"] == 2 and b2.attrs["snapshots"] == 2 and np.isclose(b2.attrs["t0"], 0.015)

@@ -3,7 +3,7 @@
 //
 //   dns-profiles DIR --from T0 --to T1 --out profile.h5 [--csv profile.csv] [--summary s.json]
 //                [--plots DIR] [--kernel-width-d-p 1.5] [--dy-d-p 0.1] [--blocks N]
-//                [--y-ref-m Y] [--exclude-below-y-ref 0.68] [--interface-phi 0.05]
+//                [--y-ref-m Y] [--exclude-below-y-ref 0.68] [--interface-phi 0.05] [--keep-above-interface]
 // The snapshots DIR/snapshots/snap_*.h5 with T0 <= time_s <= T1 are averaged in time by the trapezoidal
 // rule over their times (the method: depth_profiles.hpp, docs/dns-profiles.md). --blocks N also cuts them
 // into N consecutive blocks of (nearly) equal snapshot counts and writes each as its own Profile, OUT with
@@ -82,6 +82,8 @@ int main(int argc, char** argv) {
   app.add_option("--exclude-below-y-ref", options.exclude_below_y_ref,
                  "leave out the rows below this times y_ref (the paper: 0.68; 0 keeps all)");
   app.add_option("--interface-phi", options.interface_phi, "h_p where phi falls through this value");
+  app.add_flag("--keep-above-interface", options.keep_above_interface,
+               "keep the rows above h_p in the Profile (the clear fluid, where mu and J grow without bound)");
   app.add_option("--reduced-run", reduced,
                  "also write the window's snapshots with the fluid reduced to its plane averages here (a run "
                  "directory dns-profiles reads to the same Profile)");

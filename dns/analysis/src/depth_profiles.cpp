@@ -593,15 +593,20 @@ rheology::Profile WindowAverage::profile() const {
   rheology::Profile full = full_profile();
   const double cut = options_.exclude_below_y_ref * full.scalars.at("y_ref_m");
   const auto y = full.column("y_m");
-  std::size_t first = 0;
+  std::size_t first = 0, last = y.size();
   while (first < y.size() && y[first] < cut) ++first;
+  // Above the interface phi < interface_phi: p_p -> 0 and mu, J -> infinity in the clear fluid, which is no
+  // rheology (the image method's profile stops at its h_p too); the balances there stay in full_profile().
+  const double h_p = full.scalars.at("h_p_m");
+  if (!options_.keep_above_interface && std::isfinite(h_p))
+    while (last > first && y[last - 1] > h_p) --last;
   rheology::Profile out;
   out.scalars = full.scalars;
   for (const rheology::Column& col : full.columns())
-    out.set_column(
-        col.name,
-        std::vector<double>(col.values.begin() + static_cast<std::ptrdiff_t>(first), col.values.end()),
-        col.unit);
+    out.set_column(col.name,
+                   std::vector<double>(col.values.begin() + static_cast<std::ptrdiff_t>(first),
+                                       col.values.begin() + static_cast<std::ptrdiff_t>(last)),
+                   col.unit);
   return out;
 }
 

@@ -109,6 +109,7 @@ struct AnalysisOptions {
   double interface_phi = 0.05;        // h_p where phi crosses it from above (Biegert 2017)
   double exclude_below_y_ref = 0.68;  // Profile rows below this times y_ref are left out (the paper)
   double y_ref_m = 0.0;               // reference length; 0: L_y/3 (the paper's y_ref = 10 d_p = L_y/3)
+  bool keep_above_interface = false;  // profile(): also the rows above h_p (the clear fluid: mu, J -> inf)
 };
 
 // Averages the snapshots of one window. The first snapshot fixes the domain; every later one must match it
@@ -126,7 +127,8 @@ class WindowAverage {
   std::size_t snapshots() const { return count_; }
   // The full-depth profile: every column and scalar above, every row of the output grid.
   rheology::Profile full_profile() const;
-  // full_profile() without the rows below exclude_below_y_ref y_ref: the Profile fit-rheology reads.
+  // full_profile() without the rows below exclude_below_y_ref y_ref and, unless keep_above_interface, those
+  // above h_p: the Profile fit-rheology reads.
   rheology::Profile profile() const;
   const DepthKernel& kernel() const { return kernel_; }
   const std::vector<double>& y() const { return y_; }

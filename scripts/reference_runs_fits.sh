@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The fits behind docs/reference-runs.md "What the runs give", from the bundle datasets/dns/paper_narrow:
+# fit-rheology on each chain's runs pooled and run by run, on the time blocks as replicates, and on the
+# second half of each averaging window (dns-profiles on the bundled reduced runs: the averaging-window
+# effect); then the report tables (reference_runs_report.py).
+#   scripts/reference_runs_fits.sh OUT_DIR
+set -euo pipefail
+src=$(cd "$(dirname "$0")/.." && pwd)
+bin=${RHEOBED_BIN:-$src/build/release}
+out=${1:?usage: reference_runs_fits.sh OUT_DIR}
+bundle=$src/datasets/dns/paper_narrow
+mkdir -p "$out"
+fit() { "$bin/fits/fit-rheology" "$@" >/dev/null; }
+chains=() fits=()
+for chain in match_re match_sh match_re_6; do
+  [[ -d $bundle/$chain ]] || continue
+  chains+=("$chain=$bundle/$chain")
+  runs=()
+  for run in Re17 Re33 Re8; do
+    [[ -f $bundle/$chain/$run/profile.h5 ]] || continue
+    runs+=("$bundle/$chain/$run/profile.h5")
+    fit "$bundle/$chain/$run/profile.h5" --out "$out/${chain}_$run.json"
+    fits+=("$chain $run=$out/${chain}_$run.json")
+    fit "$bundle/$chain/$run"/profile.block_*.h5 --scheme replicates --out "$out/${chain}_${run}_blocks.json"
+    fits+=("$chain $run, 4 blocks as replicates=$out/${chain}_${run}_blocks.json")
+    if [[ -d $bundle/$chain/$run/reduced ]]; then  # the window's second half
+      mapfile -t t < <(/usr/bin/python3 -c "
+import glob, h5py
+ts = sorted(float(h5py.File(f, 'r').attrs['time_s']) for f in glob.glob('$bundle/$chain/$run/reduced/snapshots/*.h5'))
+print(ts[0]); print(ts[-1])")
+      mid=$(awk -v a="${t[0]}" -v b="${t[1]}" 'BEGIN { printf "%.9g", 0.5 * (a + b) }')
+      "$bin/dns/analysis/dns-profiles" "$bundle/$chain/$run/reduced" --from "$mid" --to 1e9 \
+        --out "$out/${chain}_${run}_late.h5" >/dev/null
+      fit "$out/${chain}_${run}_late.h5" --out "$out/${chain}_${run}_late.json"
+      fits+=("$chain $run, second half of the window=$out/${chain}_${run}_late.json")
+    fi
+  done
+  ((${#runs[@]} > 1)) && {
+    fit "${runs[@]}" --out "$out/${chain}_pooled.json"
+    fits+=("$chain pooled=$out/${chain}_pooled.json")
+  }
+done
+/usr/bin/python3 "$src/scripts/reference_runs_report.py" "$out/report.md" "${chains[@]}" -- "${fits[@]}"
