@@ -10,7 +10,15 @@ bin=${RHEOBED_BIN:-$src/build/release}
 out=${1:?usage: reference_runs_fits.sh OUT_DIR}
 bundle=$src/datasets/dns/paper_narrow
 mkdir -p "$out"
-fit() { "$bin/fits/fit-rheology" "$@" >/dev/null; }
+# A fit that cannot be made (Re33 alone has no point below J_max) leaves {"error": "..."} for the report.
+fit() {
+  local args=("$@") json=${*: -1}
+  if ! "$bin/fits/fit-rheology" "${args[@]}" >/dev/null 2>"$json.err"; then
+    /usr/bin/python3 -c "import json, sys; json.dump({'error': open(sys.argv[1]).read().strip()}, open(sys.argv[2], 'w'))" \
+      "$json.err" "$json"
+  fi
+  rm -f "$json.err"
+}
 chains=() fits=()
 for chain in match_re match_sh match_re_6; do
   [[ -d $bundle/$chain ]] || continue

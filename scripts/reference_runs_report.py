@@ -41,6 +41,8 @@ def run_rows(label, bundle):
 def fit_row(label, path):
     with open(path) as f:
         j = json.load(f)
+    if "error" in j:
+        return "| %s | no fit: %s | | | | | | |" % (label, j["error"].split(": ", 1)[-1])
     def val(q):
         ci = j[q].get("ci95") or [float("nan")] * 2
         return "%.3f [%.3f, %.3f]" % (j[q]["value"], ci[0], ci[1])
