@@ -275,24 +275,41 @@ std::optional<ContactRecords> read_contact_records(hid_t file, const std::string
   return c;
 }
 
-ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path) {
-  const std::string source = path.string();
-  h5::QuietErrors quiet;
+namespace {
+
+// A snapshot file opened for reading (InputError naming it when it is not a readable HDF5 file).
+h5::Handle open_snapshot(const std::filesystem::path& path, const std::string& source) {
   if (!h5::is_hdf5(path))
     throw InputError(source, "", "expected an HDF5 particle snapshot (no such HDF5 file)");
-  h5::Handle file;
   try {
-    file = h5::open_file_readonly(path);
+    return h5::open_file_readonly(path);
   } catch (const h5::Error& e) {
     throw InputError(source, "", std::string("expected a readable HDF5 file (") + e.what() + ")");
   }
+}
+
+}  // namespace
+
+ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  h5::QuietErrors quiet;
+  h5::Handle file = open_snapshot(path, source);
   ParticleSnapshot s;
   s.header = read_snapshot_header(file, source);
   s.particles = read_particle_records(file, source);
+  return s;
+}
+
+std::optional<double> read_flow_rate_per_width(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  h5::QuietErrors quiet;
+  h5::Handle file = open_snapshot(path, source);
+  const SnapshotHeader header = read_snapshot_header(file, source);
+  std::optional<double> flow_rate;
   // <u>(y) on the rows: u of /fluid (cells[2] x cells[1] x cells[0], x fastest) averaged over x and z, or
   // /fluid_planes/u as it is; q = sum over rows of <u> dy.
-  const auto ny = static_cast<std::size_t>(s.header.cells[1]);
-  const double dy = s.header.domain_m[1] / static_cast<double>(s.header.cells[1]);
+  const auto ny = static_cast<std::size_t>(header.cells[1]);
+  const double dy = header.domain_m[1] / static_cast<double>(header.cells[1]);
   try {
     std::vector<double> u;
     std::string field;
@@ -303,7 +320,7 @@ ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path) {
     } else if (h5::exists(file, "fluid/u")) {
       field = "/fluid/u";
       u = h5::read_dataset<double>(h5::open_group(file, "fluid"), "u");
-      const std::size_t plane = static_cast<std::size_t>(s.header.cells[0] * s.header.cells[2]);
+      const std::size_t plane = static_cast<std::size_t>(header.cells[0] * header.cells[2]);
       if (u.size() != plane * ny)
         throw InputError(source, field, "expected cells[2] x cells[1] x cells[0] values");
     }
@@ -312,12 +329,12 @@ ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path) {
       for (double x : u) q += x;
       q *= dy / static_cast<double>(u.size() / ny);
       if (!std::isfinite(q)) throw InputError(source, field, "expected finite values");
-      s.flow_rate_m2_s = q;
+      flow_rate = q;
     }
   } catch (const h5::Error& e) {
     throw InputError(source, "/fluid", std::string("expected the fluid's u (") + e.what() + ")");
   }
-  return s;
+  return flow_rate;
 }
 
 }  // namespace rheobed::base

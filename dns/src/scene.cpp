@@ -127,7 +127,7 @@ Table<PaperDriving> paper_run_table() {
   Table<PaperDriving> t(
       "paper_run",
       "The body force of a row of the paper's tab:bed_runs instead of [driving] (scene.hpp PaperDriving; "
-      "docs/dns.md \"Reference runs\"): F from Re_ref or from Sh_ref, which the table cannot both satisfy.");
+      "docs/reference-runs.md): F from Re_ref or from Sh_ref, which the table cannot both satisfy.");
   t.choice<PaperRun>("run", "the row: its forcing is x1, 1/4, 1/2, 1/8 of Re67's",
                      [](PaperDriving& d) -> PaperRun& { return d.run; },
                      {{"Re67", PaperRun::kRe67},
@@ -583,10 +583,10 @@ void resolve(Scene& sc) {
 
 const PaperRunRow& paper_run_row(PaperRun run) {
   // tab:bed_runs as printed, but the Sh of Re17 and Re33 swapped back (Re and Sh both scale with F).
-  static const PaperRunRow rows[] = {{"Re67", 66.7, 11.1, 1.0, 0.0, 10.0, 0.0, 0.0, ""},
-                                     {"Re17", 16.7, 2.77, 0.25, 10.0, 47.2, 16.0, 47.2, "Re67"},
-                                     {"Re33", 33.3, 5.53, 0.5, 10.0, 58.8, 44.0, 52.15, "Re67"},
-                                     {"Re8", 8.33, 1.38, 0.125, 47.2, 92.05, 77.0, 92.05, "Re17"}};
+  static const PaperRunRow rows[] = {{"Re67", 66.7, 11.1, 1.0, 0.0, 10.0, 0.0, 0.0},
+                                     {"Re17", 16.7, 2.77, 0.25, 10.0, 47.2, 16.0, 47.2},
+                                     {"Re33", 33.3, 5.53, 0.5, 10.0, 58.8, 44.0, 52.15},
+                                     {"Re8", 8.33, 1.38, 0.125, 47.2, 92.05, 77.0, 92.05}};
   return rows[static_cast<int>(run)];
 }
 

@@ -148,7 +148,9 @@ void Simulation::drive_paper_run() {
        << "): F_x = " << paper_->body_force << " N/m^3, Re_ref = " << paper_->reynolds
        << ", Sh_ref = " << paper_->shields << ", y_ref = " << paper_->y_ref << " m, u_ref = " << paper_->u_ref
        << " m/s, t_base = " << paper_->t_base << " s (the run spans t/t_base " << row.t_start << "-"
-       << row.t_end << ")";
+       << row.t_end;
+  if (row.t_avg_end > row.t_avg_start) line << ", averaged over " << row.t_avg_start << "-" << row.t_avg_end;
+  line << ")";
   if (slab_.rank == 0) reporter_.progress(line.str());
 }
 

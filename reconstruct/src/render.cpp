@@ -844,6 +844,19 @@ void write_run(const RenderedRun& run, const Experiment& experiment, const fs::p
 // Presets. Synthetic stand-ins for the paper's runs 1 and 12: the values the paper states are used as
 // stated; every other value is an assumption, marked "assumed" with its reason.
 
+namespace {
+
+// The presets' frame: the top wall fills the top 15 rows exactly (y_zero_row = 14.5 + L_y / pixel), and the
+// fluid dims by 25 % from the frame's bottom row to its top channel row: (1 - y_top/y0) = 0.75 (1 -
+// y_bottom/y0). Needs the experiment's scale and channel height and the options' frame height.
+void place_channel(Experiment& e, RenderOptions& o) {
+  e.y_zero_row = 14.5 + e.channel_height_m / e.pixel_m();
+  const double y_top = e.y_of_row(15), y_bottom = e.y_of_row(o.height_px - 1);
+  o.y0_m = (y_top - 0.75 * y_bottom) / 0.25;
+}
+
+}  // namespace
+
 RenderPreset render_preset(const std::string& name) {
   RenderPreset p;
   Experiment& e = p.experiment;
@@ -916,7 +929,7 @@ RenderPreset render_preset(const std::string& name) {
   } else {
     throw std::invalid_argument("preset: expected run1 or run12, got '" + name + "'");
   }
-  e.y_zero_row = 14.5 + e.channel_height_m / e.pixel_m();
+  place_channel(e, o);
   // The bed obeys Boyer et al.'s (2011) rheology with their constants and the run's phi_c: its phi(y),
   // u_p(y), u_p,in and G follow from Q_f, h_f and the fluid (rheology/bed_flow.hpp; frictional_bed()).
   // Run 1: u_p,in = 5.0 mm/s (8.5 px per frame), a mobile layer 4.2 d_p deep, Shields number 0.25;
@@ -924,8 +937,6 @@ RenderPreset render_preset(const std::string& name) {
   rheology::Boyer2011 boyer;
   boyer.phi_c = e.phi_c;
   m = frictional_bed(e, e.channel_height_m - h_f, rheology::FrictionalLaw::boyer(boyer));
-  const double y_top = e.y_of_row(15), y_bottom = e.y_of_row(o.height_px - 1);
-  o.y0_m = (y_top - 0.75 * y_bottom) / 0.25;
   e.processing.frames_per_average = o.frames_per_burst;
   return p;
 }
@@ -942,7 +953,8 @@ RenderPreset dns_preset(const std::vector<fs::path>& snapshots, const std::strin
     const base::ParticleSnapshot snap = base::read_particle_snapshot(file);
     const auto& h = snap.header;
     const base::ParticleRecords& r = snap.particles;
-    if (!snap.flow_rate_m2_s)
+    const std::optional<double> q = base::read_flow_rate_per_width(file);
+    if (!q)
       throw std::invalid_argument(file.string() +
                                   ": expected the fluid (/fluid or /fluid_planes) for the flow rate Q_f");
     if (file == snapshots.front()) {
@@ -953,7 +965,7 @@ RenderPreset dns_preset(const std::vector<fs::path>& snapshots, const std::strin
     } else if (h.domain_m[1] != e.channel_height_m || h.domain_m[2] != e.channel_width_m) {
       throw std::invalid_argument(file.string() + ": expected the first snapshot's domain (another run?)");
     }
-    q_sum += *snap.flow_rate_m2_s;
+    q_sum += *q;
     double top = 0;
     for (std::size_t i = 0; i < r.size(); ++i) {
       top = std::max(top, r.x[i][1] + r.radius[i]);
@@ -984,15 +996,13 @@ RenderPreset dns_preset(const std::vector<fs::path>& snapshots, const std::strin
   e.phi_c = phi_sum / n;
   RenderOptions& o = p.options;
   e.mm_per_pixel = e.channel_height_m / (o.height_px - 15) * 1e3;
-  e.y_zero_row = 14.5 + e.channel_height_m / e.pixel_m();
   std::sort(speeds.begin(), speeds.end());
   const double u95 =
       speeds.empty() ? 0 : speeds[static_cast<std::size_t>(0.95 * static_cast<double>(speeds.size() - 1))];
   if (!(u95 > 0))
     throw std::invalid_argument("snapshots: the mobile spheres are at rest (no frame interval)");
   e.frame_interval_s = displacement_px * e.pixel_m() / u95;
-  const double y_top = e.y_of_row(15), y_bottom = e.y_of_row(o.height_px - 1);
-  o.y0_m = (y_top - 0.75 * y_bottom) / 0.25;
+  place_channel(e, o);
   e.processing.frames_per_average = o.frames_per_burst;
   return p;
 }

@@ -146,15 +146,13 @@ int main(int argc, char** argv) {
     std::vector<double> times(n);
     for (std::size_t i = 0; i < n; ++i) times[i] = window[i].time_s;
     const std::vector<double> weight = da::trapezoid_weights(times);
+    auto block_of = [&](std::size_t i) { return i * static_cast<std::size_t>(blocks) / n; };
     std::vector<double> block_weight(n, 1.0);
-    for (std::size_t lo = 0; blocks > 1 && lo < n;) {
-      const std::size_t b = lo * static_cast<std::size_t>(blocks) / n;
-      std::size_t hi = lo;
-      while (hi < n && hi * static_cast<std::size_t>(blocks) / n == b) ++hi;
+    for (std::size_t lo = 0, hi = 0; blocks > 1 && lo < n; lo = hi) {
+      for (hi = lo; hi < n && block_of(hi) == block_of(lo);) ++hi;
       const std::vector<double> w =
           da::trapezoid_weights(std::vector<double>(times.begin() + lo, times.begin() + hi));
       std::copy(w.begin(), w.end(), block_weight.begin() + lo);
-      lo = hi;
     }
     for (std::size_t i = 0; i < n; ++i) {
       const da::Snapshot s = da::read_snapshot(window[i].path);
@@ -171,7 +169,7 @@ int main(int argc, char** argv) {
       if (!whole) whole.emplace(s, options);
       whole->add(s, weight[i]);
       if (blocks > 1) {
-        auto& part = parts[i * static_cast<std::size_t>(blocks) / n];
+        auto& part = parts[block_of(i)];
         if (!part) part.emplace(s, options);
         part->add(s, block_weight[i]);
       }

@@ -34,6 +34,11 @@ std::pair<std::size_t, std::size_t> reach(const std::vector<double>& grid, doubl
   return {first_at_or_above(grid, lo - w), first_at_or_above(grid, hi + w)};
 }
 
+void require_finite(const std::vector<double>& values, const std::string& source, const std::string& field) {
+  for (double x : values)
+    if (!std::isfinite(x)) throw base::InputError(source, field, "expected finite values");
+}
+
 std::string describe(double x) {
   std::ostringstream s;
   s.precision(6);
@@ -79,9 +84,7 @@ Snapshot read_snapshot(const fs::path& path) {
         if (dims != want || to->size() != n)
           throw base::InputError(source, std::string("/fluid/") + name,
                                  "expected cells[2] x cells[1] x cells[0] values (x fastest)");
-        for (double x : *to)
-          if (!std::isfinite(x))
-            throw base::InputError(source, std::string("/fluid/") + name, "expected finite values");
+        require_finite(*to, source, std::string("/fluid/") + name);
       }
     } catch (const h5::Error& e) {
       throw base::InputError(source, "/fluid",
@@ -91,7 +94,6 @@ Snapshot read_snapshot(const fs::path& path) {
   } else if (h5::exists(file, "fluid_planes")) {
     const auto ny = static_cast<std::size_t>(s.header.cells[1]);
     FluidPlanes f;
-    f.dy = s.header.domain_m[1] / static_cast<double>(ny);
     try {
       h5::Handle g = h5::open_group(file, "fluid_planes");
       for (auto [name, to, n] : {std::tuple{"gamma", &f.gamma, ny},
@@ -105,9 +107,7 @@ Snapshot read_snapshot(const fs::path& path) {
           throw base::InputError(
               source, std::string("/fluid_planes/") + name,
               "expected " + std::to_string(n) + " values (cells[1]" + (n > ny ? " + 1)" : ")"));
-        for (double x : *to)
-          if (!std::isfinite(x))
-            throw base::InputError(source, std::string("/fluid_planes/") + name, "expected finite values");
+        require_finite(*to, source, std::string("/fluid_planes/") + name);
       }
     } catch (const h5::Error& e) {
       throw base::InputError(source, "/fluid_planes",
@@ -367,7 +367,6 @@ FluidPlanes fluid_planes(const FluidField& f, const base::ParticleRecords& p) {
   }
   const double plane = static_cast<double>(nx * nz);
   FluidPlanes out;
-  out.dy = dy;
   const auto rows = static_cast<std::size_t>(ny);
   out.gamma.assign(rows, 0), out.gamma_u.assign(rows, 0), out.u.assign(rows, 0);
   out.shear_all.assign(rows + 1, 0), out.shear_fluid.assign(rows + 1, 0), out.uv.assign(rows + 1, 0);

@@ -108,9 +108,6 @@ void write_particle_snapshot(const std::filesystem::path& path, const SnapshotHe
 struct ParticleSnapshot {
   SnapshotHeader header;
   ParticleRecords particles;
-  // The flow rate per unit width q = integral_0^L_y <u> dy [m^2/s] of a snapshot with its fluid (/fluid/u,
-  // or a reduced snapshot's /fluid_planes/u: dns-profiles --reduced-run); empty without either.
-  std::optional<double> flow_rate_m2_s;
 };
 // From an open file; `source` names it in errors.
 SnapshotHeader read_snapshot_header(hid_t file, const std::string& source);
@@ -119,5 +116,9 @@ void write_contact_records(hid_t file, const ContactRecords& contacts);
 // The /contacts group, or an empty optional when the file has none.
 std::optional<ContactRecords> read_contact_records(hid_t file, const std::string& source);
 ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path);
+// The flow rate per unit width q = integral_0^L_y <u> dy [m^2/s] of a snapshot with its fluid (/fluid/u, or a
+// reduced snapshot's /fluid_planes/u: dns-profiles --reduced-run); empty without either. Its own read, so
+// that the particle readers above do not load the fluid.
+std::optional<double> read_flow_rate_per_width(const std::filesystem::path& path);
 
 }  // namespace rheobed::base

@@ -42,8 +42,10 @@ enum class InitialKind { kRest, kPoiseuille, kCouette, kShearWave };
 // Re_ref and Sh_ref cannot both hold: both scale with F, and with Ga = 0.85 the printed definitions give
 // Re_ref/Sh_ref = (y_ref/d_p)^2 Ga^2/6 = 12.0 at y_ref = 10 d_p, while the table has 6.0 (and its Sh of Re17
 // and Re33 are swapped: forcing x1/4 has Sh 2.77). So the scene names the number the run keeps:
-//   match = "Re": F = 12 eta_f^2 Re_ref/(rho_f y_ref^3)               (then Sh_ref = Re_ref/12 at the paper's
-//   Ga) match = "Sh": F = 2 Sh_ref (rho_p - rho_f)|g| d_p/y_ref            (then Re_ref = 12 Sh_ref)
+// clang-format off
+//   match = "Re": F = 12 eta_f^2 Re_ref/(rho_f y_ref^3)       (then Sh_ref = Re_ref/12 at the paper's Ga)
+//   match = "Sh": F = 2 Sh_ref (rho_p - rho_f)|g| d_p/y_ref    (then Re_ref = 12 Sh_ref)
+// clang-format on
 // with u_ref = F y_ref^2/(12 eta_f), sigma_ref = F y_ref/2 (F > 0 drives +x; the paper's f_b,x < 0 is the
 // same force), and the run's times in t_base = y_ref/(1.5 u_base), u_base = u_ref of Re67 under the same
 // match.
@@ -60,7 +62,6 @@ struct PaperRunRow {
   const char* name;
   double reynolds, shields, forcing_fraction;
   double t_start, t_end, t_avg_start, t_avg_end;  // [t_base]; Re67 (the initialisation) averages nothing
-  const char* from;                               // the run it continues ("" for Re67, from the bed)
 };
 const PaperRunRow& paper_run_row(PaperRun run);
 

@@ -83,7 +83,6 @@ struct FluidField {
 // A snapshot's /fluid reduces to these; a reduced snapshot (write_reduced_snapshot: /fluid_planes instead
 // of /fluid) gives the same profile, bit for bit, at a thousandth of the size: datasets/dns bundles them.
 struct FluidPlanes {
-  double dy = 0;
   std::vector<double> gamma, gamma_u, u;
   std::vector<double> shear_all, shear_fluid, uv;
 };
