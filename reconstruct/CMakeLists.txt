@@ -14,6 +14,7 @@ add_library(rheobed_reconstruct
   src/analysis.cpp
   src/truth.cpp
   src/manifest.cpp
+  src/tilt.cpp
   # renderer sources (render.cpp, packing.cpp) are added below this line
   src/packing.cpp
   src/render.cpp

@@ -4,7 +4,8 @@
 //   render-frames --out DIR [--preset run1|run12] [--seed N] [--bursts N] [--frames-per-burst N]
 //                 [--format tiff|png] [--bit-depth 8|16] [--width PX] [--height PX] [--noise-read SIGMA]
 //                 [--gain G] [--blur SIGMA] [--y0 M] [--drift F] [--illumination-x F] [--dark-level L]
-//                 [--gamma G] [--sensor-bits B] [--bead-contrast-spread S] [--snapshot FILE...]
+//                 [--gamma G] [--sensor-bits B] [--bead-contrast-spread S] [--tilt-deg T]
+//                 [--sheet-fwhm-mm W] [--halo-level H --halo-width PX] [--snapshot FILE...]
 //                 [--overwrite]
 //
 // Writes DIR/frame_BBB_FF.{tif,png}, DIR/experiment.toml, DIR/truth.csv, DIR/truth.json (atomically).
@@ -37,7 +38,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 0;
   int bursts = 0, frames = 0, bit_depth = 0, width = 0, height = 0, sensor_bits = 0;
   double read_noise = 0, gain = 0, blur = 0, y0 = 0, drift = 0, illumination_x = 0, dark = 0, gamma = 1,
-         contrast_spread = 0;
+         contrast_spread = 0, tilt = 0, sheet_mm = 0, halo_level = 0, halo_width = 0;
   std::vector<fs::path> snapshots;
   bool overwrite = false;
   app.add_option("--out", out, "output directory (created; refused if not empty without --overwrite)")
@@ -74,6 +75,13 @@ int main(int argc, char** argv) {
                                     "relative spread of the beads' levels (0: all at the preset's level)");
   auto* o_sensor =
       app.add_option("--sensor-bits", sensor_bits, "the sensor's bits (levels clip at 2^bits - 1)");
+  auto* o_tilt =
+      app.add_option("--tilt-deg", tilt, "camera roll against the channel [degrees] (|tilt| <= 5)");
+  auto* o_sheet = app.add_option("--sheet-fwhm-mm", sheet_mm,
+                                 "the sheet's thickness, FWHM of a Gaussian [mm] (0: a plane)");
+  auto* o_halo = app.add_option("--halo-level", halo_level,
+                                "share of the fluid's light lost in a rim outside each bead (<0: bright)");
+  auto* o_halo_w = app.add_option("--halo-width", halo_width, "width of the halo rim [px]");
   app.add_option("--snapshot", snapshots, "DNS snapshot files (.h5), one per burst, cycled");
   app.add_flag("--overwrite", overwrite, "replace an existing non-empty output directory");
   return rheobed::base::run_program("render-frames", app, argc, argv, [&] {
@@ -97,6 +105,10 @@ int main(int argc, char** argv) {
           {"gamma", "--gamma"},
           {"sensor_bits", "--sensor-bits"},
           {"bead_contrast_spread", "--bead-contrast-spread"},
+          {"tilt_deg", "--tilt-deg"},
+          {"sheet_fwhm_m", "--sheet-fwhm-mm"},
+          {"halo_level", "--halo-level"},
+          {"halo_width_px", "--halo-width"},
           {"format", "--format"}};
       try {
         return f();
@@ -130,6 +142,10 @@ int main(int argc, char** argv) {
       if (*o_gamma) o.gamma = gamma;
       if (*o_sensor) o.sensor_bits = sensor_bits;
       if (*o_contrast) o.bead_contrast_spread = contrast_spread;
+      if (*o_tilt) o.tilt_deg = tilt;
+      if (*o_sheet) o.sheet_fwhm_m = sheet_mm * 1e-3;
+      if (*o_halo) o.halo_level = halo_level;
+      if (*o_halo_w) o.halo_width_px = halo_width;
       rc::validate(o);
       // The library renders saturated frames when asked (the analysis's saturation check is tested so); a
       // user asking for a depth that cannot hold the preset's fluid level gets frames that are refused.

@@ -16,6 +16,7 @@
 #include "rheobed/base/least_squares.hpp"
 #include "rheobed/base/stats.hpp"
 #include "rheobed/reconstruct/piv.hpp"
+#include "rheobed/reconstruct/tilt.hpp"
 #include "rheobed/rheology/profile_io.hpp"
 #include "rheobed/rheology/quantities.hpp"
 #include "rheobed/rheology/two_phase.hpp"
@@ -86,11 +87,11 @@ struct VelocityProfile {
   std::vector<double> top_bursts;  // per burst: its ensemble's value on h_p's bin (NaN if rejected)
 };
 
+// `excluded`: pixels no window may touch (processing.mask_image: a reflection, a scratch; the corners a
+// rotation back from a roll fills from outside the frame), or empty.
 VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& frames, const FrameSet& set,
-                            const Bins& bins, int col0, int col1) {
+                            const Bins& bins, int col0, int col1, const cv::Mat& excluded) {
   const Processing& p = e.processing;
-  // Pixels of processing.mask_image: no ensemble window may touch them (a reflection, a scratch).
-  const cv::Mat excluded = mask_image_exclusion(e, set.rows, set.cols);
   PivOptions o;
   o.window_width = p.piv_window_px;
   o.window_height = piv_window_height(e);
@@ -253,19 +254,79 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
                             "a bit depth of 8 or 16 to undo processing.camera_gamma and dark_level");
     linear = linearise_frames(p, set.bit_depth, raw_frames);
   }
-  const std::vector<cv::Mat>& frames = linear.empty() ? raw_frames : linear;
-  set.rows = frames.front().rows, set.cols = frames.front().cols;
+  const std::vector<cv::Mat>& camera = linear.empty() ? raw_frames : linear;
+  set.rows = camera.front().rows, set.cols = camera.front().cols;
   if (set.frames_per_burst <= 0) set.frames_per_burst = p.frames_per_average;
-  set.bursts = static_cast<int>(frames.size()) / set.frames_per_burst;
+  set.bursts = static_cast<int>(camera.size()) / set.frames_per_burst;
   if (set.bursts < 1)
     throw ExperimentError(
         source, "frames",
         "at least processing.frames_per_average = " + std::to_string(set.frames_per_burst) + " frames");
   ImageAnalysis a;
   a.frames = set;
-  const cv::Mat mask = usable_mask(e, set.rows, set.cols);
-  a.grey = grey_levels(frames, set.frames_per_burst, mask, e);
+  cv::Mat mask = usable_mask(e, set.rows, set.cols);
+  cv::Mat excluded = mask_image_exclusion(e, set.rows, set.cols);
   const double d = e.particle_diameter_m;
+
+  // The camera's roll (tilt.hpp): given, or estimated from the mean image over a straight edge, in strips
+  // one d_p wide: the top wall's, when it lies in the frame (the channel's own level, sharp), else the
+  // interface's (1 d_p of clear fluid above a first detection to 1.5 d_p of bed below it; the sparse top
+  // layer makes it the noisier: docs/reconstruct.md). The frames are rotated back by it when it reaches
+  // processing.tilt_correct_above_deg; the pixels whose source lies outside the frame (filled by
+  // reflection) leave the grey levels but not the PIV windows: excluding them costs each row of the
+  // frame's upper and lower parts a window at each side, which measured worse (u_p RMS 8.5 % against 6.0 %
+  // at -1.5 degrees, seed 108; a few reflected pixels at a window's edge barely move its peak).
+  std::vector<cv::Mat> untilted;
+  if (p.tilt_deg) {
+    a.tilt_deg = *p.tilt_deg;
+  } else {
+    const int strip = std::max(16, static_cast<int>(std::lround(e.d_p_px())));
+    const double wall_row = e.row_of_y(e.channel_height_m);
+    TiltEstimate t;
+    if (wall_row >= 2 && wall_row <= set.rows - 3) {
+      // The wall's rows are not usable pixels: every column the roi and the mask image keep.
+      cv::Mat columns = cv::Mat::zeros(set.rows, set.cols, CV_8U);
+      const int c0 = p.roi_columns ? (*p.roi_columns)[0] : 0;
+      const int c1 = p.roi_columns ? std::min((*p.roi_columns)[1], set.cols) : set.cols;
+      columns.colRange(c0, c1).setTo(1);
+      if (!excluded.empty()) columns.setTo(0, excluded);
+      const GreyLevels first = grey_levels(camera, set.frames_per_burst, mask, e);
+      const int r = static_cast<int>(std::lround(wall_row));
+      t = estimate_tilt(first.mean_image, columns, r - 3, r + 3, strip);
+      a.tilt_from_wall = true;
+    } else {
+      const GreyLevels first = grey_levels(camera, set.frames_per_burst, mask, e);
+      const double h0 =
+          p.bed_height_m ? *p.bed_height_m : detect_interface(first.mean, first, e, source).h_p_m;
+      const double row = e.row_of_y(h0), d_px = e.d_p_px();
+      t = estimate_tilt(first.mean_image, mask, static_cast<int>(std::floor(row - d_px)),
+                        static_cast<int>(std::ceil(row + 1.5 * d_px)), strip);
+    }
+    a.tilt_deg = t.degrees;
+    a.tilt_stderr_deg = t.stderr_deg;
+    a.tilt_estimated = true;
+  }
+  // An estimate is applied only when it is also 3 standard errors from 0 (the interface's edge, with its
+  // sparse top beads, can give a roll of a few degrees +- as much).
+  if (a.tilt_deg != 0 && std::abs(a.tilt_deg) >= p.tilt_correct_above_deg &&
+      std::abs(a.tilt_deg) >= 3 * a.tilt_stderr_deg) {
+    cv::Mat inside;
+    untilted = untilt_frames(camera, a.tilt_deg, &inside);
+    // processing.mask_image is in the camera's frame: it turns with the frames.
+    cv::Mat moved = cv::Mat::zeros(set.rows, set.cols, CV_8U);
+    if (!excluded.empty())
+      cv::warpAffine(excluded, moved, cv::Mat(untilt_map(a.tilt_deg, set.rows, set.cols)), moved.size(),
+                     cv::INTER_NEAREST | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
+    Experiment walls = e;  // the walls and roi_columns are level in the rotated frames
+    walls.processing.mask_image.reset();
+    mask = usable_mask(walls, set.rows, set.cols);
+    mask.setTo(0, moved);
+    mask.setTo(0, inside == 0);
+    excluded = moved;
+    a.tilt_corrected = true;
+  }
+  const std::vector<cv::Mat>& frames = untilted.empty() ? camera : untilted;
+  a.grey = grey_levels(frames, set.frames_per_burst, mask, e);
 
   // Interface: from the all-frame profile; the spread of per-burst detections gives its standard error.
   if (p.bed_height_m) {
@@ -274,6 +335,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
   } else {
     a.interface = detect_interface(a.grey.mean, a.grey, e, source);
     a.h_p = a.interface.h_p_m;
+    a.h_p_definition = std::abs(e.y_of_row(a.interface.departure_row) - a.h_p);
     for (const auto& burst : a.grey.burst) {
       try {
         a.h_p_bursts.push_back(detect_interface(burst, a.grey, e, source).h_p_m);
@@ -321,7 +383,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
   // PIV within the usable columns.
   int col0 = 0, col1 = set.cols;
   if (p.roi_columns) col0 = (*p.roi_columns)[0], col1 = std::min((*p.roi_columns)[1], set.cols);
-  const VelocityProfile v = piv_profile(e, frames, set, a.bins, col0, col1);
+  const VelocityProfile v = piv_profile(e, frames, set, a.bins, col0, col1, excluded);
   a.u_p = v.u, a.u_p_stderr = v.stderr_;
   a.u_p_valid.assign(v.valid.begin(), v.valid.end());
   a.u_p_rejected.assign(v.rejected.begin(), v.rejected.end());
@@ -391,6 +453,17 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
         "(found " +
             std::to_string(ac.size()) + " rows)");
   a.A_c = mean_of(ac);
+  {  // its standard error from the bursts' own A_c over the same rows
+    std::vector<double> per_burst;
+    for (const auto& A : A_burst) {
+      std::vector<double> rows;
+      for (std::size_t r = 0; r < A.size(); ++r)
+        if (a.grey.y[r] >= a_c_top - p.a_c_depth_d_p * d && a.grey.y[r] <= a_c_top && std::isfinite(A[r]))
+          rows.push_back(A[r]);
+      if (!rows.empty()) per_burst.push_back(mean_of(rows));
+    }
+    a.A_c_stderr = per_burst.size() >= 2 ? stderr_of(per_burst) : 0.0;
+  }
   if (!(a.A_c < 0.999))
     throw ExperimentError(
         source, "A_c", "a bed darker than the clear fluid (A_c < 1), found A_c = " + std::to_string(a.A_c));
@@ -449,19 +522,29 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
     if (!std::isfinite(f)) f = 0;  // cannot happen for bins inside the usable rows; kept finite for p_p
 
   const double q_exp = e.flow_rate_m3_s / e.channel_width_m;
-  const rh::ChannelFlow channel{a.h_p, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s};
-  rh::FluidReconstruction rec = rh::reconstruct_fluid(y_bed, phi_bed, u_bed, channel);
+  // The fluid reconstruction for h_p = h, u_p,in = u_in and every phi scaled by phi_scale (the main path:
+  // the measured values and 1; the error propagation below perturbs them), with the side-wall correction
+  // when asked: the duct carries side_wall_flux_factor of the 2-D flux at the same G, so the 2-D-equivalent
+  // clear-fluid flux is q_f / factor (DESIGN.md §4). G_2d_out: G before that correction.
+  auto reconstruct_at = [&](double h, double u_in, double phi_scale, double* G_2d_out = nullptr) {
+    std::vector<double> u = u_bed, f = phi_bed;
+    u[top] = u_in;
+    for (double& v : f) v *= phi_scale;
+    rh::FluidReconstruction r =
+        rh::reconstruct_fluid(y_bed, f, u, {h, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s});
+    if (G_2d_out) *G_2d_out = r.flow.pressure_gradient;
+    if (p.side_wall_correction) {
+      r.flow = rh::CouettePoiseuille::from_flux(
+          r.clear_fluid_flux / rh::side_wall_flux_factor(e.channel_height_m - h, e.channel_width_m),
+          r.interface_velocity, h, e.channel_height_m, e.fluid_viscosity_pa_s);
+      r.interface_stress = r.flow.interface_stress();
+    }
+    return r;
+  };
+  double G_2d = 0;
+  const rh::FluidReconstruction rec = reconstruct_at(a.h_p, a.u_p_in, 1.0, &G_2d);
   const double h_f = e.channel_height_m - a.h_p;
-  double side_factor = 1.0;
-  const double G_2d = rec.flow.pressure_gradient;
-  if (p.side_wall_correction) {
-    // The duct carries side_factor of the 2-D flux at the same G: the 2-D-equivalent clear-fluid flux is
-    // q_f / side_factor (DESIGN.md §4).
-    side_factor = rh::side_wall_flux_factor(h_f, e.channel_width_m);
-    rec.flow = rh::CouettePoiseuille::from_flux(rec.clear_fluid_flux / side_factor, rec.interface_velocity,
-                                                a.h_p, e.channel_height_m, e.fluid_viscosity_pa_s);
-    rec.interface_stress = rec.flow.interface_stress();
-  }
+  const double side_factor = p.side_wall_correction ? rh::side_wall_flux_factor(h_f, e.channel_width_m) : 1.0;
   double G = rec.flow.pressure_gradient, tau_f = rec.interface_stress;
   bool measured_fluid = false;
   std::array<double, 3> parabola{};
@@ -480,16 +563,33 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
     tau_f = e.fluid_viscosity_pa_s * (parabola[1] + 2 * parabola[2] * a.h_p);
     measured_fluid = true;
   }
-  // G's uncertainty from h_p's (DESIGN.md §4: dG/G ~ 3 dh_p/h_f).
-  double G_stderr = 0;
-  if (a.h_p_stderr > 0 && !measured_fluid) {
+  // G's error budget (analysis.hpp). h_p's errors move the clear fluid's boundary at a fixed flux and
+  // u_p,in (DESIGN.md §4: dG/G ~ 3 dh_p/h_f); phi's scale errors move the bed's flux. With a measured fluid
+  // G comes from its parabola, and none of these apply.
+  const double phi_scale_rel =
+      std::hypot(a.A_c_stderr / (1 - a.A_c), e.phi_c > 0 ? e.phi_c_stderr / e.phi_c : 0.0);
+  double G_stderr = 0, G_err_definition = 0, G_err_A_c = 0, G_err_phi_c = 0;
+  if (!measured_fluid) {
     auto G_at = [&](double h) {
       return rh::CouettePoiseuille::from_flux(rec.clear_fluid_flux / side_factor, rec.interface_velocity, h,
                                               e.channel_height_m, e.fluid_viscosity_pa_s)
           .pressure_gradient;
     };
-    G_stderr = 0.5 * std::abs(G_at(a.h_p + a.h_p_stderr) - G_at(a.h_p - a.h_p_stderr));
+    auto G_of_h = [&](double dh) {
+      return dh > 0 ? 0.5 * std::abs(G_at(a.h_p + dh) - G_at(a.h_p - dh)) : 0.0;
+    };
+    auto G_of_scale = [&](double rel) {
+      if (!(rel > 0)) return 0.0;
+      return 0.5 * std::abs(reconstruct_at(a.h_p, a.u_p_in, 1 + rel).flow.pressure_gradient -
+                            reconstruct_at(a.h_p, a.u_p_in, 1 - rel).flow.pressure_gradient);
+    };
+    G_stderr = G_of_h(a.h_p_stderr);
+    G_err_definition = G_of_h(a.h_p_definition);
+    G_err_A_c = G_of_scale(a.A_c_stderr / (1 - a.A_c));
+    G_err_phi_c = G_of_scale(e.phi_c > 0 ? e.phi_c_stderr / e.phi_c : 0.0);
   }
+  const double G_err_total = std::sqrt(G_stderr * G_stderr + G_err_definition * G_err_definition +
+                                       G_err_A_c * G_err_A_c + G_err_phi_c * G_err_phi_c);
 
   std::vector<double> u_f(n), gdot(n), pp(n, 0.0), u_p_col(n, kNaN), phi_col = a.phi;
   const std::vector<double> gdot_bed = rh::shear_rate(y_bed, u_bed);
@@ -568,16 +668,7 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
       gdot_out = gdot;
       return;
     }
-    std::vector<double> u = u_bed;
-    u[top] = u_in;
-    const rh::ChannelFlow ch{h, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s};
-    rh::FluidReconstruction r = rh::reconstruct_fluid(y_bed, phi_bed, u, ch);
-    if (p.side_wall_correction) {
-      r.flow = rh::CouettePoiseuille::from_flux(
-          r.clear_fluid_flux / rh::side_wall_flux_factor(e.channel_height_m - h, e.channel_width_m),
-          r.interface_velocity, h, e.channel_height_m, e.fluid_viscosity_pa_s);
-      r.interface_stress = r.flow.interface_stress();
-    }
+    const rh::FluidReconstruction r = reconstruct_at(h, u_in, 1.0);
     tau_out = rh::mixture_shear_stress(a.bins.y, r.interface_stress, r.flow.pressure_gradient, h);
     gdot_out = gdot;
     for (std::size_t k = top + 1; k < n; ++k) gdot_out[k] = r.flow.shear_rate(a.bins.y[k]);
@@ -655,6 +746,13 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["A_c"] = a.A_c;
   s["h_p_stderr_m"] = a.h_p_stderr;
   s["dpdx_stderr_pa_m"] = G_stderr;
+  s["h_p_definition_m"] = a.h_p_definition;
+  s["A_c_stderr"] = a.A_c_stderr;
+  s["phi_scale_rel_err"] = phi_scale_rel;
+  s["dpdx_err_h_p_definition_pa_m"] = G_err_definition;
+  s["dpdx_err_A_c_pa_m"] = G_err_A_c;
+  s["dpdx_err_phi_c_pa_m"] = G_err_phi_c;
+  s["dpdx_err_total_pa_m"] = G_err_total;
   s["q_bed_m2_s"] = rec.bed_flux;
   s["q_f_exp_m2_s"] = q_exp;
   s["h_f_m"] = h_f;
@@ -664,6 +762,11 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["h_c_reached"] = a.h_c_reached ? 1.0 : 0.0;
   s["h_s_m"] = a.h_s;
   s["a_c_static_bed"] = a.h_s_found ? 1.0 : 0.0;
+  s["tilt_deg"] = a.tilt_deg;
+  s["tilt_stderr_deg"] = a.tilt_stderr_deg;
+  s["tilt_estimated"] = a.tilt_estimated ? 1.0 : 0.0;
+  s["tilt_corrected"] = a.tilt_corrected ? 1.0 : 0.0;
+  s["tilt_from_wall"] = a.tilt_from_wall ? 1.0 : 0.0;
   s["bursts"] = a.frames.bursts;
   s["frames_per_average"] = a.frames.frames_per_burst;
   s["frames_unused"] = a.frames.unused;

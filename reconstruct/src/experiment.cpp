@@ -81,6 +81,10 @@ Table<Experiment> particles_table() {
        "phi_c", "1", "the volume fraction of the immobile bed below h_c",
        [](Experiment& e) -> double& { return e.phi_c; }, Range::open(0, 1))
       .required();
+  t.number(
+      "phi_c_stderr", "1",
+      "standard error of phi_c (its measurement); carried into G's and phi's scale errors",
+      [](Experiment& e) -> double& { return e.phi_c_stderr; }, Range::closed(0, 0.2));
   return t;
 }
 
@@ -187,6 +191,14 @@ Table<Processing> processing_table() {
   t.number(
       "static_u_px", "px", "the static bed starts below h_c where |u_p| < this displacement per frame",
       [](Processing& p) -> double& { return p.static_u_px; }, Range::open(0, 100));
+  t.number(
+      "tilt_deg", "degrees",
+      "the camera's roll against the channel (counterclockwise, y up); estimated from the mean image when "
+      "absent",
+      [](Processing& p) -> std::optional<double>& { return p.tilt_deg; }, Range::closed(-5, 5));
+  t.number(
+      "tilt_correct_above_deg", "degrees", "frames are rotated back by a roll at least this large",
+      [](Processing& p) -> double& { return p.tilt_correct_above_deg; }, Range::closed(0, 5));
   t.number(
       "a_c_depth_d_p", "d_p", "A_c: mean of A over [h_s - depth, h_s] (h_s: top of the static bed; else h_c)",
       [](Processing& p) -> double& { return p.a_c_depth_d_p; }, Range::left_open(0, 1000));

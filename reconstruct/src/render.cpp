@@ -128,6 +128,31 @@ struct Coverage {
   std::vector<double> c, cu;
   std::vector<double> cl;           // coverage-weighted bead level (RenderOptions::bead_contrast_spread > 0)
   std::vector<std::uint64_t> mask;  // supersampling: covered subsamples per pixel
+  std::vector<double> halo;         // sampled optics with a halo: the share of the pixel in a halo rim
+};
+
+// The camera's roll (RenderOptions::tilt_deg): image coordinates (column, row) of the untilted frame's
+// point (column, row), rotated about the frame's centre pixel, and back.
+struct Roll {
+  double cos_t = 1, sin_t = 0, c0 = 0, r0 = 0;
+  explicit Roll(const RenderOptions& o)
+      : cos_t(std::cos(o.tilt_deg * std::numbers::pi / 180)),
+        sin_t(std::sin(o.tilt_deg * std::numbers::pi / 180)),
+        c0(0.5 * (o.width_px - 1)),
+        r0(0.5 * (o.height_px - 1)) {}
+  // Counterclockwise with y up (rows grow downwards).
+  std::pair<double, double> to_image(double c, double r) const {
+    const double dx = c - c0, du = r0 - r;
+    return {c0 + cos_t * dx - sin_t * du, r0 - (sin_t * dx + cos_t * du)};
+  }
+  std::pair<double, double> to_untilted(double c, double r) const {
+    const double dx = c - c0, du = r0 - r;
+    return {c0 + cos_t * dx + sin_t * du, r0 - (-sin_t * dx + cos_t * du)};
+  }
+  // How far outside the untilted frame [px] the tilted frame's corners reach.
+  static double margin_px(const RenderOptions& o) {
+    return 0.5 * (o.width_px + o.height_px) * std::abs(std::sin(o.tilt_deg * std::numbers::pi / 180)) + 1;
+  }
 };
 
 // Signed integrals of the disc's indicator: F(X, Y) = area of {disc of radius r at the origin} ∩
@@ -256,6 +281,104 @@ void cover_frame(const Experiment& e, const RenderOptions& o, const Scene& scene
   if (in_sheet) *in_sheet = count;
 }
 
+// Coverage of frame k of a burst as the camera sees it with RenderOptions::sampled_optics(): tilted, through
+// a sheet of finite thickness, with halo rims. s x s samples per pixel; a sample at in-plane distance d from
+// a bead's centre adds the sheet's weight of the bead's chord there (the thin sheet: 1 inside the cut disc),
+// so the beads' contributions add (their chords are disjoint); the halo is the union of the rims outside
+// the cut discs (the discs' samples are tracked in `mask`).
+void cover_frame_optics(const Experiment& e, const RenderOptions& o, const Scene& scene, double t,
+                        Coverage& cov) {
+  const int W = o.width_px, H = o.height_px;
+  cov.width = W, cov.height = H;
+  const auto n = static_cast<std::size_t>(W) * static_cast<std::size_t>(H);
+  cov.c.assign(n, 0.0);
+  cov.cu.clear();
+  if (o.bead_contrast_spread > 0)
+    cov.cl.assign(n, 0.0);
+  else
+    cov.cl.clear();
+  const bool halo = o.halo_level != 0 && o.halo_width_px > 0;
+  std::vector<std::uint64_t> rim;
+  if (halo) cov.mask.assign(n, 0), rim.assign(n, 0), cov.halo.assign(n, 0.0);
+  const int s = o.supersample > 0 ? o.supersample : 4;
+  const double weight = 1.0 / (s * s);
+  const double p = e.pixel_m();
+  const Roll roll(o);
+  const double margin = Roll::margin_px(o) * p;
+  const double frame_x_lo = -0.5 * p - margin, frame_x_hi = (W - 0.5) * p + margin;
+  const double sigma = o.sheet_fwhm_m / (2 * std::sqrt(2 * std::numbers::ln2));
+  const double inv = sigma > 0 ? 1 / (sigma * std::numbers::sqrt2) : 0;
+  std::vector<double> chord_weight(129, 0.0);
+  for (const Bead& b : scene.beads) {
+    double z = b.z + b.w * t;
+    if (scene.period_z > 0) z = wrap_into(z, scene.z_lo, scene.period_z);
+    const double reach_z = b.r + 3 * sigma;  // beyond 3 sigma the sheet's weight is < 0.3 %
+    if (!(std::abs(z) < reach_z)) continue;
+    const bool cut = std::abs(z) < b.r;  // the mid-plane cuts it: a disc, and its halo
+    const double rho = cut ? std::sqrt(b.r * b.r - z * z) / p : 0;
+    const double R_px = b.r / p;
+    const double extent = std::max(sigma > 0 ? R_px : rho, cut && halo ? rho + o.halo_width_px : 0.0);
+    const double rho2 = rho * rho, halo2 = (rho + o.halo_width_px) * (rho + o.halo_width_px);
+    // The chord's sheet weight as a function of the half chord h in [0, R], tabulated (129 points, linear:
+    // error < 1e-4 for sigma >= R/5) so that a sample costs a square root instead of two erf.
+    if (sigma > 0)
+      for (std::size_t k = 0; k < chord_weight.size(); ++k) {
+        const double h = b.r * static_cast<double>(k) / static_cast<double>(chord_weight.size() - 1);
+        chord_weight[k] = 0.5 * (std::erf((z + h) * inv) - std::erf((z - h) * inv));
+      }
+    const double per_h = static_cast<double>(chord_weight.size() - 1) / b.r;
+    const double x = wrap_into(b.x + b.u * t, scene.x_lo, scene.period_x);
+    const double cyu = e.row_of_y(b.y + b.v * t);
+    const auto m_lo = static_cast<long>(std::ceil((frame_x_lo - b.r - x) / scene.period_x));
+    const auto m_hi = static_cast<long>(std::floor((frame_x_hi + b.r - x) / scene.period_x));
+    for (long m = m_lo; m <= m_hi; ++m) {
+      const auto [cx, cy] = roll.to_image((x + static_cast<double>(m) * scene.period_x) / p, cyu);
+      const int c0 = std::max(0, static_cast<int>(std::floor(cx - extent - 0.5)));
+      const int c1 = std::min(W - 1, static_cast<int>(std::ceil(cx + extent + 0.5)));
+      const int r0 = std::max(0, static_cast<int>(std::floor(cy - extent - 0.5)));
+      const int r1 = std::min(H - 1, static_cast<int>(std::ceil(cy + extent + 0.5)));
+      for (int r = r0; r <= r1; ++r)
+        for (int c = c0; c <= c1; ++c) {
+          double w = 0;
+          std::uint64_t disc = 0, ring = 0;
+          for (int bb = 0; bb < s; ++bb) {
+            const double dy = r - 0.5 + (bb + 0.5) / s - cy;
+            for (int a = 0; a < s; ++a) {
+              const double dx = c - 0.5 + (a + 0.5) / s - cx;
+              const double d2 = dx * dx + dy * dy;
+              if (sigma > 0) {
+                const double chord2 = b.r * b.r - d2 * p * p;
+                if (chord2 > 0) {
+                  const double f = std::sqrt(chord2) * per_h;
+                  const auto i = std::min(static_cast<std::size_t>(f), chord_weight.size() - 2);
+                  const double g = f - static_cast<double>(i);
+                  w += (1 - g) * chord_weight[i] + g * chord_weight[i + 1];
+                }
+              } else if (d2 < rho2) {
+                w += 1;
+              }
+              if (halo && cut) {
+                const std::uint64_t bit = std::uint64_t{1} << (bb * s + a);
+                if (d2 < rho2)
+                  disc |= bit;
+                else if (d2 < halo2)
+                  ring |= bit;
+              }
+            }
+          }
+          const auto q = static_cast<std::size_t>(r * W + c);
+          if (w > 0) {
+            cov.c[q] += w * weight;
+            if (!cov.cl.empty()) cov.cl[q] += w * weight * b.level;
+          }
+          if (halo) cov.mask[q] |= disc, rim[q] |= ring;
+        }
+    }
+  }
+  if (halo)
+    for (std::size_t q = 0; q < n; ++q) cov.halo[q] = std::popcount(rim[q] & ~cov.mask[q]) * weight;
+}
+
 struct RowSums {
   std::vector<double> phi, c, cu;
   explicit RowSums(int h)
@@ -269,18 +392,21 @@ cv::Mat expose(const Experiment& e, const RenderOptions& o, const Coverage& cov,
                std::uint64_t noise_seed) {
   const int W = o.width_px, H = o.height_px;
   cv::Mat img(H, W, CV_64F);
+  const Roll roll(o);
   for (int r = 0; r < H; ++r) {
-    const double y = e.y_of_row(r);
     double* row = img.ptr<double>(r);
-    const bool channel = y > 0 && y < e.channel_height_m;
-    const double fluid = P0l * (1 - y / y0);
     for (int c = 0; c < W; ++c) {
+      // The channel's y at the pixel's centre (the untilted frame's row).
+      const double y = o.tilt_deg == 0 ? e.y_of_row(r) : e.y_of_row(roll.to_untilted(c, r).second);
+      const bool channel = y > 0 && y < e.channel_height_m;
+      const double fluid = P0l * (1 - y / y0);
       const auto q = static_cast<std::size_t>(r * W + c);
       const double raw = cov.c[q], cv_ = std::min(1.0, raw);
       // The beads' light: cv_ bead_level, or each bead's own level when they vary.
       const double beads = cov.cl.empty() ? cv_ * o.bead_level : raw > 0 ? cov.cl[q] * (cv_ / raw) : 0.0;
+      const double rim = cov.halo.empty() ? 0.0 : o.halo_level * cov.halo[q];
       const double sheet = W > 1 ? 1 + o.illumination_x * (static_cast<double>(c) / (W - 1) - 0.5) : 1.0;
-      row[c] = channel ? sheet * fluid * ((1 - cv_) + beads) : o.wall_level;
+      row[c] = channel ? sheet * fluid * std::max(0.0, (1 - cv_) - rim + beads) : o.wall_level;
     }
   }
   if (o.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), o.blur_px, o.blur_px, cv::BORDER_REFLECT);
@@ -327,6 +453,7 @@ void render_burst(const Experiment& e, const RenderOptions& o, const Scene& scen
           s.c[r] += cov.c[p];
           s.cu[r] += cov.cu[p];
         }
+      if (o.sampled_optics()) cover_frame_optics(e, o, scene, k * e.frame_interval_s, cov);
       frames[k] = expose(e, o, cov, P0l, y0, stream_seed(o.seed, burst, k, kNoiseStream));
     } catch (...) {
       errors[k] = std::current_exception();
@@ -407,7 +534,11 @@ nlohmann::ordered_json options_json(const RenderOptions& o) {
           {"dark_level", o.dark_level},
           {"gamma", o.gamma},
           {"sensor_bits", o.sensor_bits},
-          {"bead_contrast_spread", o.bead_contrast_spread}};
+          {"bead_contrast_spread", o.bead_contrast_spread},
+          {"tilt_deg", o.tilt_deg},
+          {"sheet_fwhm_m", o.sheet_fwhm_m},
+          {"halo_level", o.halo_level},
+          {"halo_width_px", o.halo_width_px}};
 }
 
 nlohmann::ordered_json table_json(const std::vector<std::pair<double, double>>& t) {
@@ -563,6 +694,14 @@ void validate(const RenderOptions& o) {
   if (o.sensor_bits != 0 && (o.sensor_bits < 8 || o.sensor_bits > o.bit_depth))
     bad("sensor_bits", "expected 0 (the bit depth) or 8 <= bits <= bit_depth");
   if (!(o.read_noise >= 0) || !std::isfinite(o.read_noise)) bad("read_noise", "expected a sigma >= 0");
+  if (!(std::abs(o.tilt_deg) <= 5)) bad("tilt_deg", "expected -5 <= tilt <= 5 degrees");
+  if (!(o.sheet_fwhm_m >= 0) || !std::isfinite(o.sheet_fwhm_m))
+    bad("sheet_fwhm_m", "expected a thickness >= 0 (0: the plane z = 0)");
+  if (!(o.halo_level >= -1 && o.halo_level <= 1)) bad("halo_level", "expected -1 <= share <= 1");
+  if (!(o.halo_width_px >= 0 && o.halo_width_px <= 100))
+    bad("halo_width_px", "expected 0 <= width <= 100 px");
+  if (o.halo_level != 0 && o.halo_width_px == 0)
+    bad("halo_width_px", "expected a width > 0 with a halo_level");
   if (o.bit_depth != 8 && o.bit_depth != 16)
     bad("bit_depth", "expected 8 or 16, got " + std::to_string(o.bit_depth));
 }
@@ -596,6 +735,7 @@ RenderedRun render(const Experiment& e, const RenderOptions& o, const BedModel& 
   validate(o);
   validate(model, e);
   const double d = e.particle_diameter_m, R = 0.5 * d, p = e.pixel_m();
+  if (o.sheet_fwhm_m > d) throw std::invalid_argument("sheet_fwhm_m: expected at most the particle diameter");
   RenderedRun run;
   run.options = o;
   run.model = model;
@@ -607,9 +747,10 @@ RenderedRun render(const Experiment& e, const RenderOptions& o, const BedModel& 
   RowSums sums(o.height_px);
 
   // The packing box (see render.hpp).
-  const double x_lo = -0.5 * p - 2 * d;
-  const double Lx = o.width_px * p + 4 * d;
-  const double y_bottom = e.y_of_row(o.height_px - 0.5);
+  const double margin = o.tilt_deg != 0 ? Roll::margin_px(o) * p : 0.0;  // the tilted frame's corners
+  const double x_lo = -0.5 * p - 2 * d - margin;
+  const double Lx = o.width_px * p + 4 * d + 2 * margin;
+  const double y_bottom = e.y_of_row(o.height_px - 0.5) - margin;
   // At least 3 d_p tall (>= 2 d_p after rounding N); no beads at all when the bed is below the frame.
   const double Ly = std::max(model.h_p_m - (y_bottom - d), 3 * d);
   const bool bed_visible = model.h_p_m > y_bottom;
@@ -669,6 +810,10 @@ RenderedRun render_snapshots(const Experiment& e, const RenderOptions& o,
     const base::ParticleSnapshot snap = base::read_particle_snapshot(file);  // the one schema (DESIGN.md §3)
     const auto& L = snap.header.domain_m;
     const base::ParticleRecords& p = snap.particles;
+    for (const double r : p.radius)
+      if (o.sheet_fwhm_m > 2 * r)
+        throw std::invalid_argument("sheet_fwhm_m: expected at most the particle diameter (" + file.string() +
+                                    ")");
     Scene scene;
     scene.x_lo = 0;
     scene.period_x = L[0];

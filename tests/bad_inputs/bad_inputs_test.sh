@@ -361,7 +361,7 @@ F=reconstruct-images
 recx() { x "$rec" --frames "$fr" --meta "$R/exp.toml" --out "$R/o.h5" --csv "$R/o.csv" --summary "$R/o.json"; }
 new_row; exp_mut '/^mm_per_pixel/d'
 row $F "missing key" "experiment.toml without camera.mm_per_pixel" "exp.toml|camera.mm_per_pixel" -- recx
-new_row; exp_mut '/^\[particles\]/,/^phi_c/d'
+new_row; exp_mut '/^\[particles\]/,/^phi_c_stderr/d'
 row $F "missing key" "experiment.toml without the [particles] table" "exp.toml|particles" -- recx
 new_row; exp_mut 's/^\[camera\]/[camera]\nexposure_s = 0.001/'
 row $F "unknown key" "camera.exposure_s (not a key)" "exp.toml|camera.exposure_s" -- recx

@@ -125,6 +125,18 @@ check "missing frame directory: exit 2" rc 2
 run "$ren" --preset run3 --out "$tmp/x";         check "unknown preset: exit 2" rc 2
 check "unknown preset: one line" one_line_err
 run "$ren" --bit-depth 12 --out "$tmp/x";        check "bit depth 12: exit 2" rc 2
+# The optics of issue 15 §2: each bad value names its option (the library's field mapped back); a halo
+# level without a width names the missing width.
+for case in "--tilt-deg 7|--tilt-deg" "--sheet-fwhm-mm 5|--sheet-fwhm-mm" "--halo-level 0.3|--halo-width" \
+  "--halo-level 2 --halo-width 2|--halo-level"; do
+  bad=${case%|*} named=${case#*|}
+  # shellcheck disable=SC2086  # the options and their values are separate words
+  run "$ren" $bad --out "$tmp/x"
+  check "render-frames $bad: exit 2" rc 2
+  check "render-frames $bad: one line" one_line_err
+  check "render-frames $bad: names $named" grep -q -- "$named" "$tmp/err"
+done
+check "render-frames bad optics: nothing written" test ! -e "$tmp/x"
 run "$ren" --preset run12 --width 480 --bursts 4 --seed 12 --out "$tmp/run12"
 check "render run12 exits 0" rc 0
 check "run12 frames reproduce datasets/frames/run12" diff -r -q "$tmp/run12" "$src/datasets/frames/run12"

@@ -667,3 +667,180 @@ TEST(Frames, MaskImageAndRoiLimitTheUsablePixels) {
     EXPECT_EQ(err.field(), "processing.mask_image");
   }
 }
+
+namespace {
+
+// The truth's comparison of an analysis, and the analysis itself (for its tilt fields).
+struct Told {
+  rc::ImageAnalysis a;
+  rc::TruthComparison c;
+};
+Told analyse_told(const rc::Experiment& e, const rc::RenderedRun& run, const char* name) {
+  rc::FrameSet set;
+  set.frames_per_burst = run.options.frames_per_burst;
+  Told t{rc::analyse_frames(e, as_float(run.frames), set, name), {}};
+  t.c = rc::compare_with_truth(e, t.a, rc::build_profile(e, t.a), run.truth);
+  return t;
+}
+
+}  // namespace
+
+// A camera rolled against the channel (render-frames --tilt-deg): the roll is estimated from the top wall's
+// edge and the frames rotated back before the analysis. 8 bursts: with 4, u_p RMS over these seeds and
+// rolls spans 1-8 % with or without the roll (the shear layer under h_p), the untilted beds 3-5 %.
+// Measured (seed, roll: phi RMS and G error corrected / left in): 108 +2: 0.0022 +0.17 % / 0.0101 -3.52 %;
+// 108 -1.5: 0.0233 -0.95 % / 0.0273 -5.54 %; 111 +2: 0.0023 +2.18 % / 0.0109 +0.89 %; 111 -1.5: 0.0068
+// -0.97 % / 0.0088 +3.00 %. Mutations (tried): the rotation back by +theta (untilt_map's sign) or
+// estimate_tilt's slope sign flipped doubles the roll instead of undoing it, and the analysis refuses the
+// frames (the wall's edge crosses the top usable rows: "clear fluid below the top wall").
+TEST(ImageMethod, CameraRollIsEstimatedFromTheWallAndUndone) {
+  double phi_corrected = 0, phi_left = 0;
+  for (const unsigned seed : {108u, 111u})
+    for (const double tilt : {2.0, -1.5}) {
+      rc::RenderPreset p = rc::render_preset("run1");
+      p.options.seed = seed;
+      p.options.bursts = 8;
+      p.options.tilt_deg = tilt;
+      const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+      const Told est = analyse_told(p.experiment, run, "estimated");
+      std::printf("seed %u, roll %+.2f: estimated %+.4f +- %.4f\n", seed, tilt, est.a.tilt_deg,
+                  est.a.tilt_stderr_deg);
+      EXPECT_TRUE(est.a.tilt_from_wall && est.a.tilt_corrected);
+      EXPECT_NEAR(est.a.tilt_deg, tilt, 0.01);
+      EXPECT_LT(est.a.tilt_stderr_deg, 0.02);
+      expect_core_targets(est.c, "roll estimated and undone");
+      EXPECT_LT(std::abs(est.c.G_rel_error), 0.05);
+      rc::Experiment left = p.experiment;
+      left.processing.tilt_deg = 0;
+      const Told raw = analyse_told(left, run, "left");
+      EXPECT_FALSE(raw.a.tilt_corrected);
+      std::printf("  left in: h_p error %+.3f d_p, phi RMS %.4f, u_p RMS %.2f %%, G %+.2f %%\n",
+                  raw.c.h_p_error_d_p, raw.c.phi_rms, 100 * raw.c.u_p_rms_rel, 100 * raw.c.G_rel_error);
+      phi_corrected += est.c.phi_rms, phi_left += raw.c.phi_rms;
+    }
+  EXPECT_LT(phi_corrected, 0.7 * phi_left);
+}
+
+// Without the wall in view (frames cut below it) the roll comes from the interface's edge, whose sparse top
+// beads make it poor: measured +0.46 +- 2.6 degrees for a roll of +2 (seed 108, 4 bursts). An estimate
+// within 3 standard errors of 0 is reported and not applied. Mutation (tried): without the 3-sigma rule the
+// frames are rotated by the noisy estimate (tilt_corrected true).
+TEST(ImageMethod, RollFromTheInterfaceIsAppliedOnlyWhenSignificant) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 108;
+  p.options.bursts = 4;
+  p.options.tilt_deg = 2;
+  rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  const int cut = 40;
+  for (auto& f : run.frames) f = f.rowRange(cut, f.rows).clone();
+  rc::Experiment e = p.experiment;
+  e.y_zero_row -= cut;
+  for (auto* v : {&run.truth.y_m, &run.truth.phi, &run.truth.u_p_m_s}) v->erase(v->begin(), v->begin() + cut);
+  const Told t = analyse_told(e, run, "interface");
+  std::printf("roll +2 from the interface: %+.3f +- %.3f, corrected %d\n", t.a.tilt_deg, t.a.tilt_stderr_deg,
+              t.a.tilt_corrected);
+  EXPECT_TRUE(t.a.tilt_estimated);
+  EXPECT_FALSE(t.a.tilt_from_wall);
+  EXPECT_GT(t.a.tilt_stderr_deg, 0.3);
+  EXPECT_EQ(t.a.tilt_corrected, std::abs(t.a.tilt_deg) >= 3 * t.a.tilt_stderr_deg);
+  EXPECT_FALSE(t.a.tilt_corrected);
+}
+
+// A sheet of finite thickness (beads off its middle glow partially), index-mismatch halos (dark or bright
+// rims), and then every optic the analysis does not assume at once: the targets hold against the truth of
+// the sheet's mid-plane. The method assumes none of these; phi = phi_c (A - 1)/(A_c - 1) normalises each
+// by the static bed, where it acts the same. 8 bursts (see the roll's test). Measured (seed 112): h_p error,
+// phi RMS, u_p RMS, G error: sheet 0.5 d_p -0.050 d_p, 0.0086, 2.11 %, +2.02 %; with a dark halo (0.3, 3 px)
+// -0.050, 0.0156, 4.12 %, +1.84 %; bright halo (-0.15) -0.125, 0.0063, 1.99 %, +5.51 %; every optic (run 1,
+// roll +1.5) +0.050, 0.0098, 2.11 %, -2.48 %; every optic (run 12, roll -1) +0.052, 0.0234, 4.10 %, -2.17 %.
+// Mutation (tried): the strips matched by plain least squares instead of their correlation read the roll
+// 0.10-0.13 degrees off under the uneven sheet and the camera's response (fails the roll check).
+TEST(ImageMethod, ThickSheetHaloAndEveryOpticTogetherLeaveTheTargets) {
+  struct Case {
+    const char* preset;
+    double fwhm_d_p, halo, tilt;
+    bool camera;  // gamma 0.8, dark 200 (told), sheet +-10 % across, bead contrast spread 0.2
+    const char* name;
+  };
+  const Case cases[] = {{"run1", 0.5, 0, 0, false, "run1, sheet 0.5 d_p"},
+                        {"run1", 0.5, 0.3, 0, false, "run1, sheet 0.5 d_p, dark halo"},
+                        {"run1", 0, -0.15, 0, false, "run1, bright halo"},
+                        {"run1", 0.5, 0.3, 1.5, true, "run1, every optic"},
+                        {"run12", 0.5, 0.3, -1.0, true, "run12, every optic"}};
+  for (const Case& k : cases) {
+    rc::RenderPreset p = rc::render_preset(k.preset);
+    p.options.seed = 112;
+    p.options.bursts = 8;
+    p.options.sheet_fwhm_m = k.fwhm_d_p * p.experiment.particle_diameter_m;
+    p.options.halo_level = k.halo;
+    p.options.halo_width_px = k.halo != 0 ? 3 : 0;
+    p.options.tilt_deg = k.tilt;
+    rc::Experiment e = p.experiment;
+    if (k.camera) {
+      p.options.gamma = 0.8, p.options.dark_level = 200 * (p.options.bit_depth == 8 ? 1.0 / 16 : 1.0);
+      p.options.illumination_x = 0.2, p.options.bead_contrast_spread = 0.2;
+      e.processing.camera_gamma = p.options.gamma, e.processing.dark_level = p.options.dark_level;
+    }
+    const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+    rc::FrameSet set;
+    set.frames_per_burst = p.options.frames_per_burst;
+    set.bit_depth = p.options.bit_depth;
+    const rc::ImageAnalysis a = rc::analyse_frames(e, as_float(run.frames), set, k.name);
+    const rc::TruthComparison c = rc::compare_with_truth(e, a, rc::build_profile(e, a), run.truth);
+    if (k.tilt != 0) {
+      EXPECT_NEAR(a.tilt_deg, k.tilt, 0.02) << k.name;
+    }
+    expect_core_targets(c, k.name);
+    // A bright rim lifts the top beads' rows towards the clear-fluid line, so the 1 % onset is found lower:
+    // h_p -0.125 d_p and G +5.5 % at -0.15 (-0.178 d_p and +7.9 % at -0.3). G within 5 % holds for the
+    // rest; the bright halo is held to 8 %.
+    EXPECT_LT(std::abs(c.G_rel_error), k.halo < 0 ? 0.08 : 0.05) << k.name;
+  }
+}
+
+// G's error budget: phi_c's standard error carried into G by the scale of every phi agrees with two full
+// analyses at phi_c -+ its error (which re-derive phi = phi_c (A - 1)/(A_c - 1) and the bed's flux); A_c's
+// error is that scale too, h_p's definition (onset against kink) lies within the detector's window, and the
+// total is the four in quadrature. Mutation (tried): reconstruct_at ignoring its phi scale gives
+// dpdx_err_phi_c_pa_m = 0 against 0.0101 % of G from the two analyses. Measured (seed 113, 4 bursts, G
+// 1300 Pa/m): h_p s.e. 4.84 %, definition 1.21 % (0.023 d_p), A_c 0.005 % (s.e. 0.0041), phi_c 0.0101 % for
+// phi_c +- 0.01, total 4.98 %; the scale error of phi (and p_p, J, mu) 1.91 %.
+TEST(ImageMethod, GErrorBudgetCarriesPhiScaleAndInterfaceDefinition) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 113;
+  p.options.bursts = 4;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  const auto frames = as_float(run.frames);
+  rc::Experiment e = p.experiment;
+  e.phi_c_stderr = 0.01;
+  auto summary = [&](const rc::Experiment& x) {
+    const rc::ImageAnalysis a = rc::analyse_frames(x, frames, set, "budget");
+    return rc::build_profile(x, a).scalars;
+  };
+  const auto s = summary(e);
+  rc::Experiment hi = e, lo = e;
+  hi.phi_c += 0.01, lo.phi_c -= 0.01;
+  const double two = 0.5 * std::abs(summary(hi).at("dpdx_pa_m") - summary(lo).at("dpdx_pa_m"));
+  const double G = std::abs(s.at("dpdx_pa_m"));
+  std::printf(
+      "G %.2f Pa/m: h_p s.e. %.3f %%, definition %.3f %% (%.3f d_p), A_c %.4f %% (A_c s.e. %.5f), "
+      "phi_c %.4f %% (two analyses %.4f %%), total %.3f %%; phi scale %.2f %%\n",
+      G, 100 * s.at("dpdx_stderr_pa_m") / G, 100 * s.at("dpdx_err_h_p_definition_pa_m") / G,
+      s.at("h_p_definition_m") / e.particle_diameter_m, 100 * s.at("dpdx_err_A_c_pa_m") / G,
+      s.at("A_c_stderr"), 100 * s.at("dpdx_err_phi_c_pa_m") / G, 100 * two / G,
+      100 * s.at("dpdx_err_total_pa_m") / G, 100 * s.at("phi_scale_rel_err"));
+  EXPECT_GT(two, 0.0);
+  EXPECT_NEAR(s.at("dpdx_err_phi_c_pa_m"), two, 0.05 * two);
+  EXPECT_GT(s.at("A_c_stderr"), 0.0);
+  EXPECT_GT(s.at("dpdx_err_A_c_pa_m"), 0.0);
+  EXPECT_GT(s.at("h_p_definition_m"), 0.0);
+  EXPECT_LT(s.at("h_p_definition_m"), 0.35 * e.particle_diameter_m);  // the kink's window [-0.25, +0.1] d_p
+  EXPECT_NEAR(s.at("phi_scale_rel_err"), std::hypot(s.at("A_c_stderr") / (1 - s.at("A_c")), 0.01 / e.phi_c),
+              1e-12);
+  const double quad =
+      std::sqrt(std::pow(s.at("dpdx_stderr_pa_m"), 2) + std::pow(s.at("dpdx_err_h_p_definition_pa_m"), 2) +
+                std::pow(s.at("dpdx_err_A_c_pa_m"), 2) + std::pow(s.at("dpdx_err_phi_c_pa_m"), 2));
+  EXPECT_NEAR(s.at("dpdx_err_total_pa_m"), quad, 1e-9 * G);
+}

@@ -472,6 +472,149 @@ TEST(Render, SnapshotParticlesAreDrawnAtTheDomainMidPlane) {
   EXPECT_THROW(rr::render_snapshots(e, o, {}), std::invalid_argument);
 }
 
+namespace {
+
+// A noise-free camera of 0.1 mm per pixel over a 10 mm channel (all 80 rows inside it), a uniform sheet
+// (no decay) and a bright fluid, so that each pixel's bead coverage c and halo share h follow from its
+// level I: (P0l - I)/P0l = (1 - bead_level) c + halo_level h.
+struct SingleBeads {
+  rr::Experiment e;
+  rr::RenderOptions o;
+  SingleBeads() {
+    e = rr::render_preset("run1").experiment;
+    e.mm_per_pixel = 0.1;
+    e.channel_height_m = 0.01;
+    e.y_zero_row = 90;
+    o.width_px = 100;
+    o.height_px = 80;
+    o.bursts = 1;
+    o.frames_per_burst = 1;
+    o.P0l = 40000;  // a bright rim (1.3 P0l) stays below 65535
+    o.y0_m = HUGE_VAL;
+    o.supersample = 8;
+  }
+  // The summed deficit (P0l - I)/P0l over the frame [px^2].
+  double deficit(const std::vector<fs::path>& files) const {
+    const rr::RenderedRun run = rr::render_snapshots(e, o, files);
+    cv::Mat f;
+    run.frames[0].convertTo(f, CV_64F);
+    return cv::sum(o.P0l - f)[0] / o.P0l;
+  }
+};
+
+// The sheet-weighted area of a sphere of radius R centred at z_c [px^2 with p the pixel]: the integral over
+// z of the Gaussian sheet's weight times the area of the sphere's section there, by Simpson's rule (the
+// renderer integrates the other way round: over the section's points, the weight of each chord).
+double weighted_area(double R, double z_c, double sigma, double p) {
+  const int n = 2000;
+  const double a = z_c - R, h = 2 * R / n;
+  double sum = 0;
+  for (int k = 0; k <= n; ++k) {
+    const double z = a + k * h;
+    const double w = std::exp(-0.5 * z * z / (sigma * sigma)) / (sigma * std::sqrt(2 * std::numbers::pi));
+    const double f = w * std::numbers::pi * std::max(0.0, R * R - (z - z_c) * (z - z_c)) / (p * p);
+    sum += (k == 0 || k == n ? 1 : k % 2 ? 4 : 2) * f;
+  }
+  return sum * h / 3;
+}
+
+}  // namespace
+
+// A sheet of finite thickness: the frame's summed darkening is the sheet-weighted volume of each sphere (a
+// bead on the sheet's middle, one 0.8 mm off it, one 1.5 mm off it that the plane z = 0 misses), computed
+// by an integral in the other order. Then a halo on the plane sheet: the darkening grows by halo_level
+// times the rims' area. Mutations (tried): the chord's weight without its factor 1/2 doubles the thick
+// sheet's darkening (fails all three); the halo rim inside the cut disc instead of outside it darkens 5 %
+// less (fails the rim checks).
+TEST(Render, ThickSheetAndHaloDarkenByTheirIntegrals) {
+  Scratch scratch;
+  SingleBeads b;
+  const double Lz = 6e-3, R = 1e-3, p = 1e-4;
+  // One bead per file, each alone in a 20 mm periodic domain (one image in the 10 mm frame).
+  const std::array<double, 3> offsets = {0.0, 0.8e-3, 1.5e-3};
+  std::vector<fs::path> files;
+  for (std::size_t i = 0; i < offsets.size(); ++i) {
+    files.push_back(scratch.path() / ("snap_" + std::to_string(i) + ".h5"));
+    write_snapshot(files.back(), {0.02, 0.01, Lz}, {{5e-3, 4e-3, 0.5 * Lz + offsets[i]}}, {{0, 0, 0}}, {R});
+  }
+  const double dark = 1 - b.o.bead_level;
+  // The plane sheet: the cut discs' areas (the third bead is invisible).
+  EXPECT_NEAR(b.deficit({files[0]}), dark * std::numbers::pi * 100, 0.01 * dark * 100);
+  EXPECT_NEAR(b.deficit({files[2]}), 0.0, 1e-9);
+  b.o.sheet_fwhm_m = 1e-3;
+  const double sigma = b.o.sheet_fwhm_m / (2 * std::sqrt(2 * std::numbers::ln2));
+  for (std::size_t i = 0; i < offsets.size(); ++i) {
+    const double want = dark * weighted_area(R, offsets[i], sigma, p);
+    const double got = b.deficit({files[i]});
+    std::printf("sheet FWHM 1 mm, bead %.1f mm off: darkening %.3f px^2, integral %.3f\n", offsets[i] * 1e3,
+                got, want);
+    EXPECT_NEAR(got, want, 0.005 * want + 0.05);
+  }
+  EXPECT_GT(b.deficit({files[2]}), 1.0);  // the thick sheet shows the bead the plane misses
+  // A halo of 2 px on the plane sheet: rims of area pi ((rho + w)^2 - rho^2) outside each cut disc.
+  b.o.sheet_fwhm_m = 0;
+  b.o.halo_level = 0.3;
+  b.o.halo_width_px = 2;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const double rho = std::sqrt(R * R - offsets[i] * offsets[i]) / p;
+    const double want =
+        dark * std::numbers::pi * rho * rho + 0.3 * std::numbers::pi * (std::pow(rho + 2, 2) - rho * rho);
+    EXPECT_NEAR(b.deficit({files[i]}), want, 0.01 * want);
+  }
+  b.o.halo_level = -0.3;  // a bright rim
+  const double rho0 = R / p;
+  EXPECT_NEAR(
+      b.deficit({files[0]}),
+      dark * std::numbers::pi * rho0 * rho0 - 0.3 * std::numbers::pi * (std::pow(rho0 + 2, 2) - rho0 * rho0),
+      0.01 * dark * 100 * std::numbers::pi);
+}
+
+// A rolled camera: the wall's edge and a bead turn about the frame's centre pixel. The edge, fitted per
+// column (the number of wall pixels), falls with slope tan(theta) to the right; the bead's darkening
+// centroid sits at its position rotated counterclockwise. Mutation (tried): the roll's sine sign flipped in
+// to_image reverses the edge's slope and moves the centroid (fails both).
+TEST(Render, RolledCameraTurnsTheWallAndTheBeads) {
+  Scratch scratch;
+  SingleBeads b;
+  b.e.channel_height_m = 0.008;  // the top wall at y = 8 mm: row 10
+  b.o.tilt_deg = 3;
+  b.o.wall_level = 0;
+  const fs::path file = scratch.path() / "snap.h5";
+  write_snapshot(file, {0.02, 0.008, 6e-3}, {{7e-3, 4e-3, 3e-3}}, {{0, 0, 0}}, {0.5e-3});
+  const rr::RenderedRun run = rr::render_snapshots(b.e, b.o, {file});
+  cv::Mat f;
+  run.frames[0].convertTo(f, CV_64F);
+  const double t = 3 * std::numbers::pi / 180, c0 = 49.5, r0 = 39.5;
+  // The edge: wall pixels (level 0) per column, a straight line.
+  std::vector<double> cols, walls;
+  for (int c = 0; c < f.cols; ++c) {
+    int n = 0;
+    for (int r = 0; r < 40; ++r) n += f.at<double>(r, c) < 0.5 * b.o.P0l ? 1 : 0;
+    cols.push_back(c), walls.push_back(n);
+  }
+  double mx = 0, my = 0;
+  for (std::size_t k = 0; k < cols.size(); ++k) mx += cols[k], my += walls[k];
+  mx /= static_cast<double>(cols.size()), my /= static_cast<double>(cols.size());
+  double sxx = 0, sxy = 0;
+  for (std::size_t k = 0; k < cols.size(); ++k)
+    sxx += (cols[k] - mx) * (cols[k] - mx), sxy += (cols[k] - mx) * (walls[k] - my);
+  EXPECT_NEAR(sxy / sxx, -std::tan(t), 0.01);
+  EXPECT_NEAR(my, 10.5 + 0, 0.6);  // rows 0..10 have y >= 8 mm at the centre column
+  // The bead's centroid (rows below the wall).
+  double sw = 0, sc = 0, sr = 0;
+  for (int r = 25; r < f.rows; ++r)
+    for (int c = 0; c < f.cols; ++c) {
+      const double w = (b.o.P0l - f.at<double>(r, c)) / b.o.P0l;
+      sw += w, sc += w * c, sr += w * r;
+    }
+  const double dx = 70 - c0, du = r0 - 50;  // the untilted centre: column 70, row 50
+  EXPECT_NEAR(sc / sw, c0 + std::cos(t) * dx - std::sin(t) * du, 0.05);
+  EXPECT_NEAR(sr / sw, r0 - (std::sin(t) * dx + std::cos(t) * du), 0.05);
+  // The truth stays the untilted frame's: the bead's rows 45..55.
+  EXPECT_GT(run.truth.phi[50], 0.05);
+  EXPECT_EQ(run.truth.phi[40], 0.0);
+}
+
 TEST(Render, WriteRunFilesReadBack) {
   Scratch scratch;
   rr::RenderPreset p = rr::render_preset("run1");
@@ -541,6 +684,11 @@ TEST(Render, BadOptionsThrow) {
   fails([](rr::RenderOptions& o) { o.P0l = -1; });
   fails([](rr::RenderOptions& o) { o.drift = 0.5; });
   fails([](rr::RenderOptions& o) { o.gain = -1; });
+  fails([](rr::RenderOptions& o) { o.tilt_deg = 6; });
+  fails([](rr::RenderOptions& o) { o.sheet_fwhm_m = -1; });
+  fails([](rr::RenderOptions& o) { o.sheet_fwhm_m = 0.01; });  // more than a bead diameter
+  fails([](rr::RenderOptions& o) { o.halo_level = 0.3; });     // without a width
+  fails([](rr::RenderOptions& o) { o.halo_level = 2, o.halo_width_px = 1; });
   try {
     rr::RenderOptions o = p.options;
     o.bit_depth = 12;

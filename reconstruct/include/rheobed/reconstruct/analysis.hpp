@@ -1,5 +1,6 @@
-// The image method end to end (paper §2; DESIGN.md §4): frames -> grey levels -> h_p -> laser fit per
-// burst -> A(y) -> PIV u_p(y) -> h_c, A_c -> phi(y) -> Couette-Poiseuille reconstruction -> Profile.
+// The image method end to end (paper §2; DESIGN.md §4): frames -> (the camera's roll undone) -> grey levels
+// -> h_p -> laser fit per burst -> A(y) -> PIV u_p(y) -> h_c, A_c -> phi(y) -> Couette-Poiseuille
+// reconstruction -> Profile.
 //
 // Bins of processing.bin_d_p d_p are centred on h_p and h_p -/+ k bin (so u_p,in and phi_in are the values
 // of the bin centred on the interface, which the paper's linear interpolation to h_p then reproduces).
@@ -35,10 +36,17 @@ struct ImageAnalysis {
   std::vector<double> u_p, u_p_stderr;       // per bin [m/s]; NaN above h_p or without valid vectors
   std::vector<int> u_p_valid, u_p_rejected;  // vectors (ensemble: per-burst row estimates) per bin
   double u_p_in = 0, phi_in = 0, h_c = 0, A_c = 0;
+  double A_c_stderr = 0;      // from the spread of the per-burst A_c (0 with one burst)
+  double h_p_definition = 0;  // [m] |onset - kink|: how far the interface's two marks lie apart (0 if given)
   bool u_p_in_extrapolated = false;  // the bin on h_p had no valid PIV estimate: u_p,in extrapolated
   bool h_c_reached = true;           // false: u_p never fell below the fraction; h_c = the lowest bin
   double h_s = 0;                    // the top of the static bed [m] (processing.static_u_px)
   bool h_s_found = false;            // false: no static bin in view; A_c then comes from below h_c
+  // The camera's roll [degrees] (tilt.hpp; processing.tilt_deg or estimated), its standard error (0 when
+  // given), whether it was estimated from the top wall's edge (else the interface's), and whether the
+  // frames were rotated back by it before everything else.
+  double tilt_deg = 0, tilt_stderr_deg = 0;
+  bool tilt_estimated = false, tilt_from_wall = false, tilt_corrected = false;
   double seconds_io = 0, seconds_compute = 0;
 };
 
@@ -58,6 +66,14 @@ std::vector<cv::Mat> linearise_frames(const Processing& processing, int bit_dept
 // The rheology profile of an analysed run (every column of DESIGN.md §3 plus phi_std and u_p_std_m_s as
 // standard errors of the bin means, and A, u_p_valid, u_p_rejected), with the summary scalars.
 // Provenance is left for the caller to fill.
+//
+// G's error budget (summary, Pa/m, each a symmetric difference of the reconstruction): dpdx_stderr_pa_m
+// from h_p's standard error; dpdx_err_h_p_definition_pa_m from h_p_definition (the interface's onset
+// against its kink: what "the interface" means, not noise); dpdx_err_A_c_pa_m and dpdx_err_phi_c_pa_m from
+// the scale errors of phi, A_c_stderr/(1 - A_c) and phi_c_stderr/phi_c (phi = phi_c (A - 1)/(A_c - 1): both
+// scale every phi, so the bed's flux); dpdx_err_total_pa_m, all four in quadrature. phi_scale_rel_err is
+// that scale error of phi, and so of p_p, J and mu (fully correlated across the bins: not in the _std
+// columns).
 rheology::Profile build_profile(const Experiment& experiment, const ImageAnalysis& analysis);
 
 }  // namespace rheobed::reconstruct

@@ -78,6 +78,13 @@ struct Processing {
   // below yield). Measured on the bundled frames: |u_p| of 1e-4 to 6e-4 px per frame in the static
   // bed, 4.5e-3 where the bed still creeps.
   double static_u_px = 0.001;
+  // The camera's roll against the channel [degrees, counterclockwise with y up, as render-frames
+  // --tilt-deg] (tilt.hpp): given, or estimated from the mean image around the interface when absent. The
+  // frames are rotated back by it when |tilt| >= tilt_correct_above_deg and, for an estimate, >= 3 of its
+  // standard errors; a smaller estimate is reported and left (at 0.1 degrees a row's y spreads by 0.28 px
+  // over 320 columns, below what the bins resolve).
+  std::optional<double> tilt_deg;
+  double tilt_correct_above_deg = 0.1;
   // A_c: mean of A over [h_s - a_c_depth_d_p d_p, h_s], where the bed is static and phi = phi_c holds (or
   // [h_c - a_c_depth_d_p d_p, h_c] when no static bin is in view, flagged a_c_static_bed = 0): a bed still
   // creeping below h_c is dilated, and taking A_c there scales every phi up.
@@ -106,6 +113,7 @@ struct Experiment {
   double particle_diameter_m = 0;
   double particle_density_kg_m3 = 0;
   double phi_c = 0;
+  double phi_c_stderr = 0;  // its standard error (0: exact), a scale error of every phi (analysis.hpp)
 
   Processing processing;
 

@@ -1,11 +1,11 @@
 // Synthetic laser-sheet frames of the channel experiment with an exact truth, for testing the image
 // pipeline (DESIGN.md §4 "Image method"; reconstruct/README.md "Renderer").
 //
-// Scene. The light sheet is the plane z = 0 (infinitely thin). A bead of radius R centred at (x, y, z)
-// with |z| < R appears as a disc of radius sqrt(R^2 - z^2) centred on the image of (x, y). Camera mapping
-// (Experiment): row(y) = e.row_of_y(y) (pixel centres at integer rows, row 0 at the top, y up) and
-// column c has its centre at x = c * e.pixel_m(), so pixel (row, c) covers x in [(c - 1/2) p, (c + 1/2) p]
-// and rows [row - 1/2, row + 1/2].
+// Scene. The light sheet is the plane z = 0 (infinitely thin; RenderOptions::sheet_fwhm_m thickens it). A
+// bead of radius R centred at (x, y, z) with |z| < R appears as a disc of radius sqrt(R^2 - z^2) centred on
+// the image of (x, y). Camera mapping (Experiment): row(y) = e.row_of_y(y) (pixel centres at integer rows,
+// row 0 at the top, y up) and column c has its centre at x = c * e.pixel_m(), so pixel (row, c) covers x in
+// [(c - 1/2) p, (c + 1/2) p] and rows [row - 1/2, row + 1/2].
 //
 // Intensity. The coverage c in [0, 1] of each pixel by bead discs is computed exactly (area of disc ∩
 // pixel, summed over discs and clipped at 1; the discs of non-overlapping spheres are disjoint) or by
@@ -15,8 +15,9 @@
 // this order: Gaussian optics blur (cv::GaussianBlur, sigma in px), shot noise (Gaussian, variance
 // I / gain grey levels^2; gain = electrons per grey level) plus read noise (Gaussian, sigma grey
 // levels), drawn as one Gaussian of the summed variance, rounding to the nearest level and clipping to [0,
-// 2^bit_depth - 1]. Optional optics (RenderOptions: illumination_x, dark_level, gamma) change this chain
-// as documented there. Per burst the laser drifts: P0l and y0 are each multiplied by (1 + drift N(0, 1)).
+// 2^bit_depth - 1]. Optional optics (RenderOptions: illumination_x, dark_level, gamma, tilt_deg,
+// sheet_fwhm_m, halo_level) change this chain as documented there. Per burst the laser drifts: P0l and y0 are
+// each multiplied by (1 + drift N(0, 1)).
 //
 // Beads from a BedModel (render()): per burst a fresh random packing (packing.hpp) at experiment.phi_c
 // in a box periodic in x, y, z: x over the frame width plus 2 d_p on each side, z in [-2 d_p, 2 d_p], y
@@ -127,6 +128,24 @@ struct RenderOptions {
   // Bead-to-bead contrast: each bead's level is bead_level (1 + spread N(0, 1)), clamped to [0, 1] (0: all
   // beads at bead_level), drawn per bead and burst from its own stream.
   double bead_contrast_spread = 0;
+  // The camera rolled by tilt_deg (|tilt_deg| <= 5) about the frame's centre pixel ((W - 1)/2, (H - 1)/2):
+  // the channel appears rotated counterclockwise for tilt_deg > 0 (a level bed rises to the right). The
+  // walls, the sheet's decay along y and the beads turn with the channel; the truth stays per row of the
+  // untilted frame (the channel's y).
+  double tilt_deg = 0;
+  // A sheet of finite thickness: a Gaussian intensity profile across z of full width at half maximum
+  // sheet_fwhm_m (0: the plane z = 0; at most one bead diameter). A pixel's bead coverage is the
+  // sheet-weighted share of its line of sight inside beads, the sum over beads of
+  // Phi((z_i + s)/sigma) - Phi((z_i - s)/sigma), s = sqrt(R^2 - d^2) the sphere's half chord at in-plane
+  // distance d from its centre: a bead off the sheet's middle glows partially.
+  double sheet_fwhm_m = 0;
+  // An index-mismatch halo: the fluid within halo_width_px outside the disc the sheet's mid-plane cuts
+  // from each bead loses halo_level of its light (in [-1, 1]; negative: a bright rim).
+  double halo_level = 0;
+  double halo_width_px = 0;
+  // Tilt, a thick sheet or a halo: the image is sampled at s x s points per pixel (s = supersample, or 4
+  // when supersample is 0), and the truth comes from the exact coverage of the untilted mid-plane.
+  bool sampled_optics() const { return tilt_deg != 0 || sheet_fwhm_m > 0 || halo_level != 0; }
   double top_level() const { return std::ldexp(1.0, sensor_bits > 0 ? sensor_bits : bit_depth) - 1; }
 };
 
