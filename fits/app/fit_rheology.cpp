@@ -175,7 +175,7 @@ int main(int argc, char** argv) {
   std::vector<double> sensitivity = {1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 3e-2};
   std::vector<std::string> fix_boyer, per_run;
   int threads = 0;
-  bool keep_static = false;
+  bool keep_static = false, errors_in_variables = false;
   app.add_option("profiles", inputs, "Profile files (.h5 or .csv; a CSV needs at least J, mu, phi)")
       ->required();
   app.add_option("--out", out, "the fit summary (JSON)")->required();
@@ -206,6 +206,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "bootstrap threads (0: all cores)");
   app.add_flag("--keep-static", keep_static,
                "keep rows flagged static_bed = 1 (the image method's bed at rest; left out by default)");
+  app.add_flag("--errors-in-variables", errors_in_variables,
+               "sqrt(J) fit with errors in J as well (York's line; needs J_std, mu_std, phi_std columns)");
   return rheobed::base::run_program("fit-rheology", app, argc, argv, [&] {
     // Option bounds (config::Range: finite, so inf and nan are refused too).
     config::Range::greater_than(0).check(j_max, "", "--j-max");
@@ -225,6 +227,10 @@ int main(int argc, char** argv) {
       sopt.loss = {rf::parse_loss(loss), loss_scale};
       if (sopt.loss.kind != rf::LossKind::kNone && !(loss_scale > 0))
         throw std::invalid_argument("--loss-scale: expected a number > 0 with --loss " + loss);
+      if (errors_in_variables && sopt.loss.kind != rf::LossKind::kNone)
+        throw std::invalid_argument(
+            "--errors-in-variables: expected --loss none (York's line has no robust form)");
+      sopt.errors_in_variables = errors_in_variables;
       bopt.scheme = rf::parse_scheme(scheme);
       if (normalisation == "gradient")
         norm = rr::MorrisNormalisation::kGradientDirection;
@@ -268,7 +274,7 @@ int main(int argc, char** argv) {
       throw rheobed::base::InputError(files, e.field(), e.expected());
     }
     const rf::BootstrapResult bs = rf::bootstrap_sqrt_j(data, sj, sopt, bopt);
-    const auto table = rf::sqrt_j_sensitivity(data, sensitivity, sopt.loss);
+    const auto table = rf::sqrt_j_sensitivity(data, sensitivity, sopt.loss, sopt.errors_in_variables);
 
     // Correlation fits and comparisons.
     rf::CorrelationFitOptions mopt{.fixed = {}, .per_run = {}, .loss = copt.loss};
@@ -306,6 +312,7 @@ int main(int argc, char** argv) {
     j["j_max"] = j_max;
     j["j_range"] = {num(sj.j_lo), num(sj.j_hi)};
     j["loss"] = {{"kind", rf::to_string(sopt.loss.kind)}, {"scale", sopt.loss.scale}};
+    j["errors_in_variables"] = sopt.errors_in_variables;  // the sqrt(J) fit, its bootstrap and table
     j["uncertainty"] = {
         {"method", bs.interval_method == "t" ? "t interval of the regression (" + to_string(bs.scheme) +
                                                    " bootstrap: too few blocks)"

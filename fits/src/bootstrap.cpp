@@ -118,6 +118,7 @@ BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const
     mu[k] = data.mu[fit.rows[k]];
     phi[k] = data.phi[fit.rows[k]];
   }
+  const EivErrors sd = fit_options.errors_in_variables ? eiv_errors(data, fit.rows) : EivErrors{};
 
   const int B = options.replicates;
   std::vector<double> mu_c(B, NAN), phi_c(B, NAN), mu_a(B, NAN), phi_b(B, NAN);
@@ -151,8 +152,10 @@ BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const
         for (std::size_t pos : groups[nonempty[pick(rng)]]) w[pos] += 1.0;
     }
     try {
-      const LineFit fm = fit_line(s, mu, w, fit_options.loss, false);
-      const LineFit fp = fit_line(s, phi, w, fit_options.loss, false);
+      const LineFit fm = fit_options.errors_in_variables ? fit_line_york(s, mu, sd.sqrt_j, sd.mu, w, false)
+                                                         : fit_line(s, mu, w, fit_options.loss, false);
+      const LineFit fp = fit_options.errors_in_variables ? fit_line_york(s, phi, sd.sqrt_j, sd.phi, w, false)
+                                                         : fit_line(s, phi, w, fit_options.loss, false);
       mu_c[b] = fm.intercept;
       mu_a[b] = fm.slope;
       phi_c[b] = fp.intercept;

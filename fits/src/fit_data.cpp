@@ -58,6 +58,8 @@ FitData collect(const std::vector<rheology::Profile>& profiles, const std::vecto
     const auto y = optional_column(p, "y_m");
     const auto pp = optional_column(p, "p_p_pa");
     const auto eta_s = optional_column(p, "eta_s");
+    const auto J_sd = optional_column(p, "J_std"), mu_sd = optional_column(p, "mu_std"),
+               phi_sd = optional_column(p, "phi_std");
     const auto tau = optional_column(p, "tau_pa");
     const auto th = optional_column(p, "tau_hydro_pa");
     const auto still = options.keep_static ? std::span<const double>{} : optional_column(p, "static_bed");
@@ -101,6 +103,9 @@ FitData collect(const std::vector<rheology::Profile>& profiles, const std::vecto
       data.phi.push_back(phi[i]);
       data.y.push_back(yi);
       data.eta_s.push_back(eta_s.empty() ? kNaN : eta_s[i]);
+      data.J_std.push_back(J_sd.empty() ? kNaN : J_sd[i]);
+      data.mu_std.push_back(mu_sd.empty() ? kNaN : mu_sd[i]);
+      data.phi_std.push_back(phi_sd.empty() ? kNaN : phi_sd[i]);
       data.tau_hydro_fraction.push_back(hydro && tau[i] != 0.0 ? th[i] / tau[i] : kNaN);
       data.run.push_back(static_cast<int>(k));
       if (info.has_y) kept_y.push_back(yi);

@@ -172,6 +172,124 @@ LineFit fit_line(std::span<const double> x, std::span<const double> f, std::span
   return out;
 }
 
+LineFit fit_line_york(std::span<const double> x, std::span<const double> f, std::span<const double> sx,
+                      std::span<const double> sf, std::span<const double> weights, bool with_stderr) {
+  const std::size_t n = x.size();
+  if (f.size() != n || sx.size() != n || sf.size() != n || (!weights.empty() && weights.size() != n))
+    throw std::invalid_argument("fit_line_york: x, f, their errors and weights differ in length");
+  // The weighted points: m_i, and York's omega(X) = 1/sx^2, omega(Y) = 1/sf^2.
+  std::vector<double> X, Y, wX, wY, m;
+  double x_min = INFINITY, x_max = -INFINITY, sum_m = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = weights.empty() ? 1.0 : weights[i];
+    if (!(w > 0.0)) continue;
+    if (!(sx[i] > 0.0 && sf[i] > 0.0 && std::isfinite(sx[i]) && std::isfinite(sf[i])))
+      throw std::invalid_argument("fit_line_york: every error must be finite and > 0");
+    X.push_back(x[i]), Y.push_back(f[i]), m.push_back(w);
+    wX.push_back(1 / (sx[i] * sx[i])), wY.push_back(1 / (sf[i] * sf[i]));
+    x_min = std::min(x_min, x[i]), x_max = std::max(x_max, x[i]);
+    sum_m += w;
+  }
+  const std::size_t k = X.size();
+  if (k < 2 || !(x_max > x_min))
+    throw std::invalid_argument("fit_line_york: needs at least 2 distinct abscissae");
+  // Ordinary least squares (weights m/sf^2) for the starting slope.
+  double b = 0;
+  {
+    double sw = 0, sxw = 0, syw = 0;
+    for (std::size_t i = 0; i < k; ++i)
+      sw += m[i] * wY[i], sxw += m[i] * wY[i] * X[i], syw += m[i] * wY[i] * Y[i];
+    const double xm = sxw / sw, ym = syw / sw;
+    double sxx = 0, sxy = 0;
+    for (std::size_t i = 0; i < k; ++i)
+      sxx += m[i] * wY[i] * (X[i] - xm) * (X[i] - xm), sxy += m[i] * wY[i] * (X[i] - xm) * (Y[i] - ym);
+    b = sxy / sxx;
+  }
+  std::vector<double> W(k), beta(k);
+  double Xbar = 0, Ybar = 0, sumW = 0;
+  bool converged = false;
+  auto step = [&] {  // W, the weighted means and beta at the current slope (York's steps 3-5)
+    sumW = 0, Xbar = 0, Ybar = 0;
+    for (std::size_t i = 0; i < k; ++i) {
+      W[i] = m[i] * wX[i] * wY[i] / (wX[i] + b * b * wY[i]);
+      sumW += W[i], Xbar += W[i] * X[i], Ybar += W[i] * Y[i];
+    }
+    Xbar /= sumW, Ybar /= sumW;
+    for (std::size_t i = 0; i < k; ++i) {
+      const double U = X[i] - Xbar, V = Y[i] - Ybar;
+      beta[i] = W[i] / m[i] * (U / wY[i] + b * V / wX[i]);
+    }
+  };
+  for (int it = 0; it < 200; ++it) {
+    step();
+    double num = 0, den = 0;
+    for (std::size_t i = 0; i < k; ++i) {
+      const double U = X[i] - Xbar, V = Y[i] - Ybar;
+      num += W[i] * beta[i] * V, den += W[i] * beta[i] * U;
+    }
+    const double b_new = num / den;
+    const bool done = std::abs(b_new - b) <= 1e-12 * std::abs(b_new) || b_new == b;
+    b = b_new;
+    if (done) {
+      converged = true;
+      break;
+    }
+  }
+  step();  // W, the means and beta at the final slope
+  LineFit out;
+  out.slope = b;
+  out.intercept = Ybar - b * Xbar;
+  out.converged = converged && std::isfinite(out.intercept) && std::isfinite(b);
+  out.effective_n = sum_m;
+  double S = 0, ss = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    const double r = Y[i] - out.intercept - b * X[i];
+    S += W[i] * r * r, ss += m[i] * r * r;
+  }
+  out.residual_rms = std::sqrt(ss / sum_m);
+  if (!with_stderr) return out;
+  const double dof = sum_m - 2.0;
+  if (!(dof > 0.5)) {
+    out.stderr_note =
+        "undefined: " + std::to_string(k) + " points leave no degrees of freedom for 2 parameters";
+    return out;
+  }
+  // York's errors from the adjusted abscissae x_i = Xbar + beta_i.
+  double xbar = 0;
+  for (std::size_t i = 0; i < k; ++i) xbar += W[i] * (Xbar + beta[i]);
+  xbar /= sumW;
+  double su = 0;
+  for (std::size_t i = 0; i < k; ++i) su += W[i] * (Xbar + beta[i] - xbar) * (Xbar + beta[i] - xbar);
+  const double var_b = 1 / su, var_a = 1 / sumW + xbar * xbar * var_b;
+  const double birge2 = S / dof;
+  out.slope_stderr = std::sqrt(birge2 * var_b);
+  out.intercept_stderr = std::sqrt(birge2 * var_a);
+  out.correlation = -xbar * var_b / std::sqrt(var_a * var_b);
+  out.stderr_defined = std::isfinite(out.intercept_stderr) && std::isfinite(out.slope_stderr);
+  if (!out.stderr_defined) out.stderr_note = "undefined: non-finite York covariance";
+  return out;
+}
+
+EivErrors eiv_errors(const FitData& data, std::span<const std::size_t> rows) {
+  EivErrors e;
+  for (const std::size_t i : rows) {
+    const char* missing = !(data.J_std.size() > i && data.J_std[i] > 0 && std::isfinite(data.J_std[i]))
+                              ? "J_std"
+                          : !(data.mu_std[i] > 0 && std::isfinite(data.mu_std[i]))   ? "mu_std"
+                          : !(data.phi_std[i] > 0 && std::isfinite(data.phi_std[i])) ? "phi_std"
+                                                                                     : nullptr;
+    if (missing)
+      throw base::InputError(data.runs[data.run[i]].name, missing,
+                             "a finite standard error > 0 on every row with 0 < J < J_max for the "
+                             "errors-in-variables fit (--errors-in-variables), found none or 0 at J = " +
+                                 std::to_string(data.J[i]));
+    e.sqrt_j.push_back(data.J_std[i] / (2 * std::sqrt(data.J[i])));
+    e.mu.push_back(data.mu_std[i]);
+    e.phi.push_back(data.phi_std[i]);
+  }
+  return e;
+}
+
 void quiet_solver_logging() {
   static const bool done = [] {
     FLAGS_logtostderr = true;  // never log files in /tmp
@@ -233,18 +351,27 @@ SqrtJFit fit_sqrt_j(const FitData& data, const SqrtJOptions& options) {
     fit.mu.stderr_note = fit.phi.stderr_note = "undefined: fewer than 2 distinct J below J_max";
     return fit;
   }
+  if (options.errors_in_variables) {
+    if (options.loss.kind != LossKind::kNone)
+      throw std::invalid_argument("errors in variables: not with a robust loss");
+    const EivErrors sd = eiv_errors(data, fit.rows);
+    fit.mu = fit_line_york(s, mu, sd.sqrt_j, sd.mu, {}, true);
+    fit.phi = fit_line_york(s, phi, sd.sqrt_j, sd.phi, {}, true);
+    return fit;
+  }
   fit.mu = fit_line(s, mu, {}, options.loss, true);
   fit.phi = fit_line(s, phi, {}, options.loss, true);
   return fit;
 }
 
 std::vector<SensitivityRow> sqrt_j_sensitivity(const FitData& data, const std::vector<double>& j_max_values,
-                                               const RobustLoss& loss) {
+                                               const RobustLoss& loss, bool errors_in_variables) {
   std::vector<SensitivityRow> table;
   for (double jm : j_max_values) {
     SensitivityRow row{jm, 0, kNaN, kNaN, kNaN, kNaN};
     try {
-      const SqrtJFit f = fit_sqrt_j(data, {.j_max = jm, .loss = loss});
+      const SqrtJFit f =
+          fit_sqrt_j(data, {.j_max = jm, .loss = loss, .errors_in_variables = errors_in_variables});
       row.n = f.rows.size();
       row.mu_c = f.mu.intercept;
       row.mu_c_stderr = f.mu.intercept_stderr;

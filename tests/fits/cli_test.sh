@@ -36,6 +36,21 @@ check "missing column: one line" one_line_err
 run "$fit" "$tmp/absent.h5" --out "$tmp/a.json";            check "absent file: exit 2" rc 2
 run "$fit" "$src/datasets/rheology/boyer_bed_a.h5" --out "$tmp/b.json" --loss bogus
 check "bad loss: exit 2" rc 2
+# Errors in variables: rows need J_std, mu_std, phi_std (a one-line error naming the first missing one and
+# the file, nothing written); with them, fit.json says so; not with a robust loss.
+printf 'J,mu,phi\n1e-4,0.31,0.58\n4e-4,0.32,0.575\n9e-4,0.33,0.57\n' >"$tmp/nosd.csv"
+run "$fit" "$tmp/nosd.csv" --out "$tmp/nosd.json" --errors-in-variables --bootstrap 20
+check "errors in variables without J_std: exit 2" rc 2
+check "errors in variables without J_std: one line" one_line_err
+check "errors in variables without J_std: names file and field" err_has "nosd.csv: field 'J_std'"
+check "errors in variables without J_std: nothing written" test ! -e "$tmp/nosd.json"
+printf 'J,mu,phi,J_std,mu_std,phi_std\n1e-4,0.31,0.58,2e-5,0.01,0.004\n4e-4,0.32,0.575,8e-5,0.01,0.004\n9e-4,0.331,0.57,2e-4,0.01,0.004\n1.6e-3,0.34,0.566,3e-4,0.01,0.004\n' >"$tmp/sd.csv"
+run "$fit" "$tmp/sd.csv" --out "$tmp/sd.json" --errors-in-variables --bootstrap 20
+check "errors in variables: exit 0" rc 0
+check "errors in variables: fit.json says so" /usr/bin/python3 -c "import json,sys; sys.exit(0 if json.load(open('$tmp/sd.json'))['errors_in_variables'] is True else 1)"
+run "$fit" "$tmp/sd.csv" --out "$tmp/sdl.json" --errors-in-variables --loss huber --loss-scale 0.01
+check "errors in variables with a robust loss: exit 2" rc 2
+check "errors in variables with a robust loss: names the option" err_has "--errors-in-variables"
 run "$fit" "$src/datasets/rheology/boyer_bed_a.h5" --out "$tmp/b.json" --fix-boyer mu9=1
 check "unknown parameter: exit 2" rc 2
 

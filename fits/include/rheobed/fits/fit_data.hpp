@@ -48,6 +48,9 @@ struct RunInfo {
 struct FitData {
   // One entry per kept row, runs concatenated in input order, each run sorted by y when it has y.
   std::vector<double> J, mu, phi, y;
+  // Standard errors of J, mu and phi (the Profile's J_std, mu_std, phi_std; NaN where a run lacks the
+  // column): the errors-in-variables fits' inputs (sqrt_j.hpp).
+  std::vector<double> J_std, mu_std, phi_std;
   std::vector<double> eta_s,
       tau_hydro_fraction;  // eta_s column (NaN if absent); tau_hydro/tau (NaN if absent)
   std::vector<int> run;    // index into runs

@@ -53,10 +53,34 @@ struct LineFit {
 LineFit fit_line(std::span<const double> x, std::span<const double> f, std::span<const double> weights,
                  const RobustLoss& loss, bool with_stderr);
 
+// f = c0 + c1 x with errors in both variables (York et al. 2004, Am. J. Phys. 72, 367: the unified
+// equations, uncorrelated errors): independent Gaussian errors sx_i in x and sf_i in f, by York's
+// fixed-point iteration on the slope from the ordinary least-squares one (to |db| <= 1e-12 |b|, at most 200
+// iterations; `converged` says whether it got there), each point's weight multiplied by weights_i
+// (bootstrap multiplicities; empty = 1). Ordinary least squares on data with noise in x flattens the line
+// (regression dilution) and so biases the intercept: with a rising line, upwards. Standard errors are
+// York's, scaled by sqrt(S/(N_w - 2)) (the stated errors taken as relative, as fit_line scales by the
+// residual variance). Needs >= 2 distinct x with positive weight and finite errors > 0
+// (std::invalid_argument otherwise). No library at hand implements York's fit (Ceres could, with one
+// latent x per point; the closed iteration is O(N) and keeps bootstrap replicates cheap).
+LineFit fit_line_york(std::span<const double> x, std::span<const double> f, std::span<const double> sx,
+                      std::span<const double> sf, std::span<const double> weights, bool with_stderr);
+
 struct SqrtJOptions {
   double j_max = 1e-2;  // use points with 0 < J < j_max
   RobustLoss loss;
+  // Errors in variables (fit-rheology --errors-in-variables): each line by fit_line_york with the rows'
+  // J_std (as sqrt(J)'s error J_std/(2 sqrt(J))), mu_std and phi_std, which every row used must have
+  // (finite, > 0; base::InputError naming the run and column otherwise). Not with a robust loss.
+  bool errors_in_variables = false;
 };
+
+// The errors of sqrt(J), mu and phi on `rows` of `data` (J_std/(2 sqrt(J)), mu_std, phi_std), for
+// fit_line_york; base::InputError naming the first run and column whose error is missing, non-finite or 0.
+struct EivErrors {
+  std::vector<double> sqrt_j, mu, phi;
+};
+EivErrors eiv_errors(const FitData& data, std::span<const std::size_t> rows);
 
 struct SqrtJFit {
   LineFit mu;                     // intercept mu_c, slope a
@@ -90,6 +114,6 @@ struct SensitivityRow {
   double mu_c, mu_c_stderr, phi_c, phi_c_stderr;
 };
 std::vector<SensitivityRow> sqrt_j_sensitivity(const FitData& data, const std::vector<double>& j_max_values,
-                                               const RobustLoss& loss = {});
+                                               const RobustLoss& loss = {}, bool errors_in_variables = false);
 
 }  // namespace rheobed::fits
