@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <span>
 #include <sstream>
@@ -84,6 +85,7 @@ void top_bin_test(const std::vector<double>& x, std::vector<unsigned char>& vali
 
 struct VelocityProfile {
   std::vector<double> u, stderr_, valid, rejected;
+  std::vector<int> lag;  // per bin: the frame lag of its pairs (1, or > 1 from processing.piv_max_lag)
   std::vector<double> top_bursts;  // per burst: its ensemble's value on h_p's bin (NaN if rejected)
 };
 
@@ -117,6 +119,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
   VelocityProfile out;
   out.u.assign(bins.y.size(), kNaN), out.stderr_.assign(bins.y.size(), kNaN);
   out.valid.assign(bins.y.size(), 0), out.rejected.assign(bins.y.size(), 0);
+  out.lag.assign(bins.y.size(), 1);
   std::vector<std::vector<double>> samples(nb);
   const int F = set.frames_per_burst;
   std::vector<double> pooled(nb, kNaN);
@@ -175,6 +178,62 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       if (set.bursts < 2 && d.windows[k] > 0) (ok[k] ? out.valid[k] : out.rejected[k]) += 1;
     }
     if (set.bursts < 2) out.top_bursts.push_back(pooled[nb - 1]);
+
+    // Multi-lag pairs (processing.piv_max_lag): a bin below the top one whose pooled displacement is under
+    // piv_lag_target_px per frame is measured again on pairs (k, k + L) within each burst, L = the lag that
+    // brings it to the target (at most piv_max_lag and frames_per_burst - 1), and divided by L: PIV's error
+    // in pixels stays about the same, so a slow layer's velocity error falls by ~L. A lag-L estimate replaces
+    // the lag-1 one where it is valid (a finite, strong, converged peak) and agrees with it within
+    // kLagAgreementPx per frame; its per-burst ensembles give the bin's samples and counts instead.
+    const int max_lag = std::min(p.piv_max_lag, F - 1);
+    if (max_lag > 1) {
+      constexpr double kLagAgreementPx = 0.1;
+      std::map<int, std::vector<std::size_t>> by_lag;
+      for (std::size_t k = 0; k + 1 < nb; ++k) {
+        if (!ok[k]) continue;
+        const double dx = std::max(std::abs(d.dx[k]), 1e-9);
+        const int L = std::clamp(static_cast<int>(std::ceil(p.piv_lag_target_px / dx)), 1, max_lag);
+        if (L > 1) by_lag[L].push_back(k);
+      }
+      for (const auto& [L, ks] : by_lag) {
+        std::vector<double> rows_L;
+        for (const std::size_t k : ks) rows_L.push_back(e.row_of_y(bins.y[k]));
+        auto lagged = [&](int b0, int b1) {  // the lag-L ensemble over bursts [b0, b1)
+          std::vector<const cv::Mat*> fa, fb;
+          for (int b = b0; b < b1; ++b)
+            for (int k = 0; k + L < F; ++k)
+              fa.push_back(&frames[static_cast<std::size_t>(b * F + k)]),
+                  fb.push_back(&frames[static_cast<std::size_t>(b * F + k + L)]);
+          return piv.ensemble_rows(fa, fb, rows_L, col0, col1, &excluded);
+        };
+        auto good = [&](const RowDisplacement& r, std::size_t i, std::size_t k) {
+          return std::isfinite(r.dx[i]) && r.peak[i] > 0.05 && r.converged[i] &&
+                 std::abs(r.dx[i] / L - d.dx[k]) <= kLagAgreementPx;
+        };
+        const RowDisplacement all = lagged(0, set.bursts);
+        for (std::size_t i = 0; i < ks.size(); ++i) {
+          const std::size_t k = ks[i];
+          if (!good(all, i, k)) continue;
+          pooled[k] = all.dx[i] / L * to_m_s;
+          out.lag[k] = L;
+        }
+        if (set.bursts < 2) continue;
+        std::vector<RowDisplacement> per_burst;
+        for (int b = 0; b < set.bursts; ++b) per_burst.push_back(lagged(b, b + 1));
+        for (std::size_t i = 0; i < ks.size(); ++i) {
+          const std::size_t k = ks[i];
+          if (out.lag[k] != L) continue;
+          samples[k].clear(), out.valid[k] = 0, out.rejected[k] = 0;
+          for (const RowDisplacement& r : per_burst) {
+            if (r.windows[i] == 0) continue;
+            if (good(r, i, k))
+              samples[k].push_back(r.dx[i] / L * to_m_s), out.valid[k] += 1;
+            else
+              out.rejected[k] += 1;
+          }
+        }
+      }
+    }
   } else {
     // processing.mask_image: a vector whose window, at the a-frame's (x - d/2) or the b-frame's (x + d/2)
     // position, touches a masked pixel is left out (counted as rejected), as the ensemble leaves such windows
@@ -387,6 +446,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
   a.u_p = v.u, a.u_p_stderr = v.stderr_;
   a.u_p_valid.assign(v.valid.begin(), v.valid.end());
   a.u_p_rejected.assign(v.rejected.begin(), v.rejected.end());
+  a.u_p_lag = v.lag;
   a.u_p_in_bursts = v.top_bursts;
   const std::size_t top = a.bins.interface;
   a.u_p_in = a.u_p[top];
@@ -729,6 +789,8 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   std::vector<double> still(n, 0.0);
   for (std::size_t k = 0; k <= top; ++k) still[k] = a.h_s_found && a.bins.y[k] <= a.h_s ? 1.0 : 0.0;
   prof.set_column("static_bed", still);
+  if (p.piv_max_lag > 1)
+    prof.set_column("u_p_lag", std::vector<double>(a.u_p_lag.begin(), a.u_p_lag.end()), std::string("1"));
 
   double P0l = 0, y0 = 0;
   for (const auto& l : a.laser) P0l += l.P0l(), y0 += l.y0();

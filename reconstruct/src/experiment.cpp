@@ -179,6 +179,12 @@ Table<Processing> processing_table() {
             "instantaneous mode: iterative image deformation, pass 1 with windows twice the size (needs "
             "piv_passes >= 2)",
             [](Processing& p) -> bool& { return p.piv_deform; });
+  t.integer<int>(
+      "piv_max_lag", "ensemble mode: the largest frame lag of the multi-lag pairs for slow layers (1: none)",
+      [](Processing& p) -> int& { return p.piv_max_lag; }, base::config::IntRange{1, 1000});
+  t.number(
+      "piv_lag_target_px", "px", "multi-lag pairs: a slow bin's lag brings its displacement to this",
+      [](Processing& p) -> double& { return p.piv_lag_target_px; }, Range::left_open(0, 100));
   t.number(
       "outlier_threshold", "1", "normalised median test threshold",
       [](Processing& p) -> double& { return p.outlier_threshold; }, kPositive);
@@ -230,6 +236,9 @@ const Document<Experiment>& experiment_document() {
       if (e.processing.piv_deform && e.processing.piv_passes < 2)
         fail.at("processing.piv_deform",
                 "expected false with piv_passes = 1 (deformation needs a second pass)");
+      if (e.processing.piv_max_lag > 1 && e.processing.piv_mode != PivMode::kEnsemble)
+        fail.at("processing.piv_max_lag",
+                "expected 1 with piv_mode = \"instantaneous\" (multi-lag pairs are the ensemble's)");
     });
     return d;
   }();

@@ -405,6 +405,10 @@ new_row; exp_mut 's/^piv_mode = .*/piv_mode = "turbo"/'
 row $F "unknown value" "processing.piv_mode = \"turbo\"" "exp.toml|processing.piv_mode" -- recx
 new_row; exp_mut 's/^piv_deform = .*/piv_deform = true/'
 row $F "conflicting keys" "processing.piv_deform = true with piv_mode = \"ensemble\"" "exp.toml|processing.piv_deform" -- recx
+new_row; exp_mut 's/^piv_max_lag = .*/piv_max_lag = 9/; s/^piv_mode = .*/piv_mode = "instantaneous"/'
+row $F "conflicting keys" "processing.piv_max_lag = 9 with piv_mode = \"instantaneous\"" "exp.toml|processing.piv_max_lag" -- recx
+new_row; exp_mut 's/^piv_max_lag = .*/piv_max_lag = 0/'
+row $F "out of range" "processing.piv_max_lag = 0" "exp.toml|processing.piv_max_lag" -- recx
 new_row; exp_mut 's/^mm_per_pixel = .*/mm_per_pixel = = 0.029/'
 row $F "TOML syntax error" "mm_per_pixel = = 0.029" "exp.toml|line 2" -- recx
 new_row; exp_mut 's/^\[channel\]/[channel/'

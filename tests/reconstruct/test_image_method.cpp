@@ -844,3 +844,58 @@ TEST(ImageMethod, GErrorBudgetCarriesPhiScaleAndInterfaceDefinition) {
                 std::pow(s.at("dpdx_err_A_c_pa_m"), 2) + std::pow(s.at("dpdx_err_phi_c_pa_m"), 2));
   EXPECT_NEAR(s.at("dpdx_err_total_pa_m"), quad, 1e-9 * G);
 }
+
+// Multi-lag pairs (processing.piv_max_lag): the creeping layer between the static bed and h_c moves
+// 0.001-0.5 px per frame, where a consecutive pair's error is a large share of the displacement; pairs up to
+// 9 frames apart measure it with about the same error in pixels over up to 9 times the displacement. The
+// hard case: 2 bursts and 6 times the preset's read noise (48 levels). Truth: the rendered bed's
+// coverage-weighted velocity, averaged over each bin's rows. Measured (seed 114, 5 bins from 0.0037 to 0.20
+// px per frame): median relative error 7.1 % with consecutive pairs, 2.5 % up to lag 9 (worst 13.4 % and
+// 9.2 %); with 4 bursts and the preset's noise 5.5 % and 4.2 % (the ensemble of 36 pairs already averages
+// the noise; what is left is the bins' gradient). Mutation (tried): the lag-L displacement divided by 1
+// instead of L fails the agreement test in all bins but the slowest, which it puts 849 % off (fails the
+// lagged count).
+TEST(ImageMethod, MultiLagPairsMeasureTheCreepingLayer) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 114;
+  p.options.bursts = 2;
+  p.options.read_noise *= 6;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  const auto frames = as_float(run.frames);
+  const double px_per_frame = p.experiment.frame_interval_s / p.experiment.pixel_m();
+  auto errors = [&](int max_lag, int* lagged) {
+    rc::Experiment e = p.experiment;
+    e.processing.piv_max_lag = max_lag;
+    const rc::ImageAnalysis a = rc::analyse_frames(e, frames, set, "lag");
+    std::vector<double> rel;
+    *lagged = 0;
+    for (std::size_t k = 0; k + 1 < a.bins.interface; ++k) {
+      double sum = 0;
+      int n = 0;
+      for (std::size_t r = 0; r < run.truth.y_m.size(); ++r)
+        if (std::abs(run.truth.y_m[r] - a.bins.y[k]) < 0.5 * a.bins.height &&
+            std::isfinite(run.truth.u_p_m_s[r]))
+          sum += run.truth.u_p_m_s[r], ++n;
+      const double truth = n > 0 ? sum / n : 0.0, disp = truth * px_per_frame;
+      if (!(disp > 0.001 && disp < 0.5) || !std::isfinite(a.u_p[k])) continue;
+      rel.push_back(std::abs(a.u_p[k] - truth) / truth);
+      *lagged += a.u_p_lag[k] > 1 ? 1 : 0;
+    }
+    std::sort(rel.begin(), rel.end());
+    return rel;
+  };
+  int lagged1 = 0, lagged9 = 0;
+  const std::vector<double> one = errors(1, &lagged1), nine = errors(9, &lagged9);
+  ASSERT_GE(one.size(), 3u);
+  ASSERT_EQ(one.size(), nine.size());
+  const double med1 = one[one.size() / 2], med9 = nine[nine.size() / 2];
+  std::printf(
+      "creeping layer (%zu bins at 0.01-0.5 px/frame): median relative u_p error lag 1 %.1f %%, "
+      "up to lag 9 %.1f %% (%d bins lagged); worst %.1f %% and %.1f %%\n",
+      one.size(), 100 * med1, 100 * med9, lagged9, 100 * one.back(), 100 * nine.back());
+  EXPECT_EQ(lagged1, 0);
+  EXPECT_EQ(lagged9, static_cast<int>(nine.size()));
+  EXPECT_LT(med9, 0.6 * med1);
+}

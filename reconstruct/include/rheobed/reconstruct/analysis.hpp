@@ -35,6 +35,7 @@ struct ImageAnalysis {
   std::vector<double> A, phi, phi_stderr;    // per bin
   std::vector<double> u_p, u_p_stderr;       // per bin [m/s]; NaN above h_p or without valid vectors
   std::vector<int> u_p_valid, u_p_rejected;  // vectors (ensemble: per-burst row estimates) per bin
+  std::vector<int> u_p_lag;                  // the frame lag of each bin's pairs (processing.piv_max_lag)
   double u_p_in = 0, phi_in = 0, h_c = 0, A_c = 0;
   double A_c_stderr = 0;      // from the spread of the per-burst A_c (0 with one burst)
   double h_p_definition = 0;  // [m] |onset - kink|: how far the interface's two marks lie apart (0 if given)

@@ -67,6 +67,11 @@ struct Processing {
   // Instantaneous mode only: iterative image deformation (PivOptions::deform) from windows twice the size
   // in pass 1 (windef 64 -> 32 at 32-px windows).
   bool piv_deform = false;
+  // Ensemble mode: multi-lag pairs for slow layers (analysis.cpp, piv_profile). A bin whose lag-1
+  // displacement is under piv_lag_target_px per frame is measured on pairs L frames apart, L = the lag that
+  // brings it to the target, at most piv_max_lag (and frames_per_average - 1). 1: consecutive pairs only.
+  int piv_max_lag = 1;
+  double piv_lag_target_px = 2.0;
   // Normalised median test (Westerweel & Scarano 2005): threshold and noise level [px].
   double outlier_threshold = 2.0;
   double outlier_epsilon_px = 0.1;
