@@ -207,7 +207,8 @@ int main(int argc, char** argv) {
   app.add_flag("--keep-static", keep_static,
                "keep rows flagged static_bed = 1 (the image method's bed at rest; left out by default)");
   app.add_flag("--errors-in-variables", errors_in_variables,
-               "sqrt(J) fit with errors in J as well (York's line; needs J_std, mu_std, phi_std columns)");
+               "fits with errors in J as well (York's sqrt(J) lines, latent J in the Boyer and Morris fits; "
+               "needs J_std, mu_std, phi_std columns)");
   return rheobed::base::run_program("fit-rheology", app, argc, argv, [&] {
     // Option bounds (config::Range: finite, so inf and nan are refused too).
     config::Range::greater_than(0).check(j_max, "", "--j-max");
@@ -248,6 +249,7 @@ int main(int argc, char** argv) {
       }
       copt.per_run = {per_run.begin(), per_run.end()};
       copt.loss = sopt.loss;
+      copt.errors_in_variables = errors_in_variables;
     } catch (const std::invalid_argument& e) {
       throw UsageError("", e.what());
     }
@@ -277,13 +279,18 @@ int main(int argc, char** argv) {
     const auto table = rf::sqrt_j_sensitivity(data, sensitivity, sopt.loss, sopt.errors_in_variables);
 
     // Correlation fits and comparisons.
-    rf::CorrelationFitOptions mopt{.fixed = {}, .per_run = {}, .loss = copt.loss};
+    rf::CorrelationFitOptions mopt{
+        .fixed = {}, .per_run = {}, .loss = copt.loss, .errors_in_variables = errors_in_variables};
     rr::MorrisBoulay1999 morris_start;
     morris_start.normalisation = norm;
     rf::CorrelationFit boyer_fit, morris_fit;
     try {
       boyer_fit = rf::fit_boyer(data, copt);
       morris_fit = rf::fit_morris(data, mopt, morris_start);
+    } catch (const rheobed::base::InputError& e) {  // a row without its errors: name the files
+      std::string files;
+      for (const auto& n : names) files += (files.empty() ? "" : ", ") + n;
+      throw rheobed::base::InputError(files, e.field(), e.expected());
     } catch (const std::invalid_argument& e) {
       throw UsageError("", e.what());
     }
@@ -312,7 +319,7 @@ int main(int argc, char** argv) {
     j["j_max"] = j_max;
     j["j_range"] = {num(sj.j_lo), num(sj.j_hi)};
     j["loss"] = {{"kind", rf::to_string(sopt.loss.kind)}, {"scale", sopt.loss.scale}};
-    j["errors_in_variables"] = sopt.errors_in_variables;  // the sqrt(J) fit, its bootstrap and table
+    j["errors_in_variables"] = sopt.errors_in_variables;  // the sqrt(J), Boyer and Morris fits
     j["uncertainty"] = {
         {"method", bs.interval_method == "t" ? "t interval of the regression (" + to_string(bs.scheme) +
                                                    " bootstrap: too few blocks)"

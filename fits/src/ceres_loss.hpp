@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <vector>
 
 #include "rheobed/fits/sqrt_j.hpp"
@@ -44,7 +45,11 @@ struct NormalCovariance {
   double at(int a, int b) const { return cov[static_cast<std::size_t>(a * m + b)]; }
 };
 
-inline NormalCovariance normal_covariance(ceres::Problem& problem, const std::vector<double*>& blocks) {
+// With `nuisance` (blocks each in a single residual block: the errors-in-variables fits' latent J_i), each
+// residual block's nuisance columns are eliminated from its contribution (the Schur complement
+// J_w^T J_w - J_w^T J_n (J_n^T J_n)^-1 J_n^T J_w), so the covariance is the wanted blocks' marginal one.
+inline NormalCovariance normal_covariance(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                          const std::set<const double*>* nuisance = nullptr) {
   NormalCovariance out;
   // Columns: the blocks' entries in order.
   std::map<const double*, int> column;
@@ -60,6 +65,7 @@ inline NormalCovariance normal_covariance(ceres::Problem& problem, const std::ve
   std::vector<std::vector<double>> jac;
   std::vector<double*> jac_ptr;
   std::vector<int> col0, width;
+  std::vector<char> is_nuisance;
   for (const ceres::ResidualBlockId id : ids) {
     problem.GetParameterBlocksForResidualBlock(id, &params);
     const int nres = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
@@ -68,11 +74,16 @@ inline NormalCovariance normal_covariance(ceres::Problem& problem, const std::ve
     jac_ptr.assign(params.size(), nullptr);
     col0.assign(params.size(), -1);
     width.assign(params.size(), 0);
+    is_nuisance.assign(params.size(), 0);
+    int local_w = 0, local_n = 0;
     for (std::size_t k = 0; k < params.size(); ++k) {
       const auto it = column.find(params[k]);
-      if (it == column.end()) continue;
-      col0[k] = it->second;
+      const bool nu = nuisance && nuisance->count(params[k]) && !problem.IsParameterBlockConstant(params[k]);
+      if (it == column.end() && !nu) continue;
+      col0[k] = it == column.end() ? -1 : it->second;
+      is_nuisance[k] = nu ? 1 : 0;
       width[k] = problem.ParameterBlockSize(params[k]);
+      (nu ? local_n : local_w) += width[k];
       jac[k].resize(static_cast<std::size_t>(nres * width[k]));
       jac_ptr[k] = jac[k].data();
     }
@@ -85,18 +96,27 @@ inline NormalCovariance normal_covariance(ceres::Problem& problem, const std::ve
     for (std::size_t k = 0; k < params.size(); ++k)
       for (double v : jac[k])
         if (jac_ptr[k] && !std::isfinite(v)) return out;
-    for (std::size_t a = 0; a < params.size(); ++a) {
-      if (!jac_ptr[a]) continue;
-      for (std::size_t b = 0; b < params.size(); ++b) {
-        if (!jac_ptr[b]) continue;
-        for (int i = 0; i < width[a]; ++i)
-          for (int j = 0; j < width[b]; ++j) {
-            double sum = 0;
-            for (int r = 0; r < nres; ++r) sum += jac[a][r * width[a] + i] * jac[b][r * width[b] + j];
-            N(col0[a] + i, col0[b] + j) += sum;
-          }
+    // The block's Jacobian: wanted columns (global indices in `at`) and nuisance columns.
+    Eigen::MatrixXd Jw(nres, local_w), Jn(nres, local_n);
+    std::vector<int> at;
+    int cw = 0, cn = 0;
+    for (std::size_t k = 0; k < params.size(); ++k) {
+      if (!jac_ptr[k]) continue;
+      for (int i = 0; i < width[k]; ++i) {
+        Eigen::MatrixXd& M = is_nuisance[k] ? Jn : Jw;
+        const int c = is_nuisance[k] ? cn++ : cw++;
+        for (int r = 0; r < nres; ++r) M(r, c) = jac[k][static_cast<std::size_t>(r * width[k] + i)];
+        if (!is_nuisance[k]) at.push_back(col0[k] + i);
       }
     }
+    Eigen::MatrixXd info = Jw.transpose() * Jw;
+    if (local_n > 0) {
+      const Eigen::MatrixXd nn = Jn.transpose() * Jn, nw = Jn.transpose() * Jw;
+      info -= nw.transpose() * nn.ldlt().solve(nw);
+    }
+    for (int a = 0; a < local_w; ++a)
+      for (int b = 0; b < local_w; ++b)
+        N(at[static_cast<std::size_t>(a)], at[static_cast<std::size_t>(b)]) += info(a, b);
   }
   out.finite = true;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(N);

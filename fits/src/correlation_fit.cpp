@@ -8,9 +8,11 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <set>
 #include <stdexcept>
 
 #include "rheobed/base/constants.hpp"
+#include "rheobed/base/error.hpp"
 
 namespace rheobed::fits {
 namespace {
@@ -24,14 +26,16 @@ struct BoyerLaw {
   static constexpr std::array<double, 4> kLower = {0.0, 0.0, 1e-8, 0.3};
   static constexpr std::array<double, 4> kUpper = {2.0, 10.0, 10.0, 0.74};
   double c = 1.0;  // unused
-  template <typename T>
-  static T mu(const T* const* p, double J, double) {
+  // J is a number, or (errors in variables) a latent parameter.
+  template <typename T, typename TJ>
+  static T mu(const T* const* p, TJ J, double) {
     using std::sqrt;
     return p[0][0] + (p[1][0] - p[0][0]) / (T(1.0) + p[2][0] / J) + T(J) + 2.5 * p[3][0] * sqrt(J);
   }
-  template <typename T>
-  static T phi(const T* const* p, double J, double) {
-    return p[3][0] / (1.0 + std::sqrt(J));
+  template <typename T, typename TJ>
+  static T phi(const T* const* p, TJ J, double) {
+    using std::sqrt;
+    return p[3][0] / (T(1.0) + sqrt(J));
   }
 };
 
@@ -41,14 +45,14 @@ struct MorrisLaw {
   static constexpr std::array<double, 3> kLower = {1e-6, 1e-6, 0.3};
   static constexpr std::array<double, 3> kUpper = {10.0, 100.0, 0.9};
   // c = lambda_2 or 1 (the normalisation factor), passed as the last argument.
-  template <typename T>
-  static T mu(const T* const* p, double J, double c) {
+  template <typename T, typename TJ>
+  static T mu(const T* const* p, TJ J, double c) {
     using std::sqrt;
     const T ckn = c * p[1][0];
     return p[0][0] / ckn + T(J) + 2.5 * p[2][0] * sqrt(T(J) / ckn);
   }
-  template <typename T>
-  static T phi(const T* const* p, double J, double c) {
+  template <typename T, typename TJ>
+  static T phi(const T* const* p, TJ J, double c) {
     using std::sqrt;
     return p[2][0] / (T(1.0) + sqrt(c * p[1][0] * T(J)));
   }
@@ -78,6 +82,23 @@ struct ChunkResidual {
   }
 };
 
+// Errors in variables: one point, its J a latent parameter ln J_hat (the block after the law's), with the
+// stated errors of ln mu, ln phi and ln J (mu_std/mu, phi_std/phi, J_std/J).
+template <class Law>
+struct EivPointResidual {
+  double log_J, log_mu, log_phi, inv_s_mu, inv_s_phi, inv_s_J, c;
+  template <typename T>
+  bool operator()(const T* const* p, T* r) const {
+    using std::exp;
+    using std::log;
+    const T J = exp(p[Law::kCount][0]);
+    r[0] = (T(log_mu) - log(Law::mu(p, J, c))) * inv_s_mu;
+    r[1] = (T(log_phi) - log(Law::phi(p, J, c))) * inv_s_phi;
+    r[2] = (T(log_J) - p[Law::kCount][0]) * inv_s_J;
+    return true;
+  }
+};
+
 template <class Law>
 CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options,
                        const std::array<double, Law::kCount>& start, double c, const char* law_name) {
@@ -91,6 +112,9 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
       throw std::invalid_argument(std::string(law_name) + ": unknown per-run parameter '" + name + "'");
   if (options.loss.kind != LossKind::kNone && !(options.loss.scale > 0))
     throw std::invalid_argument(std::string(law_name) + ": a robust loss needs a scale > 0");
+  const bool eiv = options.errors_in_variables;
+  if (eiv && options.loss.kind != LossKind::kNone)
+    throw std::invalid_argument(std::string(law_name) + ": errors in variables are not with a robust loss");
 
   std::vector<std::size_t> rows;
   for (std::size_t i = 0; i < data.size(); ++i)
@@ -100,6 +124,26 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
   CorrelationFit out;
   out.law = law_name;
   out.n = rows.size();
+  // Errors in variables: the rows' stated errors, and a latent ln J per row (starting at the measured one).
+  std::vector<std::array<double, 1>> latent;
+  if (eiv) {
+    for (const std::size_t i : rows) {
+      const auto ok = [](const std::vector<double>& v, std::size_t k) {
+        return k < v.size() && v[k] > 0 && std::isfinite(v[k]);
+      };
+      const char* missing = !ok(data.J_std, i)     ? "J_std"
+                            : !ok(data.mu_std, i)  ? "mu_std"
+                            : !ok(data.phi_std, i) ? "phi_std"
+                                                   : nullptr;
+      if (missing)
+        throw base::InputError(
+            data.runs[data.run[i]].name, missing,
+            "a finite standard error > 0 on every row of the " + std::string(law_name) +
+                " fit with errors in variables (--errors-in-variables), found none or 0 at J = " +
+                std::to_string(data.J[i]));
+      latent.push_back({std::log(data.J[i])});
+    }
+  }
   const int runs = static_cast<int>(data.runs.size());
 
   // Parameter storage: shared values, and per-run copies for the per-run parameters.
@@ -143,10 +187,27 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
       for (int k = 0; k < Law::kCount; ++k) blocks.push_back(storage[index[k][r]].data());
       return blocks;
     };
+    // Errors in variables: a block per row, the law's blocks and the row's latent ln J.
+    for (std::size_t a = 0; eiv && a < rows.size(); ++a) {
+      const std::size_t i = rows[a];
+      auto* functor = new EivPointResidual<Law>{std::log(data.J[i]),
+                                                std::log(data.mu[i]),
+                                                std::log(data.phi[i]),
+                                                data.mu[i] / data.mu_std[i],
+                                                data.phi[i] / data.phi_std[i],
+                                                data.J[i] / data.J_std[i],
+                                                c};
+      auto* cost = new ceres::DynamicAutoDiffCostFunction<EivPointResidual<Law>, 4>(functor);
+      for (int k = 0; k <= Law::kCount; ++k) cost->AddParameterBlock(1);
+      cost->SetNumResiduals(3);
+      std::vector<double*> blocks = blocks_of_run(data.run[i]);
+      blocks.push_back(latent[a].data());
+      problem->AddResidualBlock(cost, nullptr, blocks);
+    }
     // Rows of one run in blocks of kChunk, or of 1 with a robust loss (rows is in data order: runs are
     // contiguous).
     const std::size_t chunk = options.loss.kind == LossKind::kNone ? kChunk : 1;
-    for (std::size_t a = 0; a < rows.size();) {
+    for (std::size_t a = 0; !eiv && a < rows.size();) {
       const int r = data.run[rows[a]];
       auto* functor = new ChunkResidual<Law>{{}, 1.0 / s_mu, 1.0 / s_phi, c};
       std::size_t b = a;
@@ -172,7 +233,9 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
       }
     }
     ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
+    // With a latent J per row the normal equations are a bundle adjustment's: the Schur complement
+    // eliminates the latent blocks.
+    so.linear_solver_type = eiv ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
     so.logging_type = ceres::SILENT;
     so.max_num_iterations = 500;
     so.function_tolerance = 1e-14;
@@ -201,13 +264,17 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
   };
 
   std::unique_ptr<ceres::Problem> problem;
-  solve(1.0, 1.0, false, problem);  // step 1: unit scales
-  double rmu = 0, rphi = 0;
-  log_residual_rms(rmu, rphi);
-  // Floors keep noise-free data (residuals at round-off) well conditioned.
-  out.s_mu = std::max(rmu, 1e-12);
-  out.s_phi = std::max(rphi, 1e-12);
-  out.converged = solve(out.s_mu, out.s_phi, true, problem);  // step 2: balanced scales
+  if (eiv) {  // the stated errors weigh the residuals: one solve
+    out.converged = solve(1.0, 1.0, true, problem);
+  } else {
+    solve(1.0, 1.0, false, problem);  // step 1: unit scales
+    double rmu = 0, rphi = 0;
+    log_residual_rms(rmu, rphi);
+    // Floors keep noise-free data (residuals at round-off) well conditioned.
+    out.s_mu = std::max(rmu, 1e-12);
+    out.s_phi = std::max(rphi, 1e-12);
+    out.converged = solve(out.s_mu, out.s_phi, true, problem);  // step 2: balanced scales
+  }
   log_residual_rms(out.rms_log_mu, out.rms_log_phi);
 
   for (std::size_t j = 0; j < storage.size(); ++j) {
@@ -228,9 +295,14 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
       free_index.push_back(j);
       out.free_names.push_back(meta[j].name);
     }
+  // Errors in variables: 3 residuals and one latent parameter per row, the latent ones eliminated from the
+  // covariance (its marginal over the law's parameters), scaled by the Birge ratio as below.
   const double dof = 2.0 * static_cast<double>(rows.size()) - static_cast<double>(free_blocks.size());
-  const NormalCovariance nc =
-      free_blocks.empty() ? NormalCovariance{} : normal_covariance(*problem, free_blocks);
+  std::set<const double*> nuisance;
+  for (const auto& l : latent) nuisance.insert(l.data());
+  const NormalCovariance nc = free_blocks.empty()
+                                  ? NormalCovariance{}
+                                  : normal_covariance(*problem, free_blocks, eiv ? &nuisance : nullptr);
   const bool finite = nc.finite;
   if (dof > 0.5 && !free_blocks.empty() && nc.full_rank) {
     const double s2 = 2.0 * nc.cost / dof;

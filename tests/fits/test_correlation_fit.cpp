@@ -236,3 +236,66 @@ TEST(SyntheticBed, ConsistentWithTwoPhaseModel) {
   EXPECT_TRUE(std::isnan(J.back()));  // p_p = 0 at h_p
   EXPECT_GT(p.scalars.at("h_c_m"), 0.0);
 }
+
+// Errors in variables: Boyer data with log-normal noise in J too (ln J scattered by 0.5), its J_std, mu_std,
+// phi_std stated. The ordinary fit, which takes J as exact, biases I0 and mu2 (the noise in J blurs the
+// transition) and phi_c; the fit with a latent J per row is unbiased and its intervals cover. 60 replicates
+// of 400 points on J in [1e-5, 1]. Measured: relative bias (mu1, mu2, i0, phi_c) ordinary +0.005 -0.017
+// -0.047 +0.0022, errors in variables -0.002 -0.001 +0.005 +0.0002; within 1.96 errors 214 and 226 of 240
+// (the ordinary fit's own scale absorbs most of the noise in J into s_mu, so its coverage is still 89 %).
+// Mutation (tried): the covariance without the latent J eliminated (normal_covariance without `nuisance`)
+// under-states the errors: coverage falls to 179 of 240.
+TEST(BoyerFit, ErrorsInVariablesCoverWithNoiseInJ) {
+  const rheology::Boyer2011 truth{0.28, 0.75, 0.004, 0.59};
+  const double s_J = 0.5, s_mu = 0.03, s_phi = 0.01;
+  const char* names[] = {"mu1", "mu2", "i0", "phi_c"};
+  const double values[] = {truth.mu1, truth.mu2, truth.i0, truth.phi_c};
+  int within_eiv = 0, within_ols = 0, total = 0;
+  double bias_eiv[4] = {}, bias_ols[4] = {};
+  const int R = 60;
+  for (int rep = 0; rep < R; ++rep) {
+    std::mt19937_64 rng(700 + rep);
+    std::normal_distribution<double> n01(0, 1);
+    std::vector<double> J, mu, phi, Jsd, musd, phisd;
+    for (double j : log_uniform(1e-5, 1.0, 400)) {
+      J.push_back(j * std::exp(s_J * n01(rng)));
+      mu.push_back(truth.mu(j) * std::exp(s_mu * n01(rng)));
+      phi.push_back(truth.phi(j) * std::exp(s_phi * n01(rng)));
+      Jsd.push_back(s_J * J.back()), musd.push_back(s_mu * mu.back()), phisd.push_back(s_phi * phi.back());
+    }
+    rheology::Profile p;
+    p.set_column("J", J), p.set_column("mu", mu), p.set_column("phi", phi);
+    p.set_column("J_std", Jsd), p.set_column("mu_std", musd), p.set_column("phi_std", phisd);
+    const FitData d = collect({p});
+    const CorrelationFit ols = fit_boyer(d, {});
+    CorrelationFitOptions o;
+    o.errors_in_variables = true;
+    const CorrelationFit eiv = fit_boyer(d, o);
+    ASSERT_TRUE(eiv.converged) << eiv.note;
+    ASSERT_TRUE(eiv.stderr_defined) << eiv.note;
+    for (int k = 0; k < 4; ++k) {
+      const auto& a = eiv.parameter(names[k]);
+      const auto& b = ols.parameter(names[k]);
+      within_eiv += std::abs(a.value - values[k]) <= 1.96 * a.stderr_;
+      within_ols += std::abs(b.value - values[k]) <= 1.96 * b.stderr_;
+      bias_eiv[k] += (a.value - values[k]) / values[k] / R;
+      bias_ols[k] += (b.value - values[k]) / values[k] / R;
+      ++total;
+    }
+  }
+  std::printf(
+      "Boyer with noise in J: relative bias (mu1, mu2, i0, phi_c) OLS %+.3f %+.3f %+.3f %+.4f, "
+      "errors in variables %+.3f %+.3f %+.3f %+.4f; within 1.96 errors OLS %d, EIV %d of %d\n",
+      bias_ols[0], bias_ols[1], bias_ols[2], bias_ols[3], bias_eiv[0], bias_eiv[1], bias_eiv[2], bias_eiv[3],
+      within_ols, within_eiv, total);
+  EXPECT_GE(within_eiv, 0.88 * total);
+  EXPECT_LE(within_eiv, 0.99 * total);
+  EXPECT_LT(bias_ols[2], -0.03);  // I0
+  EXPECT_LT(std::abs(bias_eiv[2]), 0.4 * std::abs(bias_ols[2]));
+  EXPECT_LT(std::abs(bias_eiv[1]), 0.4 * std::abs(bias_ols[1]));  // mu2
+  EXPECT_LT(std::abs(bias_eiv[3]), 0.4 * std::abs(bias_ols[3]));  // phi_c
+  // Missing errors: a one-line error naming the column.
+  CorrelationFitOptions o;
+  o.errors_in_variables = true;
+  EXPECT_THROW(fit_boyer(boyer_data(truth, 50, 1e-4, 1e-1, 0.01, 0.01, 3), o), base::InputError);
+}

@@ -28,6 +28,13 @@ struct CorrelationFitOptions {
   RobustLoss loss;                      // on each point's (r_mu, r_phi) pair, in units of s
   double j_min = 0.0;
   double j_max = std::numeric_limits<double>::infinity();
+  // Errors in variables (fit-rheology --errors-in-variables): each row's J becomes a latent parameter
+  // ln J_hat_i with a residual (ln J_i - ln J_hat_i)/(J_std/J), and the mu and phi residuals are weighted by
+  // the stated errors mu_std/mu and phi_std/phi instead of the two-step scales (s_mu = s_phi = 1 then).
+  // Every row used needs J_std, mu_std and phi_std (finite, > 0; base::InputError naming the run and the
+  // column otherwise). Standard errors: the law's marginal covariance (the latent J eliminated row by row),
+  // scaled by the residual variance. Not with a robust loss.
+  bool errors_in_variables = false;
 };
 
 struct FittedParameter {
