@@ -4,9 +4,13 @@
 // |G error| [%] (estimated h_p) against the truth profile, the signed errors of u_p,in and G against the
 // bed flow the frames were rendered from (its fluid velocity at h_p and its pressure gradient), and the
 // analysis time (frames in memory: decoding excluded).
-//   reconstruct-study [--preset run1|run12] [--seeds N] [--markdown]
+//   reconstruct-study [--preset run1|run12] [--seeds N] [--optics plain|all] [--markdown]
 // Knobs: bursts (frames averaged, 10 frames a burst), PIV window width, PIV passes, PIV mode (ensemble,
-// instantaneous, instantaneous with image deformation), read noise.
+// instantaneous, instantaneous with image deformation), multi-lag pairs, read noise. --optics all renders
+// every optic the analysis does not assume (issue 15 §2; as ImageMethod.ThickSheetHaloAndEveryOptic...): a
+// sheet 0.5 d_p thick, a dark halo (0.3, 3 px), a camera roll of 1.5 degrees (estimated and undone), a
+// camera response gamma 0.8 with a dark offset of 200 levels (both told), the sheet +-10 % across the frame
+// and a bead-to-bead contrast spread of 0.2.
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -45,6 +49,7 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
     }
     rc::FrameSet set;
     set.frames_per_burst = p.options.frames_per_burst;
+    set.bit_depth = p.options.bit_depth;  // for the camera response, when told
     rc::Experiment e = p.experiment;
     e.processing.frames_per_average = p.options.frames_per_burst;
     try {
@@ -77,9 +82,22 @@ int main(int argc, char** argv) {
   bool markdown = false;
   app.add_option("--preset", preset, "run1 or run12");
   app.add_option("--seeds", seeds, "renderings per configuration")->check(CLI::PositiveNumber);
+  std::string optics = "plain";
+  app.add_option("--optics", optics, "plain, or all: every optic the analysis does not assume")
+      ->check(CLI::IsMember({"plain", "all"}));
   app.add_flag("--markdown", markdown, "print a Markdown table");
   CLI11_PARSE(app, argc, argv);
-  const rc::RenderPreset base = rc::render_preset(preset);
+  rc::RenderPreset base = rc::render_preset(preset);
+  if (optics == "all") {
+    rc::RenderOptions& o = base.options;
+    o.sheet_fwhm_m = 0.5 * base.experiment.particle_diameter_m;
+    o.halo_level = 0.3, o.halo_width_px = 3;
+    o.tilt_deg = 1.5;
+    o.gamma = 0.8, o.dark_level = 200 * (o.bit_depth == 8 ? 1.0 / 16 : 1.0);
+    o.illumination_x = 0.2, o.bead_contrast_spread = 0.2;
+    base.experiment.processing.camera_gamma = o.gamma;
+    base.experiment.processing.dark_level = o.dark_level;
+  }
   std::vector<Row> rows;
   for (int bursts : {1, 2, 4, 8}) {
     rc::RenderPreset p = base;
@@ -102,6 +120,11 @@ int main(int argc, char** argv) {
     p.experiment.processing.piv_mode = m == "ensemble" ? rc::PivMode::kEnsemble : rc::PivMode::kInstantaneous;
     p.experiment.processing.piv_deform = m == "instantaneous+deform";
     rows.push_back(evaluate("PIV mode", m, p, seeds));
+  }
+  for (int lag : {1, 9}) {
+    rc::RenderPreset p = base;
+    p.experiment.processing.piv_max_lag = lag;
+    rows.push_back(evaluate("PIV max lag (ensemble)", std::to_string(lag), p, seeds));
   }
   for (double f : {0.0, 1.0, 4.0, 16.0}) {
     rc::RenderPreset p = base;
