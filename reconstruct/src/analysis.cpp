@@ -91,8 +91,8 @@ struct VelocityProfile {
 
 // `excluded`: pixels no window may touch (processing.mask_image: a reflection, a scratch; the corners a
 // rotation back from a roll fills from outside the frame), or empty.
-VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& frames, const FrameSet& set,
-                            const Bins& bins, int col0, int col1, const cv::Mat& excluded) {
+VelocityProfile piv_profile(const Experiment& e, BurstSource& frames, const FrameSet& set, const Bins& bins,
+                            int col0, int col1, const cv::Mat& excluded) {
   const Processing& p = e.processing;
   PivOptions o;
   o.window_width = p.piv_window_px;
@@ -130,11 +130,24 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
     std::vector<double> rows(nb);
     for (std::size_t k = 0; k < nb; ++k) rows[k] = e.row_of_y(bins.y[k]);
     const double top_row = e.row_of_y(bins.y[nb - 1] - 0.25 * bins.height);
-    auto ensemble = [&](std::span<const cv::Mat* const> fa, std::span<const cv::Mat* const> fb) {
+    // Pairs (k, k + lag) of bursts [b0, b1), a burst at a time (frames streamed).
+    auto pairs = [&](int b0, int b1, int lag) -> Piv::PairChunks {
+      return [&frames, b0, b1, lag, F](const Piv::PairChunk& visit) {
+        for (int b = b0; b < b1; ++b) {
+          const std::vector<cv::Mat>& burst = frames.burst(b);
+          std::vector<const cv::Mat*> fa, fb;
+          for (int k = 0; k + lag < F; ++k)
+            fa.push_back(&burst[static_cast<std::size_t>(k)]),
+                fb.push_back(&burst[static_cast<std::size_t>(k + lag)]);
+          visit(fa, fb);
+        }
+      };
+    };
+    auto ensemble = [&](const Piv::PairChunks& chunks) {
       RowDisplacement d =
-          piv.ensemble_rows(fa, fb, std::span<const double>(rows).first(nb - 1), col0, col1, &excluded);
+          piv.ensemble_rows(chunks, std::span<const double>(rows).first(nb - 1), col0, col1, &excluded);
       const RowDisplacement t =
-          piv_top.ensemble_rows(fa, fb, std::span<const double>(&top_row, 1), col0, col1, &excluded);
+          piv_top.ensemble_rows(chunks, std::span<const double>(&top_row, 1), col0, col1, &excluded);
       d.dx.push_back(t.dx[0]), d.dy.push_back(t.dy[0]), d.peak.push_back(t.peak[0]);
       d.peak_ratio.push_back(t.peak_ratio[0]), d.windows.push_back(t.windows[0]);
       d.converged.push_back(t.converged[0]);
@@ -151,16 +164,9 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
       top_bin_test(d.dx, ok);
       return ok;
     };
-    std::vector<const cv::Mat*> all_a, all_b;
     for (int b = 0; b < set.bursts; ++b) {
-      std::vector<const cv::Mat*> fa, fb;
-      for (int k = 0; k + 1 < F; ++k)
-        fa.push_back(&frames[static_cast<std::size_t>(b * F + k)]),
-            fb.push_back(&frames[static_cast<std::size_t>(b * F + k + 1)]);
-      all_a.insert(all_a.end(), fa.begin(), fa.end());
-      all_b.insert(all_b.end(), fb.begin(), fb.end());
       if (set.bursts < 2) continue;
-      const RowDisplacement d = ensemble(fa, fb);
+      const RowDisplacement d = ensemble(pairs(b, b + 1, 1));
       const std::vector<unsigned char> ok = validate(d);
       out.top_bursts.push_back(ok[nb - 1] ? d.dx[nb - 1] * to_m_s : kNaN);
       for (std::size_t k = 0; k < nb; ++k) {
@@ -171,7 +177,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
           out.rejected[k] += 1;
       }
     }
-    const RowDisplacement d = ensemble(all_a, all_b);
+    const RowDisplacement d = ensemble(pairs(0, set.bursts, 1));
     const std::vector<unsigned char> ok = validate(d);
     for (std::size_t k = 0; k < nb; ++k) {
       pooled[k] = ok[k] ? d.dx[k] * to_m_s : kNaN;
@@ -199,12 +205,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
         std::vector<double> rows_L;
         for (const std::size_t k : ks) rows_L.push_back(e.row_of_y(bins.y[k]));
         auto lagged = [&](int b0, int b1) {  // the lag-L ensemble over bursts [b0, b1)
-          std::vector<const cv::Mat*> fa, fb;
-          for (int b = b0; b < b1; ++b)
-            for (int k = 0; k + L < F; ++k)
-              fa.push_back(&frames[static_cast<std::size_t>(b * F + k)]),
-                  fb.push_back(&frames[static_cast<std::size_t>(b * F + k + L)]);
-          return piv.ensemble_rows(fa, fb, rows_L, col0, col1, &excluded);
+          return piv.ensemble_rows(pairs(b0, b1, L), rows_L, col0, col1, &excluded);
         };
         auto good = [&](const RowDisplacement& r, std::size_t i, std::size_t k) {
           return std::isfinite(r.dx[i]) && r.peak[i] > 0.05 && r.converged[i] &&
@@ -249,8 +250,7 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
     };
     for (int b = 0; b < set.bursts; ++b) {
       std::vector<cv::Mat> burst;
-      for (int k = 0; k < F; ++k)
-        burst.push_back(frames[static_cast<std::size_t>(b * F + k)].colRange(col0, col1));
+      for (const cv::Mat& f : frames.burst(b)) burst.push_back(f.colRange(col0, col1));
       const auto fields = piv.sequence(burst);
       for (const auto& f : fields)
         for (std::size_t q = 0; q < f.u.size(); ++q) {
@@ -275,16 +275,6 @@ VelocityProfile piv_profile(const Experiment& e, const std::vector<cv::Mat>& fra
 
 }  // namespace
 
-ImageAnalysis analyse_frames(const Experiment& e, const std::filesystem::path& dir) {
-  FrameSet set = list_frames(dir, e.processing.frames_per_average);
-  set.full_scale = e.processing.sensor_full_scale;
-  double io = 0;
-  std::vector<cv::Mat> frames = read_frames(set, &io);
-  ImageAnalysis a = analyse_frames(e, frames, set, dir.string());
-  a.seconds_io = io;
-  return a;
-}
-
 std::vector<cv::Mat> linearise_frames(const Processing& p, int bit_depth,
                                       const std::vector<cv::Mat>& frames) {
   const double full = p.sensor_full_scale > 0 ? p.sensor_full_scale : bit_depth == 8 ? 255.0 : 65535.0;
@@ -300,27 +290,75 @@ std::vector<cv::Mat> linearise_frames(const Processing& p, int bit_depth,
   return out;
 }
 
-ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& raw_frames, FrameSet set,
-                             const std::string& source) {
+namespace {
+
+// The analysis's view of the camera's frames, a BurstSource over the raw one: linearised
+// (processing.camera_gamma, dark_level) and rotated back by the roll once it is known (set_tilt), a burst
+// at a time on demand. Up to `cache_bytes` of prepared bursts are kept (the first ones asked for); the others
+// are prepared again at every visit (from a FramesOnDisk source: read again). Frames already in memory that
+// need no preparation are handed through.
+class PreparedFrames : public BurstSource {
+ public:
+  PreparedFrames(BurstSource& raw, bool raw_in_memory, const Processing* linearise, int bit_depth,
+                 double cache_bytes)
+      : raw_(raw),
+        in_memory_(raw_in_memory),
+        linearise_(linearise),
+        bit_depth_(bit_depth),
+        cache_bytes_(cache_bytes),
+        cache_(static_cast<std::size_t>(raw.bursts())) {}
+  int bursts() const override { return raw_.bursts(); }
+  int frames_per_burst() const override { return raw_.frames_per_burst(); }
+  // Rotate the frames back by a roll of `degrees` from now on (the cache is dropped).
+  void set_tilt(double degrees) {
+    tilt_ = degrees;
+    for (auto& c : cache_) c.clear();
+    cached_ = 0, current_b_ = -1, current_.clear();
+  }
+  const std::vector<cv::Mat>& burst(int b) override {
+    if (in_memory_ && !linearise_ && tilt_ == 0) return raw_.burst(b);
+    auto& cached = cache_[static_cast<std::size_t>(b)];
+    if (!cached.empty()) return cached;
+    if (b == current_b_) return current_;
+    std::vector<cv::Mat> f = raw_.burst(b);
+    if (linearise_) f = linearise_frames(*linearise_, bit_depth_, f);
+    if (tilt_ != 0) f = untilt_frames(f, tilt_, nullptr);
+    double bytes = 0;
+    for (const auto& m : f) bytes += static_cast<double>(m.total() * m.elemSize());
+    if (cached_ + bytes <= cache_bytes_) {
+      cached_ += bytes;
+      cached = std::move(f);
+      return cached;
+    }
+    current_ = std::move(f);
+    current_b_ = b;
+    return current_;
+  }
+
+ private:
+  BurstSource& raw_;
+  bool in_memory_;
+  const Processing* linearise_;
+  int bit_depth_;
+  double tilt_ = 0, cache_bytes_, cached_ = 0;
+  std::vector<std::vector<cv::Mat>> cache_;
+  std::vector<cv::Mat> current_;
+  int current_b_ = -1;
+};
+
+ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory, FrameSet set,
+                      const std::string& source, double cache_bytes) {
   const auto t0 = Clock::now();
   const Processing& p = e.processing;
-  if (raw_frames.empty()) throw ExperimentError(source, "frames", "at least one burst of frames");
   // The camera: linear levels (processing.camera_gamma, dark_level).
-  std::vector<cv::Mat> linear;
-  if (p.dark_level != 0 || p.camera_gamma != 1) {
-    if (set.bit_depth != 8 && set.bit_depth != 16)
-      throw ExperimentError(source, "frames",
-                            "a bit depth of 8 or 16 to undo processing.camera_gamma and dark_level");
-    linear = linearise_frames(p, set.bit_depth, raw_frames);
-  }
-  const std::vector<cv::Mat>& camera = linear.empty() ? raw_frames : linear;
-  set.rows = camera.front().rows, set.cols = camera.front().cols;
-  if (set.frames_per_burst <= 0) set.frames_per_burst = p.frames_per_average;
-  set.bursts = static_cast<int>(camera.size()) / set.frames_per_burst;
-  if (set.bursts < 1)
-    throw ExperimentError(
-        source, "frames",
-        "at least processing.frames_per_average = " + std::to_string(set.frames_per_burst) + " frames");
+  const bool linear = p.dark_level != 0 || p.camera_gamma != 1;
+  if (linear && set.bit_depth != 8 && set.bit_depth != 16)
+    throw ExperimentError(source, "frames",
+                          "a bit depth of 8 or 16 to undo processing.camera_gamma and dark_level");
+  const cv::Mat& first_frame = raw.burst(0).front();
+  set.rows = first_frame.rows, set.cols = first_frame.cols;
+  set.bursts = raw.bursts();
+  PreparedFrames frames(raw, raw_in_memory, linear ? &p : nullptr, set.bit_depth, cache_bytes);
   ImageAnalysis a;
   a.frames = set;
   cv::Mat mask = usable_mask(e, set.rows, set.cols);
@@ -335,7 +373,6 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
   // reflection) leave the grey levels but not the PIV windows: excluding them costs each row of the
   // frame's upper and lower parts a window at each side, which measured worse (u_p RMS 8.5 % against 6.0 %
   // at -1.5 degrees, seed 108; a few reflected pixels at a window's edge barely move its peak).
-  std::vector<cv::Mat> untilted;
   if (p.tilt_deg) {
     a.tilt_deg = *p.tilt_deg;
   } else {
@@ -349,12 +386,12 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
       const int c1 = p.roi_columns ? std::min((*p.roi_columns)[1], set.cols) : set.cols;
       columns.colRange(c0, c1).setTo(1);
       if (!excluded.empty()) columns.setTo(0, excluded);
-      const GreyLevels first = grey_levels(camera, set.frames_per_burst, mask, e);
+      const GreyLevels first = grey_levels(frames, mask, e);
       const int r = static_cast<int>(std::lround(wall_row));
       t = estimate_tilt(first.mean_image, columns, r - 3, r + 3, strip);
       a.tilt_from_wall = true;
     } else {
-      const GreyLevels first = grey_levels(camera, set.frames_per_burst, mask, e);
+      const GreyLevels first = grey_levels(frames, mask, e);
       const double h0 =
           p.bed_height_m ? *p.bed_height_m : detect_interface(first.mean, first, e, source).h_p_m;
       const double row = e.row_of_y(h0), d_px = e.d_p_px();
@@ -369,8 +406,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
   // sparse top beads, can give a roll of a few degrees +- as much).
   if (a.tilt_deg != 0 && std::abs(a.tilt_deg) >= p.tilt_correct_above_deg &&
       std::abs(a.tilt_deg) >= 3 * a.tilt_stderr_deg) {
-    cv::Mat inside;
-    untilted = untilt_frames(camera, a.tilt_deg, &inside);
+    const cv::Mat inside = untilt_inside(a.tilt_deg, set.rows, set.cols);
     // processing.mask_image is in the camera's frame: it turns with the frames.
     cv::Mat moved = cv::Mat::zeros(set.rows, set.cols, CV_8U);
     if (!excluded.empty())
@@ -384,8 +420,8 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
     excluded = moved;
     a.tilt_corrected = true;
   }
-  const std::vector<cv::Mat>& frames = untilted.empty() ? camera : untilted;
-  a.grey = grey_levels(frames, set.frames_per_burst, mask, e);
+  if (a.tilt_corrected) frames.set_tilt(a.tilt_deg);
+  a.grey = grey_levels(frames, mask, e);
 
   // Interface: from the all-frame profile; the spread of per-burst detections gives its standard error.
   if (p.bed_height_m) {
@@ -540,6 +576,32 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
   }
   a.phi_in = a.phi[top];
   a.seconds_compute = std::chrono::duration<double>(Clock::now() - t0).count();
+  return a;
+}
+
+}  // namespace
+
+ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& raw_frames, FrameSet set,
+                             const std::string& source) {
+  if (raw_frames.empty()) throw ExperimentError(source, "frames", "at least one burst of frames");
+  if (set.frames_per_burst <= 0) set.frames_per_burst = e.processing.frames_per_average;
+  if (static_cast<int>(raw_frames.size()) / set.frames_per_burst < 1)
+    throw ExperimentError(
+        source, "frames",
+        "at least processing.frames_per_average = " + std::to_string(set.frames_per_burst) + " frames");
+  FramesInMemory memory(raw_frames, set.frames_per_burst);
+  return analyse(e, memory, true, set, source, HUGE_VAL);  // in memory already: prepare each burst once
+}
+
+ImageAnalysis analyse_frames(const Experiment& e, const std::filesystem::path& dir) {
+  FrameSet set = list_frames(dir, e.processing.frames_per_average);
+  set.full_scale = e.processing.sensor_full_scale;
+  FramesOnDisk disk(set);  // reads and checks the first burst
+  ImageAnalysis a = analyse(e, disk, false, set, dir.string(), e.processing.frames_in_memory_mb * 1e6);
+  a.seconds_io = disk.seconds_io();
+  a.frames_decoded = disk.reads();
+  // Frames are checked as they are read: a run that fits in memory is read once, and every frame is read
+  // at least once by the grey levels, so a bad frame is always found.
   return a;
 }
 

@@ -94,11 +94,12 @@ void check_frame(const cv::Mat& image, const std::string& name, double full_scal
                               " %: the frame is saturated)");
 }
 
-std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io) {
+namespace {
+// Frames [first, last) of the set, checked as read_frames says (frame 0 fills rows, cols and bit_depth).
+std::vector<cv::Mat> read_range(FrameSet& set, std::size_t first, std::size_t last, double& io) {
   std::vector<cv::Mat> frames;
-  frames.reserve(set.paths.size());
-  double io = 0;
-  for (std::size_t i = 0; i < set.paths.size(); ++i) {
+  frames.reserve(last - first);
+  for (std::size_t i = first; i < last; ++i) {
     const std::string name = set.paths[i].string();
     const auto t0 = std::chrono::steady_clock::now();
     std::string diagnostics;
@@ -131,8 +132,38 @@ std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io) {
     raw.convertTo(f, CV_32F);
     frames.push_back(std::move(f));
   }
+  return frames;
+}
+}  // namespace
+
+std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io) {
+  double io = 0;
+  std::vector<cv::Mat> frames = read_range(set, 0, set.paths.size(), io);
   if (seconds_io) *seconds_io = io;
   return frames;
+}
+
+FramesInMemory::FramesInMemory(const std::vector<cv::Mat>& frames, int frames_per_burst)
+    : per_burst_(frames_per_burst) {
+  if (frames_per_burst < 1) throw std::invalid_argument("FramesInMemory: frames_per_burst must be >= 1");
+  const std::size_t n = frames.size() / static_cast<std::size_t>(frames_per_burst);
+  for (std::size_t b = 0; b < n; ++b)
+    bursts_.emplace_back(frames.begin() + static_cast<std::ptrdiff_t>(b * frames_per_burst),
+                         frames.begin() + static_cast<std::ptrdiff_t>((b + 1) * frames_per_burst));
+}
+
+FramesOnDisk::FramesOnDisk(FrameSet& set) : set_(set) {
+  burst(0);
+}
+
+const std::vector<cv::Mat>& FramesOnDisk::burst(int b) {
+  if (b == current_) return frames_;
+  const auto F = static_cast<std::size_t>(set_.frames_per_burst);
+  frames_.clear();  // the previous burst's memory first
+  frames_ = read_range(set_, static_cast<std::size_t>(b) * F, (static_cast<std::size_t>(b) + 1) * F, io_);
+  reads_ += static_cast<long long>(F);
+  current_ = b;
+  return frames_;
 }
 
 cv::Mat mask_image_exclusion(const Experiment& e, int rows, int cols) {

@@ -1,5 +1,7 @@
 #include "rheobed/reconstruct/grey_level.hpp"
 
+#include "rheobed/reconstruct/frames.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -44,8 +46,13 @@ Line weighted_line(const std::vector<double>& x, const std::vector<double>& y, c
 
 GreyLevels grey_levels(const std::vector<cv::Mat>& frames, int frames_per_burst, const cv::Mat& mask,
                        const Experiment& e) {
+  FramesInMemory source(frames, frames_per_burst);
+  return grey_levels(source, mask, e);
+}
+
+GreyLevels grey_levels(BurstSource& frames, const cv::Mat& mask, const Experiment& e) {
   GreyLevels g;
-  const int rows = frames.front().rows;
+  const int rows = mask.rows;
   g.y.resize(static_cast<std::size_t>(rows));
   g.usable.resize(static_cast<std::size_t>(rows));
   for (int r = 0; r < rows; ++r) {
@@ -64,12 +71,12 @@ GreyLevels grey_levels(const std::vector<cv::Mat>& frames, int frames_per_burst,
       g.last_row = r - 1;
       break;
     }
-  const int bursts = static_cast<int>(frames.size()) / frames_per_burst;
-  g.mean_image = cv::Mat::zeros(frames.front().size(), CV_32F);
+  const int bursts = frames.bursts(), frames_per_burst = frames.frames_per_burst();
+  g.mean_image = cv::Mat::zeros(mask.size(), CV_32F);
   for (int b = 0; b < bursts; ++b) {
-    cv::Mat sum = cv::Mat::zeros(frames.front().size(), CV_32F);
-    for (int k = 0; k < frames_per_burst; ++k)
-      sum += frames[static_cast<std::size_t>(b * frames_per_burst + k)];
+    const std::vector<cv::Mat>& burst = frames.burst(b);
+    cv::Mat sum = cv::Mat::zeros(mask.size(), CV_32F);
+    for (int k = 0; k < frames_per_burst; ++k) sum += burst[static_cast<std::size_t>(k)];
     g.mean_image += sum;
     sum /= static_cast<double>(frames_per_burst);
     g.burst.push_back(row_means(sum, mask));

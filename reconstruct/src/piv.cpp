@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <complex>
 #include <limits>
 #include <mutex>
@@ -627,10 +628,15 @@ VectorField Piv::pair(const cv::Mat& a, const cv::Mat& b) const {
 RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<const cv::Mat* const> b,
                                    std::span<const double> row_centres, int col0, int col1,
                                    const cv::Mat* excluded) const {
-  const Impl& im = *impl_;
-  const PivOptions& o = options_;
   if (a.size() != b.size() || a.empty())
     throw std::invalid_argument("PIV: ensemble needs matching, non-empty pair lists");
+  return ensemble_rows([&](const PairChunk& visit) { visit(a, b); }, row_centres, col0, col1, excluded);
+}
+
+RowDisplacement Piv::ensemble_rows(const PairChunks& chunks, std::span<const double> row_centres, int col0,
+                                   int col1, const cv::Mat* excluded) const {
+  const Impl& im = *impl_;
+  const PivOptions& o = options_;
   const std::size_t nr = row_centres.size();
   RowDisplacement out;
   out.dx.assign(nr, kNaN), out.dy.assign(nr, kNaN), out.peak.assign(nr, kNaN),
@@ -641,44 +647,75 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
   const int sx = step_of(o.window_width, o.overlap);
   std::vector<int> x0s;
   for (int x0 = col0; x0 + im.w <= col1; x0 += sx) x0s.push_back(x0);
-  if (excluded && !excluded->empty() && (excluded->size() != a.front()->size() || excluded->type() != CV_8U))
-    throw std::invalid_argument("PIV: the excluded-pixel mask must be CV_8U of the images' size");
   const ExcludedPixels blocked = excluded ? ExcludedPixels(*excluded) : ExcludedPixels();
   auto touches = [&](double x, double y) { return blocked.touches(x, y, im.w, im.h); };
   const int threads = thread_count(o);
   im.ensure(threads);
   auto& pool = im.pool;
+  // Each row's summed cross-spectrum, normalisation and window count over the chunks of a pass (the same
+  // order of summation as one list of all pairs: pairs in chunk order, windows left to right).
+  const std::size_t n_spec = pool.front()->n_spec;
+  std::vector<fftwf_complex*> prod(nr, nullptr);
+  for (auto& q : prod) q = fftwf_alloc_complex(n_spec);
+  struct Freed {
+    std::vector<fftwf_complex*>& v;
+    ~Freed() {
+      for (auto* q : v) fftwf_free(q);
+    }
+  } freed{prod};
+  std::vector<double> norm(nr), ox(nr), oy(nr), hax(nr), hay(nr);
+  std::vector<int> count(nr);
+  std::vector<unsigned char> active(nr);
+  bool any_pair = false, size_checked = false;
   for (int pass = 1; pass <= o.passes; ++pass) {
-#pragma omp parallel for num_threads(threads) schedule(dynamic)
     for (std::size_t r = 0; r < nr; ++r) {
-      auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
-      if (pass > 1 && (!std::isfinite(out.dx[r]) || !out.converged[r] || last_correction[r] < 0)) continue;
-      const int y0 = static_cast<int>(std::lround(row_centres[r] - 0.5 * (im.h - 1)));
+      active[r] = !(pass > 1 && (!std::isfinite(out.dx[r]) || !out.converged[r] || last_correction[r] < 0));
+      norm[r] = 0, count[r] = 0;
       // Pass 1 without offset; later passes shift the windows of a and b by -/+ half the previous
       // displacement, by whole pixels or (subpixel_offset) exactly, by bilinear interpolation.
-      double ox = pass > 1 ? out.dx[r] : 0.0, oy = pass > 1 ? out.dy[r] : 0.0;
-      if (!o.subpixel_offset) ox = std::round(ox), oy = std::round(oy);
-      const double hax = o.subpixel_offset ? 0.5 * ox : static_cast<double>(static_cast<int>(ox) / 2);
-      const double hay = o.subpixel_offset ? 0.5 * oy : static_cast<double>(static_cast<int>(oy) / 2);
-      const double hbx = ox - hax, hby = oy - hay;
-      double norm = 0;
-      int count = 0;
-      for (std::size_t q = 0; q < a.size(); ++q)
-        for (int x0 : x0s) {
-          const double ax = x0 - hax, ay = y0 - hay, bx = x0 + hbx, by = y0 + hby;
-          if (!im.inside_at(*a[q], ax, ay) || !im.inside_at(*b[q], bx, by)) continue;
-          if (touches(ax, ay) || touches(bx, by)) continue;
-          const double ea = im.spectrum_at(ws, *a[q], ax, ay, ws.spec_a);
-          const double eb = im.spectrum_at(ws, *b[q], bx, by, ws.spec_b);
-          im.cross(ws.spec_a, ws.spec_b, ws.prod, count > 0);
-          norm += std::sqrt(ea * eb);
-          ++count;
-        }
-      if (count == 0) {
+      ox[r] = pass > 1 ? out.dx[r] : 0.0, oy[r] = pass > 1 ? out.dy[r] : 0.0;
+      if (!o.subpixel_offset) ox[r] = std::round(ox[r]), oy[r] = std::round(oy[r]);
+      hax[r] = o.subpixel_offset ? 0.5 * ox[r] : static_cast<double>(static_cast<int>(ox[r]) / 2);
+      hay[r] = o.subpixel_offset ? 0.5 * oy[r] : static_cast<double>(static_cast<int>(oy[r]) / 2);
+    }
+    chunks([&](std::span<const cv::Mat* const> a, std::span<const cv::Mat* const> b) {
+      if (a.size() != b.size()) throw std::invalid_argument("PIV: ensemble needs matching pair lists");
+      if (a.empty()) return;
+      any_pair = true;
+      if (!size_checked && excluded && !excluded->empty() &&
+          (excluded->size() != a.front()->size() || excluded->type() != CV_8U))
+        throw std::invalid_argument("PIV: the excluded-pixel mask must be CV_8U of the images' size");
+      size_checked = true;
+#pragma omp parallel for num_threads(threads) schedule(dynamic)
+      for (std::size_t r = 0; r < nr; ++r) {
+        if (!active[r]) continue;
+        auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
+        const int y0 = static_cast<int>(std::lround(row_centres[r] - 0.5 * (im.h - 1)));
+        const double hbx = ox[r] - hax[r], hby = oy[r] - hay[r];
+        for (std::size_t q = 0; q < a.size(); ++q)
+          for (int x0 : x0s) {
+            const double ax = x0 - hax[r], ay = y0 - hay[r], bx = x0 + hbx, by = y0 + hby;
+            if (!im.inside_at(*a[q], ax, ay) || !im.inside_at(*b[q], bx, by)) continue;
+            if (touches(ax, ay) || touches(bx, by)) continue;
+            const double ea = im.spectrum_at(ws, *a[q], ax, ay, ws.spec_a);
+            const double eb = im.spectrum_at(ws, *b[q], bx, by, ws.spec_b);
+            im.cross(ws.spec_a, ws.spec_b, prod[r], count[r] > 0);
+            norm[r] += std::sqrt(ea * eb);
+            ++count[r];
+          }
+      }
+    });
+    if (!any_pair) throw std::invalid_argument("PIV: ensemble needs matching, non-empty pair lists");
+#pragma omp parallel for num_threads(threads) schedule(dynamic)
+    for (std::size_t r = 0; r < nr; ++r) {
+      if (!active[r]) continue;
+      if (count[r] == 0) {
         out.dx[r] = out.dy[r] = kNaN;
         continue;
       }
-      const Peak p = im.peak(ws, norm, true, o.unbias);
+      auto& ws = *pool[static_cast<std::size_t>(omp_get_thread_num())];
+      std::memcpy(ws.prod, prod[r], n_spec * sizeof(fftwf_complex));
+      const Peak p = im.peak(ws, norm[r], true, o.unbias);
       // A pass whose offset makes the match collapse (peak below half the previous one) has been led off
       // by a poor predictor: keep the previous pass and stop iterating this row (flagged).
       if (pass > 1 && !(p.value >= 0.5 * out.peak[r])) {
@@ -693,11 +730,11 @@ RowDisplacement Piv::ensemble_rows(std::span<const cv::Mat* const> a, std::span<
         continue;
       }
       if (pass > 1) last_correction[r] = correction;
-      out.windows[r] = count;
+      out.windows[r] = count[r];
       out.peak[r] = p.value;
       out.peak_ratio[r] = p.ratio;
-      out.dx[r] = std::isfinite(p.dx) ? ox + p.dx : kNaN;
-      out.dy[r] = std::isfinite(p.dy) ? oy + p.dy : kNaN;
+      out.dx[r] = std::isfinite(p.dx) ? ox[r] + p.dx : kNaN;
+      out.dy[r] = std::isfinite(p.dy) ? oy[r] + p.dy : kNaN;
     }
   }
   return out;

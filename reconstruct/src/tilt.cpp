@@ -157,17 +157,21 @@ std::vector<cv::Mat> untilt_frames(const std::vector<cv::Mat>& frames, double de
     cv::warpAffine(f, out[i], cv::Mat(M), f.size(), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP,
                    cv::BORDER_REFLECT_101);
   }
-  if (inside) {
-    inside->create(H, W, CV_8U);
-    for (int r = 0; r < H; ++r) {
-      std::uint8_t* m = inside->ptr<std::uint8_t>(r);
-      for (int c = 0; c < W; ++c) {
-        const double x = M(0, 0) * c + M(0, 1) * r + M(0, 2), y = M(1, 0) * c + M(1, 1) * r + M(1, 2);
-        m[c] = x >= 2 && x <= W - 3 && y >= 2 && y <= H - 3 ? 1 : 0;
-      }
+  if (inside) *inside = untilt_inside(degrees, H, W);
+  return out;
+}
+
+cv::Mat untilt_inside(double degrees, int H, int W) {
+  const cv::Matx23d M = untilt_map(degrees, H, W);
+  cv::Mat inside(H, W, CV_8U);
+  for (int r = 0; r < H; ++r) {
+    std::uint8_t* m = inside.ptr<std::uint8_t>(r);
+    for (int c = 0; c < W; ++c) {
+      const double x = M(0, 0) * c + M(0, 1) * r + M(0, 2), y = M(1, 0) * c + M(1, 1) * r + M(1, 2);
+      m[c] = x >= 2 && x <= W - 3 && y >= 2 && y <= H - 3 ? 1 : 0;
     }
   }
-  return out;
+  return inside;
 }
 
 }  // namespace rheobed::reconstruct

@@ -899,3 +899,50 @@ TEST(ImageMethod, MultiLagPairsMeasureTheCreepingLayer) {
   EXPECT_EQ(lagged9, static_cast<int>(nine.size()));
   EXPECT_LT(med9, 0.6 * med1);
 }
+
+// Frames streamed from their files (analyse_frames(dir)): the profile is the frames-in-memory one bit for
+// bit, with every burst kept (read once) and with none kept (read again at every pass over the frames), on
+// a run with a camera response and a roll, so that the preparation (linearised, rotated back) is redone at
+// each visit. Mutation (tried): PreparedFrames without set_tilt's cache drop leaves the pre-rotation frames
+// in the cache for the analysis (the profiles differ).
+TEST(ImageMethod, StreamedFramesGiveTheInMemoryProfile) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 115;
+  p.options.bursts = 3;
+  p.options.gamma = 0.8;
+  p.options.tilt_deg = 1.0;
+  p.experiment.processing.camera_gamma = 0.8;
+  const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  TempDir dir("streamed");
+  rc::write_run(run, p.experiment, dir.path / "run", rc::ImageFormat::kTiff);
+  rc::FrameSet set;
+  set.frames_per_burst = p.options.frames_per_burst;
+  set.bit_depth = p.options.bit_depth;
+  const rc::ImageAnalysis mem = rc::analyse_frames(p.experiment, as_float(run.frames), set, "memory");
+  const rheobed::rheology::Profile ref = rc::build_profile(p.experiment, mem);
+  const long long n = static_cast<long long>(run.frames.size());
+  for (const double mb : {2048.0, 0.0}) {
+    rc::Experiment e = p.experiment;
+    e.processing.frames_in_memory_mb = mb;
+    const rc::ImageAnalysis a = rc::analyse_frames(e, dir.path / "run");
+    const rheobed::rheology::Profile prof = rc::build_profile(e, a);
+    std::printf("frames_in_memory_mb %g: %lld frames decoded for %lld, roll %.4f\n", mb, a.frames_decoded, n,
+                a.tilt_deg);
+    EXPECT_TRUE(a.tilt_corrected);
+    EXPECT_EQ(a.tilt_deg, mem.tilt_deg);
+    for (const char* c : {"phi", "u_p_m_s", "tau_pa", "p_p_pa", "J", "mu"}) {
+      const auto x = prof.column(c), y = ref.column(c);
+      ASSERT_EQ(x.size(), y.size());
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        if (!(std::isnan(x[i]) && std::isnan(y[i]))) {
+          EXPECT_EQ(x[i], y[i]) << c << " row " << i << ", " << mb << " MB";
+        }
+      }
+    }
+    if (mb > 0) {
+      EXPECT_EQ(a.frames_decoded, 2 * n);  // the roll's pass, then every burst rotated and kept
+    } else {
+      EXPECT_GT(a.frames_decoded, 8 * n);  // read again at every pass
+    }
+  }
+}

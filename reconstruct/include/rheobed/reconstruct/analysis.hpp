@@ -49,9 +49,13 @@ struct ImageAnalysis {
   double tilt_deg = 0, tilt_stderr_deg = 0;
   bool tilt_estimated = false, tilt_from_wall = false, tilt_corrected = false;
   double seconds_io = 0, seconds_compute = 0;
+  long long frames_decoded = 0;  // from files: frames read (more than the run's when it is streamed)
 };
 
-// Reads the frames of `dir` and analyses them. ExperimentError on any bad input.
+// Reads the frames of `dir` and analyses them, streaming them a burst at a time (frames.hpp FramesOnDisk):
+// up to processing.frames_in_memory_mb of prepared bursts stay in memory, the others are read again at
+// every pass over the frames (the grey levels, each PIV pass), so that memory does not grow with the run.
+// The profile is the same as from the frames in memory. ExperimentError on any bad input.
 ImageAnalysis analyse_frames(const Experiment& experiment, const std::filesystem::path& dir);
 // The same on frames already in memory (CV_32F, bursts of frames_per_average); `source` names them.
 // set.bit_depth (8 or 16) is needed when processing.camera_gamma or dark_level are set.

@@ -71,6 +71,10 @@ struct Processing {
   // displacement is under piv_lag_target_px per frame is measured on pairs L frames apart, L = the lag that
   // brings it to the target, at most piv_max_lag (and frames_per_average - 1). 1: consecutive pairs only.
   int piv_max_lag = 1;
+  // Frames read from files are streamed a burst at a time (analysis.hpp); this many MB of prepared bursts
+  // (CV_32F, 4 bytes a pixel) stay in memory and the others are read again at every pass over the frames
+  // (about 2 + 2 x piv_passes of them in the ensemble mode).
+  double frames_in_memory_mb = 2048;
   double piv_lag_target_px = 2.0;
   // Normalised median test (Westerweel & Scarano 2005): threshold and noise level [px].
   double outlier_threshold = 2.0;

@@ -36,6 +36,51 @@ FrameSet list_frames(const std::filesystem::path& dir, int frames_per_burst);
 // bit_depth. `seconds_io` (if not null) receives the time spent decoding.
 std::vector<cv::Mat> read_frames(FrameSet& set, double* seconds_io = nullptr);
 
+// A run's frames burst by burst, so that the analysis can stream them: it asks for one burst at a time
+// (several times over: a pass of the PIV ensemble visits every burst), and a burst's frames stay valid
+// until the next call. Two kinds: frames already in memory, and frames read from their files on demand.
+class BurstSource {
+ public:
+  virtual ~BurstSource() = default;
+  virtual int bursts() const = 0;
+  virtual int frames_per_burst() const = 0;
+  // Burst b's frames (CV_32F), valid until the next call.
+  virtual const std::vector<cv::Mat>& burst(int b) = 0;
+};
+
+// Frames in memory (burst-major, complete bursts of frames_per_burst; shallow copies of the headers).
+class FramesInMemory : public BurstSource {
+ public:
+  FramesInMemory(const std::vector<cv::Mat>& frames, int frames_per_burst);
+  int bursts() const override { return static_cast<int>(bursts_.size()); }
+  int frames_per_burst() const override { return per_burst_; }
+  const std::vector<cv::Mat>& burst(int b) override { return bursts_[static_cast<std::size_t>(b)]; }
+
+ private:
+  std::vector<std::vector<cv::Mat>> bursts_;
+  int per_burst_ = 0;
+};
+
+// Frames read from a FrameSet's files a burst at a time, with read_frames's checks (the first burst is
+// read at construction and fills rows, cols and bit_depth of the set). Holds one burst; `seconds_io`
+// counts the decoding over every read.
+class FramesOnDisk : public BurstSource {
+ public:
+  explicit FramesOnDisk(FrameSet& set);
+  int bursts() const override { return set_.bursts; }
+  int frames_per_burst() const override { return set_.frames_per_burst; }
+  const std::vector<cv::Mat>& burst(int b) override;
+  double seconds_io() const { return io_; }
+  long long reads() const { return reads_; }  // frames decoded so far
+
+ private:
+  FrameSet& set_;
+  int current_ = -1;
+  std::vector<cv::Mat> frames_;
+  double io_ = 0;
+  long long reads_ = 0;
+};
+
 // Checks one decoded frame (CV_8U or CV_16U, one channel) as read_frames does; `name` is used in errors.
 // Saturated: more than 5 % of the pixels at or above full_scale (0: the bit depth's largest level).
 void check_frame(const cv::Mat& image, const std::string& name, double full_scale = 0);

@@ -23,6 +23,9 @@ struct GreyLevels {
 };
 GreyLevels grey_levels(const std::vector<cv::Mat>& frames, int frames_per_burst, const cv::Mat& mask,
                        const Experiment& experiment);
+// The same over frames streamed a burst at a time (frames.hpp).
+class BurstSource;
+GreyLevels grey_levels(BurstSource& frames, const cv::Mat& mask, const Experiment& experiment);
 
 struct InterfaceEstimate {
   double h_p_m = 0;              // the interface height [m]

@@ -117,6 +117,14 @@ class Piv {
   RowDisplacement ensemble_rows(std::span<const cv::Mat* const> a, std::span<const cv::Mat* const> b,
                                 std::span<const double> row_centres, int col0, int col1,
                                 const cv::Mat* excluded = nullptr) const;
+  // The same over pairs that arrive in chunks (frames streamed from disk a burst at a time): `chunks` is
+  // called once per pass and must hand `visit` the same chunks of pairs (a[i], b[i]) in the same order each
+  // time; a chunk's frames need to live only while `visit` runs. The sums run in the order of one list of
+  // all the pairs, so the result is the span version's bit for bit.
+  using PairChunk = std::function<void(std::span<const cv::Mat* const>, std::span<const cv::Mat* const>)>;
+  using PairChunks = std::function<void(const PairChunk& visit)>;
+  RowDisplacement ensemble_rows(const PairChunks& chunks, std::span<const double> row_centres, int col0,
+                                int col1, const cv::Mat* excluded = nullptr) const;
 
  private:
   struct Impl;

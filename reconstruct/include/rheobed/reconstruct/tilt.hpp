@@ -38,5 +38,7 @@ cv::Matx23d untilt_map(double degrees, int rows, int cols);
 // where the pixel's source lies at least 2 px inside the frame, so that its bicubic stencil is real
 // data, else 0) is set when not null.
 std::vector<cv::Mat> untilt_frames(const std::vector<cv::Mat>& frames, double degrees, cv::Mat* inside);
+// That mask alone.
+cv::Mat untilt_inside(double degrees, int rows, int cols);
 
 }  // namespace rheobed::reconstruct
