@@ -78,7 +78,8 @@ rr::Profile analyse_run(const fs::path& frames, const fs::path& meta, const RunO
   const fs::path &out = o.out, &csv = o.csv, &summary = o.summary, &series = o.series, &plots = o.plots;
   const rc::Experiment e = rc::load_experiment(meta);
   std::vector<fs::path> inputs{meta};
-  const rc::FrameSet listed = rc::list_frames(frames, e.processing.frames_per_average);
+  const rc::FrameSet listed =
+      rc::list_frames(frames, e.processing.frames_per_average, rc::reference_images(e));
   inputs.insert(inputs.end(), listed.paths.begin(), listed.paths.end());
   if (e.processing.mask_image) inputs.push_back(*e.processing.mask_image);
   if (e.velocity_profile) inputs.push_back(*e.velocity_profile);

@@ -6,7 +6,7 @@
 //                 [--gain G] [--blur SIGMA] [--y0 M] [--drift F] [--illumination-x F] [--dark-level L]
 //                 [--gamma G] [--sensor-bits B] [--bead-contrast-spread S] [--tilt-deg T]
 //                 [--sheet-fwhm-mm W] [--halo-level H --halo-width PX] [--snapshot FILE...]
-//                 [--overwrite]
+//                 [--flat-field] [--overwrite]
 //
 // Writes DIR/frame_BBB_FF.{tif,png}, DIR/experiment.toml, DIR/truth.csv, DIR/truth.json (atomically).
 // Options not given keep the preset's values. With --snapshot the beads come from DNS snapshots (one per
@@ -83,6 +83,11 @@ int main(int argc, char** argv) {
                                 "share of the fluid's light lost in a rim outside each bead (<0: bright)");
   auto* o_halo_w = app.add_option("--halo-width", halo_width, "width of the halo rim [px]");
   app.add_option("--snapshot", snapshots, "DNS snapshot files (.h5), one per burst, cycled");
+  bool flat_field = false;
+  app.add_flag(
+      "--flat-field", flat_field,
+      "also write flat_field.tif/.png (the clear channel through the same sheet and camera) and name "
+      "it in experiment.toml");
   app.add_flag("--overwrite", overwrite, "replace an existing non-empty output directory");
   return rheobed::base::run_program("render-frames", app, argc, argv, [&] {
     rc::RenderPreset p;
@@ -165,10 +170,11 @@ int main(int argc, char** argv) {
     if (!overwrite && fs::is_directory(out, ec) && !fs::is_empty(out, ec))
       throw rheobed::base::OutputError("--out " + out.string(),
                                        "exists and is not empty: pass --overwrite to replace it");
-    const rc::RenderedRun run = as_usage([&] {
+    rc::RenderedRun run = as_usage([&] {
       return snapshots.empty() ? rc::render(p.experiment, p.options, p.model)
                                : rc::render_snapshots(p.experiment, p.options, snapshots);
     });
+    if (flat_field) run.flat_field = rc::render_flat_field(p.experiment, p.options);
     as_usage([&] {
       rc::write_run(run, p.experiment, out, p.format, overwrite);
       return 0;

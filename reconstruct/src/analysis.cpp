@@ -300,11 +300,12 @@ namespace {
 class PreparedFrames : public BurstSource {
  public:
   PreparedFrames(BurstSource& raw, bool raw_in_memory, const Processing* linearise, int bit_depth,
-                 double cache_bytes)
+                 cv::Mat flat_gain, double cache_bytes)
       : raw_(raw),
         in_memory_(raw_in_memory),
         linearise_(linearise),
         bit_depth_(bit_depth),
+        gain_(std::move(flat_gain)),
         cache_bytes_(cache_bytes),
         cache_(static_cast<std::size_t>(raw.bursts())) {}
   int bursts() const override { return raw_.bursts(); }
@@ -316,12 +317,17 @@ class PreparedFrames : public BurstSource {
     cached_ = 0, current_b_ = -1, current_.clear();
   }
   const std::vector<cv::Mat>& burst(int b) override {
-    if (in_memory_ && !linearise_ && tilt_ == 0) return raw_.burst(b);
+    if (in_memory_ && !linearise_ && gain_.empty() && tilt_ == 0) return raw_.burst(b);
     auto& cached = cache_[static_cast<std::size_t>(b)];
     if (!cached.empty()) return cached;
     if (b == current_b_) return current_;
     std::vector<cv::Mat> f = raw_.burst(b);
     if (linearise_) f = linearise_frames(*linearise_, bit_depth_, f);
+    if (!gain_.empty()) {
+      std::vector<cv::Mat> flat(f.size());
+      for (std::size_t k = 0; k < f.size(); ++k) cv::multiply(f[k], gain_, flat[k], 1.0, CV_32F);
+      f = std::move(flat);
+    }
     if (tilt_ != 0) f = untilt_frames(f, tilt_, nullptr);
     double bytes = 0;
     for (const auto& m : f) bytes += static_cast<double>(m.total() * m.elemSize());
@@ -340,6 +346,7 @@ class PreparedFrames : public BurstSource {
   bool in_memory_;
   const Processing* linearise_;
   int bit_depth_;
+  cv::Mat gain_;  // the flat field's (empty: none)
   double tilt_ = 0, cache_bytes_, cached_ = 0;
   std::vector<std::vector<cv::Mat>> cache_;
   std::vector<cv::Mat> current_;
@@ -358,10 +365,13 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   const cv::Mat& first_frame = raw.burst(0).front();
   set.rows = first_frame.rows, set.cols = first_frame.cols;
   set.bursts = raw.bursts();
-  PreparedFrames frames(raw, raw_in_memory, linear ? &p : nullptr, set.bit_depth, cache_bytes);
   ImageAnalysis a;
   a.frames = set;
   cv::Mat mask = usable_mask(e, set.rows, set.cols);
+  if (p.flat_field_image && set.bit_depth != 8 && set.bit_depth != 16)
+    throw ExperimentError(source, "frames", "a bit depth of 8 or 16 to use processing.flat_field_image");
+  PreparedFrames frames(raw, raw_in_memory, linear ? &p : nullptr, set.bit_depth,
+                        flat_field_gain(e, set.rows, set.cols, set.bit_depth, mask), cache_bytes);
   cv::Mat excluded = mask_image_exclusion(e, set.rows, set.cols);
   const double d = e.particle_diameter_m;
 
@@ -594,7 +604,7 @@ ImageAnalysis analyse_frames(const Experiment& e, const std::vector<cv::Mat>& ra
 }
 
 ImageAnalysis analyse_frames(const Experiment& e, const std::filesystem::path& dir) {
-  FrameSet set = list_frames(dir, e.processing.frames_per_average);
+  FrameSet set = list_frames(dir, e.processing.frames_per_average, reference_images(e));
   set.full_scale = e.processing.sensor_full_scale;
   FramesOnDisk disk(set);  // reads and checks the first burst
   ImageAnalysis a = analyse(e, disk, false, set, dir.string(), e.processing.frames_in_memory_mb * 1e6);

@@ -121,6 +121,11 @@ Table<Processing> processing_table() {
   }
   t.path("mask_image", "static mask image (non-zero = usable pixel), relative to the toml",
          [](Processing& p) -> std::optional<std::filesystem::path>& { return p.mask_image; });
+  t.path(
+      "flat_field_image",
+      "clear-fluid reference image (same camera and sheet, no beads): frames divided by its row-normalised "
+      "levels",
+      [](Processing& p) -> std::optional<std::filesystem::path>& { return p.flat_field_image; });
   t.number(
       "bed_height_m", "m", "impose h_p instead of detecting it (below channel.height_m)",
       [](Processing& p) -> std::optional<double>& { return p.bed_height_m; }, kLength);
@@ -281,6 +286,8 @@ Experiment load_experiment(const std::filesystem::path& path) {
   if (e.velocity_profile && e.velocity_profile->is_relative()) e.velocity_profile = dir / *e.velocity_profile;
   if (e.processing.mask_image && e.processing.mask_image->is_relative())
     e.processing.mask_image = dir / *e.processing.mask_image;
+  if (e.processing.flat_field_image && e.processing.flat_field_image->is_relative())
+    e.processing.flat_field_image = dir / *e.processing.flat_field_image;
   return e;
 }
 

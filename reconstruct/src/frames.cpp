@@ -49,13 +49,17 @@ cv::Mat read_image(const std::string& name, std::string& diagnostics) {
 
 }  // namespace
 
-FrameSet list_frames(const fs::path& dir, int frames_per_burst) {
+FrameSet list_frames(const fs::path& dir, int frames_per_burst, const std::vector<fs::path>& exclude) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
     throw ExperimentError(dir.string(), "", "a directory of frames (*.png, *.tif, *.tiff)");
   FrameSet set;
+  std::vector<fs::path> skip;
+  for (const auto& x : exclude)
+    if (fs::exists(x, ec)) skip.push_back(fs::weakly_canonical(x, ec));
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     if (!entry.is_regular_file()) continue;
+    if (std::find(skip.begin(), skip.end(), fs::weakly_canonical(entry.path(), ec)) != skip.end()) continue;
     std::string ext = entry.path().extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
     if (ext == ".png" || ext == ".tif" || ext == ".tiff") set.paths.push_back(entry.path());
@@ -72,6 +76,13 @@ FrameSet list_frames(const fs::path& dir, int frames_per_burst) {
   set.unused = n - set.bursts * frames_per_burst;
   set.paths.resize(static_cast<std::size_t>(set.bursts * frames_per_burst));
   return set;
+}
+
+std::vector<fs::path> reference_images(const Experiment& e) {
+  std::vector<fs::path> out;
+  if (e.processing.mask_image) out.push_back(*e.processing.mask_image);
+  if (e.processing.flat_field_image) out.push_back(*e.processing.flat_field_image);
+  return out;
 }
 
 void check_frame(const cv::Mat& image, const std::string& name, double full_scale) {
@@ -179,6 +190,49 @@ cv::Mat mask_image_exclusion(const Experiment& e, int rows, int cols) {
   cv::Mat excluded = m == 0;  // 255 where excluded
   excluded.setTo(1, excluded);
   return excluded;
+}
+
+cv::Mat flat_field_gain(const Experiment& e, int rows, int cols, int bit_depth, const cv::Mat& usable) {
+  if (!e.processing.flat_field_image) return {};
+  const std::string name = e.processing.flat_field_image->string();
+  const std::string field = "processing.flat_field_image";
+  std::string diagnostics;
+  const cv::Mat raw = read_image(name, diagnostics);
+  if (raw.empty() || raw.channels() != 1 || (raw.depth() != CV_8U && raw.depth() != CV_16U))
+    throw ExperimentError(name, field, "a readable single-channel 8- or 16-bit image");
+  if (raw.rows != rows || raw.cols != cols)
+    throw ExperimentError(name, field,
+                          "the frames' size " + std::to_string(cols) + "x" + std::to_string(rows));
+  if ((raw.depth() == CV_8U ? 8 : 16) != bit_depth)
+    throw ExperimentError(name, field, "the frames' bit depth " + std::to_string(bit_depth));
+  // The camera's linear levels, as the frames get them.
+  const Processing& p = e.processing;
+  const double full = p.sensor_full_scale > 0 ? p.sensor_full_scale : bit_depth == 8 ? 255.0 : 65535.0;
+  cv::Mat F;
+  raw.convertTo(F, CV_32F, 1.0 / full);
+  if (p.camera_gamma != 1) cv::pow(F, 1.0 / p.camera_gamma, F);
+  F.convertTo(F, CV_32F, full, -p.dark_level);
+  cv::Mat gain(rows, cols, CV_32F, cv::Scalar(1.0f));
+  for (int r = 0; r < rows; ++r) {
+    const float* f = F.ptr<float>(r);
+    const std::uint8_t* m = usable.ptr<std::uint8_t>(r);
+    double sum = 0;
+    int n = 0;
+    for (int c = 0; c < cols; ++c)
+      if (m[c]) {
+        if (!(f[c] > 0))
+          throw ExperimentError(name, field,
+                                "positive levels on the usable pixels (row " + std::to_string(r) +
+                                    ", column " + std::to_string(c) + " is " + std::to_string(f[c]) + ")");
+        sum += static_cast<double>(f[c]), ++n;
+      }
+    if (n == 0) continue;
+    const double mean = sum / n;
+    float* g = gain.ptr<float>(r);
+    for (int c = 0; c < cols; ++c)
+      if (f[c] > 0) g[c] = static_cast<float>(mean / static_cast<double>(f[c]));
+  }
+  return gain;
 }
 
 cv::Mat usable_mask(const Experiment& e, int rows, int cols) {

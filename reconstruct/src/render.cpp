@@ -844,6 +844,16 @@ RenderedRun render_snapshots(const Experiment& e, const RenderOptions& o,
   return run;
 }
 
+cv::Mat render_flat_field(const Experiment& e, const RenderOptions& options) {
+  validate(options);
+  RenderOptions o = options;
+  o.gain = 0, o.read_noise = 0;
+  Coverage cov;
+  cov.width = o.width_px, cov.height = o.height_px;
+  cov.c.assign(static_cast<std::size_t>(o.width_px) * static_cast<std::size_t>(o.height_px), 0.0);
+  return expose(e, o, cov, o.P0l, o.y0_m, 0);
+}
+
 ImageFormat parse_image_format(const std::string& name) {
   if (name == "tiff" || name == "tif") return ImageFormat::kTiff;
   if (name == "png") return ImageFormat::kPng;
@@ -873,6 +883,8 @@ void write_run(const RenderedRun& run, const Experiment& experiment, const fs::p
 
   Experiment e = experiment;
   e.processing.frames_per_average = o.frames_per_burst;
+  const std::string flat_name = std::string("flat_field") + (format == ImageFormat::kTiff ? ".tif" : ".png");
+  if (!run.flat_field.empty()) e.processing.flat_field_image = flat_name;
   const std::string toml = to_toml(e);
   parse_experiment(toml, (target / "experiment.toml").string());  // what we write must read back
 
@@ -906,6 +918,8 @@ void write_run(const RenderedRun& run, const Experiment& experiment, const fs::p
         if (!ok) throw std::runtime_error((tmp / name).string() + ": image write failed");
         names.push_back(name);
       }
+    if (!run.flat_field.empty() && !cv::imwrite((tmp / flat_name).string(), run.flat_field, params))
+      throw std::runtime_error((tmp / flat_name).string() + ": image write failed");
     write_text(tmp / "experiment.toml", toml);
 
     std::ostringstream csv;

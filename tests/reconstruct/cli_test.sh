@@ -144,6 +144,15 @@ run "$ren" --preset run1 --bursts 4 --seed 1 --out "$tmp/run1"
 check "run1 frames reproduce datasets/frames/run1" diff -r -q "$tmp/run1" "$src/datasets/frames/run1"
 run "$ren" --preset run1 --out "$tmp/run1"
 check "existing output refused without --overwrite" rc 2
+# --flat-field writes the clear-channel reference and names it; reconstruct-images uses it.
+run "$ren" --preset run1 --bursts 1 --frames-per-burst 4 --illumination-x 0.5 --flat-field --out "$tmp/flat"
+check "render-frames --flat-field exits 0" rc 0
+check "render-frames --flat-field writes flat_field.tif" test -s "$tmp/flat/flat_field.tif"
+check "experiment.toml names the flat field" grep -q 'flat_field_image = "flat_field.tif"' "$tmp/flat/experiment.toml"
+run "$rec" --frames "$tmp/flat" --meta "$tmp/flat/experiment.toml" --out "$tmp/flat.h5" --summary "$tmp/flat.json"
+check "reconstruct-images with the flat field exits 0" rc 0
+check "the flat field is not a frame (4 frames, 1 burst, none unused)" /usr/bin/python3 -c "
+import json, sys; s = json.load(open('$tmp/flat.json')); sys.exit(0 if s['bursts'] == 1 and s['frames_unused'] == 0 else 1)"
 
 # The key reference is generated from the schema tables (base/config.hpp): docs/experiment-keys.md must be
 # the current one (regenerate: reconstruct-images --experiment-reference > docs/experiment-keys.md).

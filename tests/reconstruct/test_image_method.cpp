@@ -946,3 +946,56 @@ TEST(ImageMethod, StreamedFramesGiveTheInMemoryProfile) {
     }
   }
 }
+
+// The flat field (processing.flat_field_image): a sheet 60 % brighter on one side than the other
+// (illumination_x 0.6, through a camera response gamma 0.8 that the analysis is told) leaves the mean
+// image's clear fluid 1.80 times brighter at one edge than at the other; divided by the rendered
+// clear-channel reference it is even to 0.08 % (0.9992), and the targets hold (h_p +0.006 d_p, phi RMS
+// 0.0095, u_p 3.61 %, G -0.38 %). The flat lies in the frames' directory and is not taken for a frame
+// (list_frames' exclusions). Mutation (tried): the gain not applied in PreparedFrames leaves the ratio at
+// 1.80 (fails the evenness check).
+TEST(ImageMethod, FlatFieldEvensAnUnevenSheet) {
+  rc::RenderPreset p = rc::render_preset("run1");
+  p.options.seed = 116;
+  p.options.bursts = 3;
+  p.options.illumination_x = 0.6;
+  p.options.gamma = 0.8;
+  p.experiment.processing.camera_gamma = 0.8;
+  rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+  run.flat_field = rc::render_flat_field(p.experiment, p.options);
+  TempDir dir("flat");
+  rc::write_run(run, p.experiment, dir.path / "run", rc::ImageFormat::kTiff);
+  const rc::Experiment told = rc::load_experiment(dir.path / "run" / "experiment.toml");
+  ASSERT_TRUE(told.processing.flat_field_image.has_value());
+  rc::Experiment plain = told;
+  plain.processing.flat_field_image.reset();
+  // The clear fluid's left and right edges (16 columns each) over the rows 2 d_p above h_p.
+  auto edge_ratio = [&](const rc::ImageAnalysis& a) {
+    const cv::Mat& m = a.grey.mean_image;
+    const int r1 = static_cast<int>(p.experiment.row_of_y(a.h_p + 0.5 * p.experiment.particle_diameter_m));
+    const int r0 = std::max(r1 - static_cast<int>(2 * p.experiment.d_p_px()), a.grey.first_row);
+    const double left = cv::mean(m(cv::Range(r0, r1), cv::Range(0, 16)))[0];
+    const double right = cv::mean(m(cv::Range(r0, r1), cv::Range(m.cols - 16, m.cols)))[0];
+    return right / left;
+  };
+  const rc::ImageAnalysis a_plain = rc::analyse_frames(plain, dir.path / "run");
+  const rc::ImageAnalysis a_flat = rc::analyse_frames(told, dir.path / "run");
+  const double uneven = edge_ratio(a_plain), even = edge_ratio(a_flat);
+  const rc::TruthComparison c =
+      rc::compare_with_truth(told, a_flat, rc::build_profile(told, a_flat), run.truth);
+  std::printf("sheet +-30 %%: clear fluid right/left %.4f without the flat field, %.4f with it\n", uneven,
+              even);
+  EXPECT_GT(uneven, 1.5);
+  EXPECT_NEAR(even, 1.0, 0.005);
+  expect_core_targets(c, "flat field");
+  // A flat of another size: one error naming the key.
+  rc::Experiment wrong = told;
+  cv::imwrite((dir.path / "small.png").string(), cv::Mat(10, 10, CV_16U, cv::Scalar(1000)));
+  wrong.processing.flat_field_image = dir.path / "small.png";
+  try {
+    rc::analyse_frames(wrong, dir.path / "run");
+    ADD_FAILURE() << "expected an error naming processing.flat_field_image";
+  } catch (const rc::ExperimentError& e) {
+    EXPECT_EQ(e.field(), "processing.flat_field_image") << e.what();
+  }
+}

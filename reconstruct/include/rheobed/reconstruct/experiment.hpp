@@ -38,6 +38,12 @@ struct Processing {
   // Optional static mask image (same size as the frames; non-zero = usable pixel), relative to the
   // experiment.toml's directory.
   std::optional<std::filesystem::path> mask_image;
+  // Optional flat field (issue 15 §2): an image of the channel filled with dyed fluid and no beads, taken
+  // with the same camera and sheet (same size and depth; relative to the toml's directory). Every frame is
+  // divided, after the camera's linearisation, by the flat's linear levels normalised by their mean over
+  // each row's usable pixels (frames.hpp flat_field_gain): the sheet's unevenness across the frame and the
+  // sensor's fixed pattern go, its decay along y (which the laser fit models) stays.
+  std::optional<std::filesystem::path> flat_field_image;
   // The camera (issue 15 §2): before anything else every pixel is linearised as
   // full (I/full)^(1/camera_gamma) - dark_level, full = sensor_full_scale (below): a camera response
   // I = full (v/full)^gamma of the linear level v, and a dark offset in v. Defaults: linear, no offset.

@@ -28,7 +28,11 @@ struct FrameSet {
 };
 
 // Lists and orders the frames of `dir`; checks there is at least one burst. The images are not read.
-FrameSet list_frames(const std::filesystem::path& dir, int frames_per_burst);
+// Files in `exclude` (the experiment's mask and flat-field images, when they lie in `dir`) are not frames.
+FrameSet list_frames(const std::filesystem::path& dir, int frames_per_burst,
+                     const std::vector<std::filesystem::path>& exclude = {});
+// The reference images of an experiment that are not frames: processing.mask_image, flat_field_image.
+std::vector<std::filesystem::path> reference_images(const Experiment& experiment);
 
 // Reads every frame of the set as CV_32F, checking each: readable, single-channel, 8/16-bit, the size and
 // bit depth of the first, neither blank (no contrast: max - min < 2 levels) nor saturated (more than 5 % of
@@ -93,5 +97,12 @@ cv::Mat usable_mask(const Experiment& experiment, int rows, int cols);
 // mask image; ExperimentError naming the mask for an unreadable one or another size. PIV windows that touch
 // an excluded pixel are left out (the walls and roi_columns are handled by the bins and columns).
 cv::Mat mask_image_exclusion(const Experiment& experiment, int rows, int cols);
+// The gain that flattens a frame (CV_32F, multiply by it), from processing.flat_field_image, or an empty
+// matrix without one: the flat's linear levels (camera_gamma, dark_level of `bit_depth` frames, as
+// linearise_frames) F, and gain = mean_usable(F's row) / F (1 in rows without usable pixels). ExperimentError
+// naming the flat for an unreadable image, another size or depth, or a usable pixel whose level is not
+// positive.
+cv::Mat flat_field_gain(const Experiment& experiment, int rows, int cols, int bit_depth,
+                        const cv::Mat& usable);
 
 }  // namespace rheobed::reconstruct

@@ -181,7 +181,10 @@ struct RenderedRun {
   std::vector<cv::Mat> frames;
   Truth truth;
   RenderOptions options;
-  std::optional<BedModel> model;                 // set by render()
+  std::optional<BedModel> model;  // set by render()
+  // A flat field (render_flat_field) to write beside the frames as flat_field.tif/.png, named by the
+  // experiment.toml's processing.flat_field_image; empty: none.
+  cv::Mat flat_field;
   std::vector<std::filesystem::path> snapshots;  // set by render_snapshots()
 };
 
@@ -192,6 +195,11 @@ void validate(const BedModel& model, const Experiment& experiment);
 RenderedRun render(const Experiment& experiment, const RenderOptions& options, const BedModel& model);
 RenderedRun render_snapshots(const Experiment& experiment, const RenderOptions& options,
                              const std::vector<std::filesystem::path>& snapshots);
+
+// The clear channel (no beads) through the same sheet and camera (illumination, decay, walls, roll, blur,
+// dark offset, response, bit depth) without noise or drift: the flat field of a well-averaged reference
+// exposure (processing.flat_field_image).
+cv::Mat render_flat_field(const Experiment& experiment, const RenderOptions& options);
 
 enum class ImageFormat { kTiff, kPng };
 // "tiff"/"tif" or "png"; std::invalid_argument otherwise.
