@@ -128,13 +128,7 @@ CorrelationFit fit_law(const FitData& data, const CorrelationFitOptions& options
   std::vector<std::array<double, 1>> latent;
   if (eiv) {
     for (const std::size_t i : rows) {
-      const auto ok = [](const std::vector<double>& v, std::size_t k) {
-        return k < v.size() && v[k] > 0 && std::isfinite(v[k]);
-      };
-      const char* missing = !ok(data.J_std, i)     ? "J_std"
-                            : !ok(data.mu_std, i)  ? "mu_std"
-                            : !ok(data.phi_std, i) ? "phi_std"
-                                                   : nullptr;
+      const char* missing = missing_standard_error(data, i);
       if (missing)
         throw base::InputError(
             data.runs[data.run[i]].name, missing,

@@ -43,6 +43,13 @@ std::span<const double> optional_column(const rheology::Profile& p, const char* 
 }
 }  // namespace
 
+const char* missing_standard_error(const FitData& data, std::size_t i) {
+  const auto ok = [i](const std::vector<double>& v) {
+    return i < v.size() && v[i] > 0 && std::isfinite(v[i]);
+  };
+  return !ok(data.J_std) ? "J_std" : !ok(data.mu_std) ? "mu_std" : !ok(data.phi_std) ? "phi_std" : nullptr;
+}
+
 FitData collect(const std::vector<rheology::Profile>& profiles, const std::vector<std::string>& names,
                 const CollectOptions& options) {
   FitData data;

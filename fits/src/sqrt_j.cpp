@@ -273,11 +273,7 @@ LineFit fit_line_york(std::span<const double> x, std::span<const double> f, std:
 EivErrors eiv_errors(const FitData& data, std::span<const std::size_t> rows) {
   EivErrors e;
   for (const std::size_t i : rows) {
-    const char* missing = !(data.J_std.size() > i && data.J_std[i] > 0 && std::isfinite(data.J_std[i]))
-                              ? "J_std"
-                          : !(data.mu_std[i] > 0 && std::isfinite(data.mu_std[i]))   ? "mu_std"
-                          : !(data.phi_std[i] > 0 && std::isfinite(data.phi_std[i])) ? "phi_std"
-                                                                                     : nullptr;
+    const char* missing = missing_standard_error(data, i);
     if (missing)
       throw base::InputError(data.runs[data.run[i]].name, missing,
                              "a finite standard error > 0 on every row with 0 < J < J_max for the "

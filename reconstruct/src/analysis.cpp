@@ -164,8 +164,7 @@ VelocityProfile piv_profile(const Experiment& e, BurstSource& frames, const Fram
       top_bin_test(d.dx, ok);
       return ok;
     };
-    for (int b = 0; b < set.bursts; ++b) {
-      if (set.bursts < 2) continue;
+    for (int b = 0; set.bursts >= 2 && b < set.bursts; ++b) {
       const RowDisplacement d = ensemble(pairs(b, b + 1, 1));
       const std::vector<unsigned char> ok = validate(d);
       out.top_bursts.push_back(ok[nb - 1] ? d.dx[nb - 1] * to_m_s : kNaN);
@@ -275,21 +274,6 @@ VelocityProfile piv_profile(const Experiment& e, BurstSource& frames, const Fram
 
 }  // namespace
 
-std::vector<cv::Mat> linearise_frames(const Processing& p, int bit_depth,
-                                      const std::vector<cv::Mat>& frames) {
-  const double full = p.sensor_full_scale > 0 ? p.sensor_full_scale : bit_depth == 8 ? 255.0 : 65535.0;
-  std::vector<cv::Mat> out;
-  out.reserve(frames.size());
-  for (const cv::Mat& f : frames) {
-    cv::Mat g;
-    f.convertTo(g, CV_32F, 1.0 / full);
-    if (p.camera_gamma != 1) cv::pow(g, 1.0 / p.camera_gamma, g);
-    g.convertTo(g, CV_32F, full, -p.dark_level);
-    out.push_back(std::move(g));
-  }
-  return out;
-}
-
 namespace {
 
 // The analysis's view of the camera's frames, a BurstSource over the raw one: linearised
@@ -328,7 +312,7 @@ class PreparedFrames : public BurstSource {
       for (std::size_t k = 0; k < f.size(); ++k) cv::multiply(f[k], gain_, flat[k], 1.0, CV_32F);
       f = std::move(flat);
     }
-    if (tilt_ != 0) f = untilt_frames(f, tilt_, nullptr);
+    if (tilt_ != 0) f = untilt_frames(f, tilt_);
     double bytes = 0;
     for (const auto& m : f) bytes += static_cast<double>(m.total() * m.elemSize());
     if (cached_ + bytes <= cache_bytes_) {
@@ -388,6 +372,7 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   } else {
     const int strip = std::max(16, static_cast<int>(std::lround(e.d_p_px())));
     const double wall_row = e.row_of_y(e.channel_height_m);
+    const GreyLevels first = grey_levels(frames, mask, e);
     TiltEstimate t;
     if (wall_row >= 2 && wall_row <= set.rows - 3) {
       // The wall's rows are not usable pixels: every column the roi and the mask image keep.
@@ -396,12 +381,10 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
       const int c1 = p.roi_columns ? std::min((*p.roi_columns)[1], set.cols) : set.cols;
       columns.colRange(c0, c1).setTo(1);
       if (!excluded.empty()) columns.setTo(0, excluded);
-      const GreyLevels first = grey_levels(frames, mask, e);
       const int r = static_cast<int>(std::lround(wall_row));
       t = estimate_tilt(first.mean_image, columns, r - 3, r + 3, strip);
       a.tilt_from_wall = true;
     } else {
-      const GreyLevels first = grey_levels(frames, mask, e);
       const double h0 =
           p.bed_height_m ? *p.bed_height_m : detect_interface(first.mean, first, e, source).h_p_m;
       const double row = e.row_of_y(h0), d_px = e.d_p_px();

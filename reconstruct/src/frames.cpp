@@ -78,6 +78,21 @@ FrameSet list_frames(const fs::path& dir, int frames_per_burst, const std::vecto
   return set;
 }
 
+std::vector<cv::Mat> linearise_frames(const Processing& p, int bit_depth,
+                                      const std::vector<cv::Mat>& frames) {
+  const double full = p.sensor_full_scale > 0 ? p.sensor_full_scale : bit_depth == 8 ? 255.0 : 65535.0;
+  std::vector<cv::Mat> out;
+  out.reserve(frames.size());
+  for (const cv::Mat& f : frames) {
+    cv::Mat g;
+    f.convertTo(g, CV_32F, 1.0 / full);
+    if (p.camera_gamma != 1) cv::pow(g, 1.0 / p.camera_gamma, g);
+    g.convertTo(g, CV_32F, full, -p.dark_level);
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+
 std::vector<fs::path> reference_images(const Experiment& e) {
   std::vector<fs::path> out;
   if (e.processing.mask_image) out.push_back(*e.processing.mask_image);
@@ -206,12 +221,7 @@ cv::Mat flat_field_gain(const Experiment& e, int rows, int cols, int bit_depth, 
   if ((raw.depth() == CV_8U ? 8 : 16) != bit_depth)
     throw ExperimentError(name, field, "the frames' bit depth " + std::to_string(bit_depth));
   // The camera's linear levels, as the frames get them.
-  const Processing& p = e.processing;
-  const double full = p.sensor_full_scale > 0 ? p.sensor_full_scale : bit_depth == 8 ? 255.0 : 65535.0;
-  cv::Mat F;
-  raw.convertTo(F, CV_32F, 1.0 / full);
-  if (p.camera_gamma != 1) cv::pow(F, 1.0 / p.camera_gamma, F);
-  F.convertTo(F, CV_32F, full, -p.dark_level);
+  const cv::Mat F = linearise_frames(e.processing, bit_depth, {raw}).front();
   cv::Mat gain(rows, cols, CV_32F, cv::Scalar(1.0f));
   for (int r = 0; r < rows; ++r) {
     const float* f = F.ptr<float>(r);

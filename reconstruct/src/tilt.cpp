@@ -144,7 +144,7 @@ cv::Matx23d untilt_map(double degrees, int rows, int cols) {
   return {c, s, c0 - c * c0 - s * r0, -s, c, r0 + s * c0 - c * r0};
 }
 
-std::vector<cv::Mat> untilt_frames(const std::vector<cv::Mat>& frames, double degrees, cv::Mat* inside) {
+std::vector<cv::Mat> untilt_frames(const std::vector<cv::Mat>& frames, double degrees) {
   std::vector<cv::Mat> out;
   if (frames.empty()) return out;
   const int H = frames.front().rows, W = frames.front().cols;
@@ -157,7 +157,6 @@ std::vector<cv::Mat> untilt_frames(const std::vector<cv::Mat>& frames, double de
     cv::warpAffine(f, out[i], cv::Mat(M), f.size(), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP,
                    cv::BORDER_REFLECT_101);
   }
-  if (inside) *inside = untilt_inside(degrees, H, W);
   return out;
 }
 

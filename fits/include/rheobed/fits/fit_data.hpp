@@ -63,6 +63,10 @@ struct FitData {
   std::vector<std::size_t> rows_of_run(int r) const;
 };
 
+// The first of J_std, mu_std, phi_std that row i of `data` lacks (absent, not finite or not > 0), or
+// nullptr: what the errors-in-variables fits need of every row they use.
+const char* missing_standard_error(const FitData& data, std::size_t i);
+
 struct CollectOptions {
   // Rows flagged static_bed = 1 (the image method's bed at rest, whose gamma_dot is PIV noise) are left
   // out unless this is set (fit-rheology --keep-static).

@@ -62,12 +62,6 @@ ImageAnalysis analyse_frames(const Experiment& experiment, const std::filesystem
 ImageAnalysis analyse_frames(const Experiment& experiment, const std::vector<cv::Mat>& frames, FrameSet set,
                              const std::string& source);
 
-// The camera's linear levels of frames of the given bit depth (8 or 16): full (I/full)^(1/camera_gamma) -
-// dark_level, full = processing.sensor_full_scale or else 2^bit_depth - 1, as CV_32F (analyse_frames applies
-// it when either key is set).
-std::vector<cv::Mat> linearise_frames(const Processing& processing, int bit_depth,
-                                      const std::vector<cv::Mat>& frames);
-
 // The rheology profile of an analysed run (every column of DESIGN.md §3 plus phi_std and u_p_std_m_s as
 // standard errors of the bin means, and A, u_p_valid, u_p_rejected), with the summary scalars.
 // Provenance is left for the caller to fill.

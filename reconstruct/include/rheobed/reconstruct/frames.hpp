@@ -97,6 +97,12 @@ cv::Mat usable_mask(const Experiment& experiment, int rows, int cols);
 // mask image; ExperimentError naming the mask for an unreadable one or another size. PIV windows that touch
 // an excluded pixel are left out (the walls and roi_columns are handled by the bins and columns).
 cv::Mat mask_image_exclusion(const Experiment& experiment, int rows, int cols);
+// The camera's linear levels of frames of the given bit depth (8 or 16): full (I/full)^(1/camera_gamma) -
+// dark_level, full = processing.sensor_full_scale or else 2^bit_depth - 1, as CV_32F (analyse_frames applies
+// it when either key is set).
+std::vector<cv::Mat> linearise_frames(const Processing& processing, int bit_depth,
+                                      const std::vector<cv::Mat>& frames);
+
 // The gain that flattens a frame (CV_32F, multiply by it), from processing.flat_field_image, or an empty
 // matrix without one: the flat's linear levels (camera_gamma, dark_level of `bit_depth` frames, as
 // linearise_frames) F, and gain = mean_usable(F's row) / F (1 in rows without usable pixels). ExperimentError

@@ -34,11 +34,10 @@ TiltEstimate estimate_tilt(const cv::Mat& mean, const cv::Mat& mask, int row_lo,
 cv::Matx23d untilt_map(double degrees, int rows, int cols);
 
 // Frames rotated back by a roll of `degrees` about the centre pixel (bicubic, CV_32F; the corners whose
-// source lies outside the frame filled by reflection). `inside` (CV_8U, 1
-// where the pixel's source lies at least 2 px inside the frame, so that its bicubic stencil is real
-// data, else 0) is set when not null.
-std::vector<cv::Mat> untilt_frames(const std::vector<cv::Mat>& frames, double degrees, cv::Mat* inside);
-// That mask alone.
+// source lies outside the frame filled by reflection).
+std::vector<cv::Mat> untilt_frames(const std::vector<cv::Mat>& frames, double degrees);
+// The pixels of the rotated frames whose source lies at least 2 px inside the frame, so that their
+// bicubic stencil is real data (CV_8U: 1, else 0).
 cv::Mat untilt_inside(double degrees, int rows, int cols);
 
 }  // namespace rheobed::reconstruct
