@@ -20,7 +20,7 @@ add_library(rheobed_dns
   src/dem.cpp
   src/bed.cpp
   src/particle_io.cpp
-  src/dem_run.cpp)
+  src/model.cpp)
 add_library(rheobed::dns ALIAS rheobed_dns)
 target_include_directories(rheobed_dns PUBLIC include PRIVATE src ${RHEOBED_VERSION_DIR})
 target_link_libraries(rheobed_dns PUBLIC rheobed::base MPI::MPI_C ${FFTW3_MPI_LIBRARY} PkgConfig::FFTW3)

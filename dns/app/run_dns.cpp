@@ -5,7 +5,7 @@
 //   run-dns SCENE.toml --set table.key=value ...   (overrides, repeatable; recorded in the resolved scene)
 //   run-dns --scene-reference               (every scene key: type, unit, default, bound, meaning; Markdown)
 // Outputs in DIR: series.h5, snapshots/ + snapshots.xmf (or particles.xmf), checkpoint.h5, scene.toml
-// (simulation.hpp, dem_run.hpp). Everything is validated before anything is written.
+// (simulation.hpp, model.hpp). Everything is validated before anything is written.
 // Exit codes (base/program.hpp): 0 finished; 2 bad scene, checkpoint or usage, or an output that cannot be
 // written (one line on stderr naming the file and key); 1 internal failure; 128 + N stopped by signal N
 // (SIGTERM 143, SIGINT 130) after writing a checkpoint: restart from it to continue.
@@ -25,7 +25,6 @@
 #include "rheobed/base/paths.hpp"
 #include "rheobed/base/program.hpp"
 #include "rheobed/base/reporter.hpp"
-#include "rheobed/dns/dem_run.hpp"
 #include "rheobed/dns/scene.hpp"
 #include "rheobed/dns/simulation.hpp"
 
@@ -140,23 +139,9 @@ int main(int argc, char** argv) {
     }
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);
-    if (scene.particles && !scene.has_fluid) {  // a dry particle scene: the DEM alone, no fluid is built
-      DemRun run(scene, scene_path.parent_path(), out, MPI_COMM_WORLD, report);
-      if (accept_changes) run.accept_scene_changes();
-      if (!restart.empty()) run.restart(restart);
-      running = true;
-      const auto outcome = run.run();
-      const std::size_t contacts = run.dem()->contacts();
-      if (rank == 0)
-        std::printf(
-            "run-dns: %s at step %lld, t = %.9g s, %zu particles, %zu contacts, %d rank(s); outputs in %s\n",
-            outcome == DemRun::Outcome::kStopped ? "stopped by signal (checkpoint written)" : "finished",
-            static_cast<long long>(run.step()), run.time(), run.dem()->global_size(), contacts, ranks,
-            out.string().c_str());
-      return finish(outcome == DemRun::Outcome::kStopped ? base::kExitSignalBase + stop_signal() : 0);
-    }
     int code = 0;
-    {  // the simulation (and its FFTW MPI plans) must be gone before MPI_Finalize
+    {  // every scene kind (a flow, a dry DEM, both coupled: model.hpp); the simulation (and its FFTW MPI
+       // plans) must be gone before MPI_Finalize
       // A restart into another directory starts from the first run's FFTW wisdom (the same plans: bit for
       // bit).
       const fs::path wisdom = restart.empty() ? fs::path() : restart.parent_path() / "fftw_wisdom";

@@ -6,7 +6,7 @@ function(rheobed_add_dns_test name)
   rheobed_discover(${name} unit)
 endfunction()
 
-rheobed_add_dns_test(test_dns_solver test_spectral_solver.cpp test_fluid.cpp test_ibm.cpp test_coupling.cpp test_coupled_run.cpp test_simulation.cpp test_contact.cpp test_dem.cpp test_dem_run.cpp)
+rheobed_add_dns_test(test_dns_solver test_spectral_solver.cpp test_fluid.cpp test_ibm.cpp test_coupling.cpp test_coupled_run.cpp test_simulation.cpp test_contact.cpp test_dem.cpp test_dem_run.cpp test_model.cpp)
 
 # MPI: one test binary under mpirun -np 2 (as root in CI: --allow-run-as-root).
 add_executable(test_dns_mpi test_mpi.cpp test_dem_mpi.cpp mpi_main.cpp)

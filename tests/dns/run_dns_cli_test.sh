@@ -123,6 +123,11 @@ run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/rest2h.toml
 run "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/rest2.toml" --out "$tmp/rest2r" --restart "$tmp/rest2h/checkpoint.h5"
 check "2-rank restart exits 0" rc 0
 check "2-rank restart continues bit for bit" h5diff "$tmp/rest2/checkpoint.h5" "$tmp/rest2r/checkpoint.h5" /particles /particles
+# Whether the series has its first row and whether the last step still needs a snapshot are rank 0's word
+# (the series and the checkpoint's snapshot list are read there; the particle figures are collective): a
+# restart on 2 ranks, one with nothing left to run included, must not leave a rank waiting in a collective.
+run timeout 120 "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$dns" "$tmp/rest2.toml" --out "$tmp/rest2n" --restart "$tmp/rest2/checkpoint.h5"
+check "2-rank restart of a finished run returns" rc 0
 
 # --set overrides a key and the resolved scene records it; a bad override is one line naming it.
 run "$dns" "$src/datasets/scenes/couette.toml" --set time.max_steps=3 --set 'name="overridden"' --print-scene

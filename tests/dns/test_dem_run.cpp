@@ -10,9 +10,9 @@
 
 #include "rheobed/base/h5.hpp"
 #include "rheobed/dns/bed.hpp"
-#include "rheobed/dns/dem_run.hpp"
 #include "rheobed/dns/particle_io.hpp"
 #include "rheobed/dns/scene.hpp"
+#include "rheobed/dns/simulation.hpp"
 
 using namespace rheobed::dns;
 namespace fs = std::filesystem;
@@ -69,7 +69,7 @@ const fs::path& bed_file() {
   static Dir dir("bed");
   static const fs::path file = [] {
     const Scene s = parse_scene(kBedScene, "bed.toml");
-    DemRun run(s, dir.path, dir.path / "out");
+    Simulation run(s, MPI_COMM_SELF, dir.path / "out", rheobed::base::silent_reporter(), {}, dir.path);
     run.run();
     return dir.path / "out" / "bed.h5";
   }();
@@ -124,7 +124,7 @@ TEST(ParticleScene, GeneratedBedLoadsWithItsContactsAndStaysAtRest) {
   EXPECT_EQ(p.size(), 225u);
   Dir dir("rest");
   const Scene s = parse_scene(run_scene(bed.string(), 1000), "run.toml");
-  DemRun run(s, dir.path, dir.path / "out");
+  Simulation run(s, MPI_COMM_SELF, dir.path / "out", rheobed::base::silent_reporter(), {}, dir.path);
   const std::size_t contacts0 = run.dem()->contacts();
   const DemEnergy e0 = run.dem()->energy();
   EXPECT_GT(contacts0, p.size());  // a packed bed: more contacts than spheres
@@ -168,12 +168,12 @@ TEST(ParticleScene, CheckpointRestartContinuesBitForBit) {
   SnapshotInfo info;
   write_particle_snapshot(dir.path / "lifted.h5", p, info);
   const Scene full = parse_scene(run_scene("lifted.h5", 400), "full.toml");
-  DemRun a(full, dir.path, dir.path / "a");
+  Simulation a(full, MPI_COMM_SELF, dir.path / "a", rheobed::base::silent_reporter(), {}, dir.path);
   a.run();
   const Scene half = parse_scene(run_scene("lifted.h5", 200), "half.toml");
-  DemRun b(half, dir.path, dir.path / "b");
+  Simulation b(half, MPI_COMM_SELF, dir.path / "b", rheobed::base::silent_reporter(), {}, dir.path);
   b.run();
-  DemRun c(full, dir.path, dir.path / "c");
+  Simulation c(full, MPI_COMM_SELF, dir.path / "c", rheobed::base::silent_reporter(), {}, dir.path);
   c.restart(dir.path / "b" / "checkpoint.h5");
   EXPECT_EQ(c.step(), 200);
   c.run();
@@ -194,13 +194,15 @@ TEST(ParticleScene, BadParticleFilesAreSceneErrorsNamingThem) {
   std::ofstream(dir.path / "junk.h5") << "not hdf5";
   const Scene s = parse_scene(run_scene("junk.h5", 1), "bad.toml");
   try {
-    DemRun run(s, dir.path, dir.path / "out");
+    Simulation run(s, MPI_COMM_SELF, dir.path / "out", rheobed::base::silent_reporter(), {}, dir.path);
     ADD_FAILURE() << "a junk particles file must be refused";
   } catch (const SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("junk.h5"), std::string::npos) << e.what();
   }
   const Scene missing = parse_scene(run_scene("missing.h5", 1), "bad.toml");
-  EXPECT_THROW(DemRun(missing, dir.path, dir.path / "out2"), SceneError);
+  EXPECT_THROW(
+      Simulation(missing, MPI_COMM_SELF, dir.path / "out2", rheobed::base::silent_reporter(), {}, dir.path),
+      SceneError);
 }
 
 // The bundled settled bed for 10^5 steps: no drift, no energy gain, and the contact forces balance the
@@ -262,7 +264,7 @@ TEST(ParticleScene, OverlappingParticlesRefusedOrRelaxed) {
   const Scene refused = parse_scene(run_scene("overlap.h5", 10), "o.toml");
   EXPECT_FALSE(refused.particles->dem.relax_overlaps);
   try {
-    DemRun run(refused, dir.path, dir.path / "out");
+    Simulation run(refused, MPI_COMM_SELF, dir.path / "out", rheobed::base::silent_reporter(), {}, dir.path);
     ADD_FAILURE() << "overlapping particles must be refused";
   } catch (const SceneError& e) {  // an input error of the scene's particles file (exit 2)
     EXPECT_NE(std::string(e.what()).find("particles 7 and 9 overlap"), std::string::npos) << e.what();
@@ -272,7 +274,7 @@ TEST(ParticleScene, OverlappingParticlesRefusedOrRelaxed) {
   const Scene relaxed = parse_scene(text, "o.toml");
   EXPECT_TRUE(relaxed.particles->dem.relax_overlaps);
   EXPECT_EQ(to_toml(parse_scene(to_toml(relaxed), "resolved")), to_toml(relaxed));
-  DemRun run(relaxed, dir.path, dir.path / "out2");
+  Simulation run(relaxed, MPI_COMM_SELF, dir.path / "out2", rheobed::base::silent_reporter(), {}, dir.path);
   run.run();
   const ParticleSet q = run.dem()->gather();
   EXPECT_GE(norm(q.x[1] - q.x[0]), 1e-3 * (1 - 1e-4));
@@ -291,7 +293,7 @@ TEST(ParticleScene, InlineSpheresAndTracks) {
   const Scene s = parse_scene(text, "t.toml");
   ASSERT_EQ(s.particles->spheres.size(), 2u);
   EXPECT_EQ(to_toml(parse_scene(to_toml(s), "resolved")), to_toml(s));
-  DemRun run(s, dir.path, dir.path / "out");
+  Simulation run(s, MPI_COMM_SELF, dir.path / "out", rheobed::base::silent_reporter(), {}, dir.path);
   run.run();
   namespace h5 = rheobed::base::h5;
   h5::Handle f = h5::open_file_readonly(dir.path / "out" / "tracks.h5");
