@@ -17,6 +17,8 @@ add_library(rheobed_dns
   src/scene.cpp
   src/simulation.cpp
   src/contact.cpp
+  src/particle_set.cpp
+  src/particle_slabs.cpp
   src/dem.cpp
   src/bed.cpp
   src/particle_io.cpp

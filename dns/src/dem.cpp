@@ -4,106 +4,62 @@
 #include "rheobed/dns/scene.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace rheobed::dns {
 namespace {
 using rheobed::base::kPi;
 }
 
-void ParticleSet::add(std::int64_t pid, Vec3 pos, double r, double rho, bool is_fixed, Vec3 vel) {
-  if (!(r > 0 && rho > 0))
-    throw std::invalid_argument("particle " + std::to_string(pid) + ": radius and density must be > 0");
-  id.push_back(pid);
-  fixed.push_back(is_fixed ? 1 : 0);
-  radius.push_back(r);
-  density.push_back(rho);
-  x.push_back(pos);
-  u.push_back(is_fixed ? Vec3{} : vel);
-  omega.push_back({});
-  for (auto* f : {&f_normal, &f_tangential, &f_lubrication, &f_hydro, &f_gravity, &t_contact, &t_hydro})
-    f->push_back({});
+namespace {
+// The bytes of one sphere's fields, in the table's order.
+constexpr std::size_t sphere_bytes() {
+  std::size_t n = 0;
+  ParticleSet::for_each_field([&](auto member) { n += sizeof(FieldElement<decltype(member)>); });
+  return n;
 }
+}  // namespace
 
-double ParticleSet::mass(std::size_t i) const {
-  return density[i] * 4.0 / 3.0 * kPi * radius[i] * radius[i] * radius[i];
-}
-double ParticleSet::inertia(std::size_t i) const {
-  return 0.4 * mass(i) * radius[i] * radius[i];
-}
-
-void ParticleSet::resize(std::size_t n) {
-  id.resize(n);
-  fixed.resize(n);
-  radius.resize(n);
-  density.resize(n);
-  for (auto* f :
-       {&x, &u, &omega, &f_normal, &f_tangential, &f_lubrication, &f_hydro, &f_gravity, &t_contact, &t_hydro})
-    f->resize(n);
-}
-
-void ParticleSet::push(const ParticleSet& from, std::size_t i) {
-  id.push_back(from.id[i]);
-  fixed.push_back(from.fixed[i]);
-  radius.push_back(from.radius[i]);
-  density.push_back(from.density[i]);
-  x.push_back(from.x[i]);
-  u.push_back(from.u[i]);
-  omega.push_back(from.omega[i]);
-  f_normal.push_back(from.f_normal[i]);
-  f_tangential.push_back(from.f_tangential[i]);
-  f_lubrication.push_back(from.f_lubrication[i]);
-  f_hydro.push_back(from.f_hydro[i]);
-  f_gravity.push_back(from.f_gravity[i]);
-  t_contact.push_back(from.t_contact[i]);
-  t_hydro.push_back(from.t_hydro[i]);
-}
-
-// Everything of one sphere (migration, gathers) and the parts a ghost needs.
+// Everything of one sphere (migration, gathers) and the parts a ghost needs: its fields packed in the
+// table's order (memcpy: every element is trivially copyable), and its wall contacts (migration only).
 struct Dem::Migrant {
-  std::int64_t id;
-  double radius, density;
-  Vec3 x, u, omega, f_normal, f_tangential, f_lubrication, f_hydro, f_gravity, t_contact, t_hydro;
+  std::array<unsigned char, sphere_bytes()> sphere;
   Contact wall[2];
-  unsigned char fixed;
+  std::int64_t id() const {
+    std::int64_t v;
+    std::memcpy(&v, sphere.data(), sizeof v);
+    return v;
+  }
 };
 
 Dem::Migrant Dem::pack(const ParticleSet& p, std::size_t i) {
-  return {p.id[i],
-          p.radius[i],
-          p.density[i],
-          p.x[i],
-          p.u[i],
-          p.omega[i],
-          p.f_normal[i],
-          p.f_tangential[i],
-          p.f_lubrication[i],
-          p.f_hydro[i],
-          p.f_gravity[i],
-          p.t_contact[i],
-          p.t_hydro[i],
-          {},
-          p.fixed[i]};
+  Migrant m{};
+  std::size_t at = 0;
+  ParticleSet::for_each_field([&](auto member) {
+    using T = FieldElement<decltype(member)>;
+    static_assert(std::is_trivially_copyable_v<T>);
+    std::memcpy(m.sphere.data() + at, &(p.*member)[i], sizeof(T));
+    at += sizeof(T);
+  });
+  return m;
 }
 
 void Dem::unpack(ParticleSet& p, const Migrant& m) {
-  p.id.push_back(m.id);
-  p.fixed.push_back(m.fixed);
-  p.radius.push_back(m.radius);
-  p.density.push_back(m.density);
-  p.x.push_back(m.x);
-  p.u.push_back(m.u);
-  p.omega.push_back(m.omega);
-  p.f_normal.push_back(m.f_normal);
-  p.f_tangential.push_back(m.f_tangential);
-  p.f_lubrication.push_back(m.f_lubrication);
-  p.f_hydro.push_back(m.f_hydro);
-  p.f_gravity.push_back(m.f_gravity);
-  p.t_contact.push_back(m.t_contact);
-  p.t_hydro.push_back(m.t_hydro);
+  std::size_t at = 0;
+  ParticleSet::for_each_field([&](auto member) {
+    using T = FieldElement<decltype(member)>;
+    T v;
+    std::memcpy(&v, m.sphere.data() + at, sizeof(T));
+    (p.*member).push_back(v);
+    at += sizeof(T);
+  });
 }
 
 namespace {
@@ -112,41 +68,9 @@ struct Motion {
   Vec3 x, u, omega;
 };
 
-template <typename T>
-int bytes(std::size_t n) {
-  const std::size_t b = n * sizeof(T);
-  if (b > static_cast<std::size_t>(INT32_MAX)) throw std::runtime_error("dem: MPI message too large");
-  return static_cast<int>(b);
-}
-
-// Sends `out` to `dest` and receives from `source` (sizes exchanged first). Plain bytes: every rank runs
-// the same binary.
-template <typename T>
-std::vector<T> sendrecv(const std::vector<T>& out, int dest, int source, int tag, MPI_Comm comm) {
-  long long n = static_cast<long long>(out.size()), m = 0;
-  MPI_Sendrecv(&n, 1, MPI_LONG_LONG, dest, tag, &m, 1, MPI_LONG_LONG, source, tag, comm, MPI_STATUS_IGNORE);
-  std::vector<T> in(static_cast<std::size_t>(m));
-  MPI_Sendrecv(out.data(), bytes<T>(out.size()), MPI_BYTE, dest, tag + 1, in.data(), bytes<T>(in.size()),
-               MPI_BYTE, source, tag + 1, comm, MPI_STATUS_IGNORE);
-  return in;
-}
-
-// Every rank's `mine`, concatenated in rank order, on every rank.
-template <typename T>
-std::vector<T> allgather(const std::vector<T>& mine, MPI_Comm comm, int ranks) {
-  if (ranks == 1) return mine;
-  int n = bytes<T>(mine.size());
-  std::vector<int> counts(static_cast<std::size_t>(ranks)), offsets(static_cast<std::size_t>(ranks));
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-  long long total = 0;
-  for (int r = 0; r < ranks; ++r) {
-    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
-    total += counts[static_cast<std::size_t>(r)];
-  }
-  if (total > INT32_MAX) throw std::runtime_error("dem: MPI gather too large");
-  std::vector<T> all(static_cast<std::size_t>(total) / sizeof(T));
-  MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, comm);
-  return all;
+// The length of the box along the decomposition's axis.
+double split_length(const DemOptions& o) {
+  return o.split_axis == 0 ? o.length_x : o.length_z;
 }
 
 // Linked cells of at least `size` over the box (periodic x and z, walls in y): visit(a, b) for every
@@ -192,21 +116,7 @@ void visit_neighbours(const std::vector<Vec3>& x, std::size_t first, double lx, 
 
 }  // namespace
 
-void Dem::init(MPI_Comm comm) {
-  comm_ = comm;
-  int initialised = 0;
-  MPI_Initialized(&initialised);
-  if (initialised) {
-    MPI_Comm_rank(comm, &rank_);
-    MPI_Comm_size(comm, &ranks_);
-  }
-  lower_ = (rank_ + ranks_ - 1) % ranks_;
-  upper_ = (rank_ + 1) % ranks_;
-  if (o_.split_axis != 0 && o_.split_axis != 2)
-    throw std::invalid_argument("dem: split_axis must be 0 (x) or 2 (z), the periodic axes");
-  const double split_length = o_.split_axis == 0 ? o_.length_x : o_.length_z;
-  slab_lo_ = split_length * rank_ / ranks_;
-  slab_hi_ = split_length * (rank_ + 1) / ranks_;
+void Dem::init() {
   // What a contact's set-up needs, from the scene's own bounds (checked here: a contact starts on one rank
   // only, mid-run).
   validate(o_, "dem options");
@@ -214,18 +124,12 @@ void Dem::init(MPI_Comm comm) {
   for (double r : p_.radius) r_max = std::max(r_max, r);
   if (o_.skin <= 0) o_.skin = 0.1 * r_max;
   reach_ = 2 * r_max + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
-  if (const std::string e = slab_width_error(o_, r_max, ranks_); !e.empty())
+  if (const std::string e = slab_width_error(o_, r_max, slabs_.ranks()); !e.empty())
     throw std::invalid_argument("dem: " + e);
   global_size_ = p_.size();
   // The set is the same on every rank here: the check throws on every rank alike.
   if (const std::string e = inside_error(p_.size()); !e.empty()) throw std::invalid_argument(e);
   for (Vec3& x : p_.x) wrap(x);  // into [0, L): ownership, ghost bands and cells assume it
-  // A communicator of its own (after the checks: a throw here leaves nothing to free): the DEM's messages
-  // never meet the fluid's on the caller's.
-  if (ranks_ > 1) {
-    MPI_Comm_dup(comm, &comm_);
-    owns_comm_ = true;
-  }
 }
 
 void Dem::wrap(Vec3& x) const {
@@ -235,36 +139,27 @@ void Dem::wrap(Vec3& x) const {
   if (x.z >= o_.length_z) x.z = 0;
 }
 
-double Dem::along_split(const Vec3& x) const {
-  return o_.split_axis == 0 ? x.x : x.z;
-}
-
-int Dem::owner_of(const Vec3& x) const {
-  if (ranks_ == 1) return 0;
-  const double f = along_split(x) / (o_.split_axis == 0 ? o_.length_x : o_.length_z);
-  return std::clamp(static_cast<int>((f - std::floor(f)) * ranks_), 0, ranks_ - 1);
-}
-
 std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all,
                                          const std::vector<std::int64_t>& rank_counts) {
   std::vector<std::size_t> kept;
-  if (ranks_ == 1) {
+  if (slabs_.ranks() == 1) {
     p_ = all;
     for (std::size_t i = 0; i < all.size(); ++i) kept.push_back(i);
   } else {
     ParticleSet mine;
     std::int64_t total = 0, first = 0;
     for (std::size_t r = 0; r < rank_counts.size(); ++r) {
-      if (static_cast<int>(r) < rank_) first += rank_counts[r];
+      if (static_cast<int>(r) < slabs_.rank()) first += rank_counts[r];
       total += rank_counts[r];
     }
-    if (static_cast<int>(rank_counts.size()) == ranks_ && total == static_cast<std::int64_t>(all.size())) {
+    if (static_cast<int>(rank_counts.size()) == slabs_.ranks() &&
+        total == static_cast<std::int64_t>(all.size())) {
       // The saved distribution: the same order, so a restart continues bit for bit.
-      for (std::int64_t i = first; i < first + rank_counts[static_cast<std::size_t>(rank_)]; ++i)
+      for (std::int64_t i = first; i < first + rank_counts[static_cast<std::size_t>(slabs_.rank())]; ++i)
         kept.push_back(static_cast<std::size_t>(i));
     } else {
       for (std::size_t i = 0; i < all.size(); ++i)
-        if (owner_of(all.x[i]) == rank_) kept.push_back(i);
+        if (slabs_.owner_of(all.x[i]) == slabs_.rank()) kept.push_back(i);
     }
     for (std::size_t i : kept) mine.push(all, i);
     p_ = std::move(mine);
@@ -283,33 +178,16 @@ std::string Dem::inside_error(std::size_t count) const {
 }
 
 void Dem::throw_pending() {
-  const std::string e = first_error(pending_error_);
+  const std::string e = slabs_.first_error(pending_error_);
   pending_error_.clear();
   throw std::runtime_error(e);
 }
 
-Dem::~Dem() {
-  if (owns_comm_) {
-    int finalised = 0;
-    MPI_Finalized(&finalised);
-    if (!finalised) MPI_Comm_free(&comm_);
-  }
-}
+Dem::~Dem() = default;
 
-std::string Dem::first_error(const std::string& local) const {
-  if (ranks_ == 1) return local;
-  int mine = local.empty() ? ranks_ : rank_, first = ranks_;
-  MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm_);
-  if (first == ranks_) return {};
-  int length = rank_ == first ? static_cast<int>(local.size()) : 0;
-  MPI_Bcast(&length, 1, MPI_INT, first, comm_);
-  std::string message = rank_ == first ? local : std::string(static_cast<std::size_t>(length), ' ');
-  MPI_Bcast(message.data(), length, MPI_CHAR, first, comm_);
-  return message;
-}
-
-Dem::Dem(const DemState& state, const DemOptions& options, MPI_Comm comm) : p_(state.particles), o_(options) {
-  init(comm);
+Dem::Dem(const DemState& state, const DemOptions& options, MPI_Comm comm)
+    : p_(state.particles), o_(options), slabs_(comm, o_.split_axis, split_length(o_)) {
+  init();
   restore(state);
 }
 
@@ -379,9 +257,9 @@ int relax_overlaps_apart(ParticleSet& p, const DemOptions& o, double tolerance, 
 }
 
 Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
-    : p_(std::move(particles)), o_(options) {
+    : p_(std::move(particles)), o_(options), slabs_(comm, o_.split_axis, split_length(o_)) {
   if (o_.relax_overlaps) relax_overlaps_apart(p_, o_);  // the same set on every rank: the same result
-  init(comm);
+  init();
   keep_owned(ParticleSet(p_), {});
   exchange_ghosts();
   prepare();
@@ -397,7 +275,7 @@ Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
       break;
     }
   }
-  if (const std::string e = first_error(overlap); !e.empty()) throw std::invalid_argument(e);
+  if (const std::string e = slabs_.first_error(overlap); !e.empty()) throw std::invalid_argument(e);
   compute_forces(0.0);
 }
 
@@ -431,16 +309,16 @@ void Dem::migrate(ContactMap& contacts) {
   std::vector<ContactRecord> records[2];
   std::string error;
   for (std::size_t i = 0; i < owned_; ++i) {
-    const int o = owner_of(p_.x[i]);
-    if (o == rank_) continue;
-    if (o == upper_)
+    const int o = slabs_.owner_of(p_.x[i]);
+    if (o == slabs_.rank()) continue;
+    if (o == slabs_.upper())
       dest[i] = 1;
-    else if (o == lower_)
+    else if (o == slabs_.lower())
       dest[i] = 0;
     else if (error.empty())
       error = "particle " + std::to_string(p_.id[i]) + " crossed more than one slab between list rebuilds";
   }
-  if (const std::string e = first_error(error); !e.empty()) throw std::runtime_error(e);
+  if (const std::string e = slabs_.first_error(error); !e.empty()) throw std::runtime_error(e);
   for (std::size_t q = 0; q < pairs_.size(); ++q) {
     const Contact& c = pair_contacts_[q];
     if (!c.active) continue;
@@ -463,15 +341,15 @@ void Dem::migrate(ContactMap& contacts) {
     out[dest[i]].push_back(m);
   }
   // Arrivals: from the upper rank (its "to lower") first, then from the lower one.
-  const auto from_upper = sendrecv(out[0], lower_, upper_, 10, comm_);
-  const auto from_lower = sendrecv(out[1], upper_, lower_, 12, comm_);
+  const auto from_upper = slabs_.sendrecv(out[0], slabs_.lower(), slabs_.upper(), 10);
+  const auto from_lower = slabs_.sendrecv(out[1], slabs_.upper(), slabs_.lower(), 12);
   for (const auto* in : {&from_upper, &from_lower})
     for (const Migrant& m : *in) {
       unpack(kept, m);
       for (int w = 0; w < 2; ++w) walls[w].push_back(m.wall[w]);
     }
-  for (const auto& in :
-       {sendrecv(records[0], lower_, upper_, 14, comm_), sendrecv(records[1], upper_, lower_, 16, comm_)})
+  for (const auto& in : {slabs_.sendrecv(records[0], slabs_.lower(), slabs_.upper(), 14),
+                         slabs_.sendrecv(records[1], slabs_.upper(), slabs_.lower(), 16)})
     for (const ContactRecord& r : in)  // a pair known here already holds the same (bit-identical) history
       contacts.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true, r.dry});
   p_ = std::move(kept);
@@ -483,23 +361,23 @@ void Dem::exchange_ghosts() {
   p_.resize(owned_);
   for (auto& w : wall_contacts_) w.resize(owned_);
   received_[0] = received_[1] = 0;
-  if (ranks_ == 1) return;
+  if (slabs_.ranks() == 1) return;
   std::vector<Migrant> out[2];
   for (int d = 0; d < 2; ++d) send_[d].clear();
   for (std::size_t i = 0; i < owned_; ++i) {
-    const double z = along_split(p_.x[i]);
+    const double z = slabs_.along(p_.x[i]);
     const Migrant m = pack(p_, i);
-    if (z - slab_lo_ < reach_) {
+    if (z - slabs_.lo() < reach_) {
       send_[0].push_back(static_cast<std::uint32_t>(i));
       out[0].push_back(m);
     }
-    if (slab_hi_ - z < reach_) {
+    if (slabs_.hi() - z < reach_) {
       send_[1].push_back(static_cast<std::uint32_t>(i));
       out[1].push_back(m);
     }
   }
-  const auto from_upper = sendrecv(out[0], lower_, upper_, 20, comm_);
-  const auto from_lower = sendrecv(out[1], upper_, lower_, 22, comm_);
+  const auto from_upper = slabs_.sendrecv(out[0], slabs_.lower(), slabs_.upper(), 20);
+  const auto from_lower = slabs_.sendrecv(out[1], slabs_.upper(), slabs_.lower(), 22);
   received_[0] = from_upper.size();
   received_[1] = from_lower.size();
   for (const auto* in : {&from_upper, &from_lower})
@@ -507,17 +385,15 @@ void Dem::exchange_ghosts() {
 }
 
 void Dem::forward_ghosts() {
-  if (ranks_ == 1) return;
+  if (slabs_.ranks() == 1) return;
   std::vector<Motion> out[2], in[2];
   for (int d = 0; d < 2; ++d) {
     out[d].reserve(send_[d].size());
     for (std::uint32_t i : send_[d]) out[d].push_back({p_.x[i], p_.u[i], p_.omega[i]});
     in[d].resize(received_[d]);
   }
-  MPI_Sendrecv(out[0].data(), bytes<Motion>(out[0].size()), MPI_BYTE, lower_, 30, in[0].data(),
-               bytes<Motion>(in[0].size()), MPI_BYTE, upper_, 30, comm_, MPI_STATUS_IGNORE);
-  MPI_Sendrecv(out[1].data(), bytes<Motion>(out[1].size()), MPI_BYTE, upper_, 31, in[1].data(),
-               bytes<Motion>(in[1].size()), MPI_BYTE, lower_, 31, comm_, MPI_STATUS_IGNORE);
+  slabs_.exchange(out[0], slabs_.lower(), in[0], slabs_.upper(), 30);
+  slabs_.exchange(out[1], slabs_.upper(), in[1], slabs_.lower(), 31);
   std::size_t g = owned_;
   for (int d = 0; d < 2; ++d)
     for (const Motion& m : in[d]) {
@@ -713,37 +589,8 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
 }
 
 std::vector<Dem::ContactForce> Dem::gather_contacts() const {
-  std::vector<ContactForce> all;
-  if (ranks_ == 1) {
-    all = contact_forces_;
-  } else {
-    constexpr int kWords = 14;
-    std::vector<double> mine;
-    mine.reserve(kWords * contact_forces_.size());
-    for (const ContactForce& c : contact_forces_)
-      for (double v : {static_cast<double>(c.first), static_cast<double>(c.second), c.branch.x, c.branch.y,
-                       c.branch.z, c.normal.x, c.normal.y, c.normal.z, c.tangential.x, c.tangential.y,
-                       c.tangential.z, c.lubrication.x, c.lubrication.y, c.lubrication.z})
-        mine.push_back(v);
-    int count = static_cast<int>(mine.size());
-    std::vector<int> counts(static_cast<std::size_t>(ranks_)), offsets(static_cast<std::size_t>(ranks_));
-    MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
-    int total = 0;
-    for (int r = 0; r < ranks_; ++r) offsets[r] = total, total += counts[r];
-    std::vector<double> flat(static_cast<std::size_t>(total));
-    MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, flat.data(), counts.data(), offsets.data(), MPI_DOUBLE,
-                   comm_);
-    for (std::size_t i = 0; i + kWords <= flat.size(); i += kWords) {
-      const double* w = flat.data() + i;
-      all.push_back({static_cast<std::int64_t>(w[0]),
-                     static_cast<std::int64_t>(w[1]),
-                     {w[2], w[3], w[4]},
-                     {w[5], w[6], w[7]},
-                     {w[8], w[9], w[10]},
-                     {w[11], w[12], w[13]}});
-    }
-  }
-  std::sort(all.begin(), all.end(), [](const ContactForce& a, const ContactForce& b) {
+  std::vector<ContactForce> all = slabs_.allgather(contact_forces_);
+  std::stable_sort(all.begin(), all.end(), [](const ContactForce& a, const ContactForce& b) {
     return a.first != b.first ? a.first < b.first : a.second < b.second;
   });
   return all;
@@ -815,12 +662,13 @@ void Dem::update(double dt, double moved2, bool outside) {
   // One reduction per step decides for every rank: a sphere outside the walls, and whether any sphere has
   // moved half the skin since the list was built.
   double flags[3] = {moved2, outside ? 1.0 : 0.0, pending_error_.empty() ? 0.0 : 1.0};
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, flags, 3, MPI_DOUBLE, MPI_MAX, comm_);
+  if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, flags, 3, MPI_DOUBLE, MPI_MAX, slabs_.comm());
   if (flags[2] > 0) throw_pending();
-  if (flags[1] > 0) throw std::runtime_error(first_error(outside ? inside_error(owned_) : std::string()));
+  if (flags[1] > 0)
+    throw std::runtime_error(slabs_.first_error(outside ? inside_error(owned_) : std::string()));
   if (4 * flags[0] > o_.skin * o_.skin) {
     ContactMap live = live_pair_contacts();
-    if (ranks_ > 1) migrate(live);
+    if (slabs_.ranks() > 1) migrate(live);
     exchange_ghosts();
     prepare();
     build_neighbours(live);
@@ -882,7 +730,7 @@ double Dem::lubrication_step_limit() const {
       fixed_radii.push_back(p_.radius[i]);
   for (double rf : fixed_radii)
     for (const auto& [r, m] : kinds) limit = std::min(limit, m / damper(r * rf / (r + rf), std::min(r, rf)));
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &limit, 1, MPI_DOUBLE, MPI_MIN, comm_);
+  if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &limit, 1, MPI_DOUBLE, MPI_MIN, slabs_.comm());
   return limit;
 }
 
@@ -950,7 +798,7 @@ void Dem::advance(double dt, std::int64_t steps, ContactSums* sums) {
   }
   if (steps <= 0) return;
   int pending = pending_error_.empty() ? 0 : 1;  // an error of the last force evaluation, on every rank
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &pending, 1, MPI_INT, MPI_MAX, comm_);
+  if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &pending, 1, MPI_INT, MPI_MAX, slabs_.comm());
   if (pending) throw_pending();
   for (std::size_t i = 0; i < owned_; ++i) {  // the last second half kick
     if (p_.fixed[i]) continue;
@@ -970,8 +818,9 @@ ParticleSet Dem::gather() const {
   std::vector<Migrant> mine;
   mine.reserve(owned_);
   for (std::size_t i = 0; i < owned_; ++i) mine.push_back(pack(p_, i));
-  auto all = allgather(mine, comm_, ranks_);
-  std::stable_sort(all.begin(), all.end(), [](const Migrant& a, const Migrant& b) { return a.id < b.id; });
+  auto all = slabs_.allgather(mine);
+  std::stable_sort(all.begin(), all.end(),
+                   [](const Migrant& a, const Migrant& b) { return a.id() < b.id(); });
   ParticleSet s;
   for (const Migrant& m : all) unpack(s, m);
   return s;
@@ -985,14 +834,14 @@ std::size_t Dem::contacts() const {
     if (pair_contacts_[q].active) twice += (pairs_[q].first < owned_ && pairs_[q].second < owned_) ? 2 : 1;
   for (const auto& w : wall_contacts_)
     for (std::size_t i = 0; i < owned_; ++i) twice += w[i].active ? 2 : 0;
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &twice, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &twice, 1, MPI_LONG_LONG, MPI_SUM, slabs_.comm());
   return static_cast<std::size_t>(twice / 2);
 }
 
 double Dem::max_speed() const {
   double v = 0;
   for (std::size_t i = 0; i < owned_; ++i) v = std::max(v, norm(p_.u[i]));
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_MAX, slabs_.comm());
   return v;
 }
 
@@ -1008,18 +857,18 @@ DemState Dem::state() const {
     for (std::size_t i = 0; i < owned_; ++i)
       if (const Contact& c = wall_contacts_[w][i]; c.active)
         records.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring, c.dry});
-  if (ranks_ == 1) {
+  if (slabs_.ranks() == 1) {
     s.particles = p_;
     s.x_at_build = x_at_build_;
     s.rank_counts = {static_cast<std::int64_t>(owned_)};
   } else {
     std::vector<Migrant> mine;
     for (std::size_t i = 0; i < owned_; ++i) mine.push_back(pack(p_, i));
-    for (const Migrant& m : allgather(mine, comm_, ranks_)) unpack(s.particles, m);
-    s.x_at_build = allgather(x_at_build_, comm_, ranks_);  // (the owned spheres')
-    records = allgather(records, comm_, ranks_);
+    for (const Migrant& m : slabs_.allgather(mine)) unpack(s.particles, m);
+    s.x_at_build = slabs_.allgather(x_at_build_);  // (the owned spheres')
+    records = slabs_.allgather(records);
     const std::vector<std::int64_t> count{static_cast<std::int64_t>(owned_)};
-    s.rank_counts = allgather(count, comm_, ranks_);
+    s.rank_counts = slabs_.allgather(count);
   }
   // A pair shared by two ranks is listed by both, with the same history: once.
   std::stable_sort(records.begin(), records.end(), [](const ContactRecord& a, const ContactRecord& b) {
@@ -1085,9 +934,10 @@ DemEnergy Dem::energy() const {
         0.5 * p_.mass(i) * dot(p_.u[i], p_.u[i]) + 0.5 * p_.inertia(i) * dot(p_.omega[i], p_.omega[i]);
     e.potential -= dot(p_.f_gravity[i], p_.x[i]);  // the submerged weight (prepare())
   }
-  if (ranks_ > 1) {  // summed in rank order on every rank: the same bits everywhere (a stop test on it
-                     // must agree), which an all-reduce does not promise
-    const std::vector<DemEnergy> parts = allgather(std::vector<DemEnergy>{e}, comm_, ranks_);
+  if (slabs_.ranks() >
+      1) {  // summed in rank order on every rank: the same bits everywhere (a stop test on it
+            // must agree), which an all-reduce does not promise
+    const std::vector<DemEnergy> parts = slabs_.allgather(std::vector<DemEnergy>{e});
     e = {};
     for (const DemEnergy& part : parts) {
       e.kinetic += part.kinetic;

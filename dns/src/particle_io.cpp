@@ -1,5 +1,8 @@
 #include "rheobed/dns/particle_io.hpp"
 
+#include <tuple>
+#include <utility>
+
 #include "rheobed/base/atomic_file.hpp"
 #include "rheobed/base/error.hpp"
 #include "rheobed/base/h5.hpp"
@@ -26,13 +29,30 @@ void assign(std::vector<T>& to, const std::vector<T>& from) {
   to = from;
 }
 
-// Each column of the schema beside the ParticleSet member that holds it: f(set member, record member).
+// Each entry of ParticleSet's field table (dem.hpp) beside the column of the schema that holds it
+// (base/particle_snapshot.hpp): snapshots, beds and checkpoints all go through it.
+constexpr auto kColumns =
+    std::make_tuple(std::pair{&ParticleSet::id, &base::ParticleRecords::id},
+                    std::pair{&ParticleSet::fixed, &base::ParticleRecords::fixed},
+                    std::pair{&ParticleSet::radius, &base::ParticleRecords::radius},
+                    std::pair{&ParticleSet::density, &base::ParticleRecords::density},
+                    std::pair{&ParticleSet::x, &base::ParticleRecords::x},
+                    std::pair{&ParticleSet::u, &base::ParticleRecords::u},
+                    std::pair{&ParticleSet::omega, &base::ParticleRecords::omega},
+                    std::pair{&ParticleSet::f_hydro, &base::ParticleRecords::f_hydro},
+                    std::pair{&ParticleSet::f_normal, &base::ParticleRecords::f_contact_normal},
+                    std::pair{&ParticleSet::f_tangential, &base::ParticleRecords::f_contact_tangential},
+                    std::pair{&ParticleSet::f_lubrication, &base::ParticleRecords::f_lubrication},
+                    std::pair{&ParticleSet::f_gravity, &base::ParticleRecords::f_gravity},
+                    std::pair{&ParticleSet::t_hydro, &base::ParticleRecords::t_hydro},
+                    std::pair{&ParticleSet::t_contact, &base::ParticleRecords::t_contact});
+static_assert(std::tuple_size_v<decltype(kColumns)> == ParticleSet::field_count(),
+              "every field of ParticleSet::fields() needs its column of the particle schema");
+
+// f(set member, record member) for every column.
 template <class Set, class Records, class F>
 void for_each_pair(Set& p, Records& r, F&& f) {
-  f(p.id, r.id), f(p.fixed, r.fixed), f(p.radius, r.radius), f(p.density, r.density);
-  f(p.x, r.x), f(p.u, r.u), f(p.omega, r.omega), f(p.f_hydro, r.f_hydro), f(p.f_normal, r.f_contact_normal);
-  f(p.f_tangential, r.f_contact_tangential), f(p.f_lubrication, r.f_lubrication), f(p.f_gravity, r.f_gravity);
-  f(p.t_hydro, r.t_hydro), f(p.t_contact, r.t_contact);
+  std::apply([&](auto... column) { (f(p.*column.first, r.*column.second), ...); }, kColumns);
 }
 
 base::ParticleRecords to_records(const ParticleSet& p) {

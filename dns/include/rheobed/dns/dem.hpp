@@ -31,24 +31,10 @@
 #include <vector>
 
 #include "rheobed/dns/contact.hpp"
+#include "rheobed/dns/particle_set.hpp"
+#include "rheobed/dns/particle_slabs.hpp"
 
 namespace rheobed::dns {
-
-struct ParticleSet {
-  std::vector<std::int64_t> id;
-  std::vector<unsigned char> fixed;     // 1: never moves, acts as a wall
-  std::vector<double> radius, density;  // [m], [kg/m^3]
-  std::vector<Vec3> x, u, omega;        // position [m], velocity [m/s], angular velocity [1/s]
-  // Forces on each particle [N], split by origin, and torques [N m].
-  std::vector<Vec3> f_normal, f_tangential, f_lubrication, f_hydro, f_gravity, t_contact, t_hydro;
-
-  std::size_t size() const { return id.size(); }
-  void resize(std::size_t n);                         // every field
-  void push(const ParticleSet& from, std::size_t i);  // appends sphere i of `from`, every field
-  void add(std::int64_t id, Vec3 x, double radius, double density, bool fixed = false, Vec3 u = {});
-  double mass(std::size_t i) const;
-  double inertia(std::size_t i) const;  // 2/5 m R^2
-};
 
 enum class NormalLaw { kAdaptive, kMaterialHertz };
 
@@ -196,8 +182,8 @@ class Dem {
   ParticleSet& particles() { return p_; }
   std::size_t owned() const { return owned_; }
   std::size_t global_size() const { return global_size_; }
-  int rank() const { return rank_; }
-  int ranks() const { return ranks_; }
+  int rank() const { return slabs_.rank(); }
+  int ranks() const { return slabs_.ranks(); }
   const DemOptions& options() const { return o_; }
   // The adaptive law's T_c for contacts that start from now on (a coupled run: N_c x the step taken).
   void set_collision_time(double t);
@@ -228,14 +214,10 @@ class Dem {
     }
   };
   using ContactMap = std::unordered_map<Key, Contact, KeyHash>;
-  void init(MPI_Comm comm);
+  void init();
   std::string inside_error(std::size_t count) const;  // first of the first `count` spheres outside
-  // The message of the lowest rank that has one (empty: none), on every rank.
-  std::string first_error(const std::string& local) const;
-  double along_split(const Vec3& x) const;  // the coordinate along the split axis
-  int owner_of(const Vec3& x) const;        // the rank whose slab holds x
-  void wrap(Vec3& x) const;                 // x and z into [0, L)
-  [[noreturn]] void throw_pending();        // pending_error_ (of whichever rank has one) on every rank
+  void wrap(Vec3& x) const;                           // x and z into [0, L)
+  [[noreturn]] void throw_pending();  // pending_error_ (of whichever rank has one) on every rank
   // Takes this rank's spheres of `all` (by the saved distribution, else by their positions, all.x);
   // returns their indices in `all`.
   std::vector<std::size_t> keep_owned(const ParticleSet& all, const std::vector<std::int64_t>& rank_counts);
@@ -271,11 +253,7 @@ class Dem {
 
   ParticleSet p_;
   DemOptions o_;
-  MPI_Comm comm_ = MPI_COMM_SELF;
-  bool owns_comm_ = false;  // comm_ is this object's duplicate
-  int rank_ = 0, ranks_ = 1;
-  int lower_ = 0, upper_ = 0;         // neighbour ranks in z (periodic)
-  double slab_lo_ = 0, slab_hi_ = 0;  // this rank's slab along the split axis
+  ParticleSlabs slabs_;  // the decomposition (particle_slabs.hpp)
   std::size_t owned_ = 0, global_size_ = 0;
   std::vector<std::uint32_t> send_[2];  // owned spheres sent as ghosts to the lower [0] and upper [1] rank
   std::size_t received_[2] = {0, 0};    // ghosts from the upper [0] and lower [1] rank, in that order
