@@ -6,13 +6,19 @@
 // Measured (2026-12-18, 1 core, median of Google Benchmark's repetitions): interpolation 141 M markers/s,
 // spreading 65 M/s, one forcing 39 M/s, independent of the sphere's size; before the stencils were resolved
 // once in place() (boundary rules per point and call) they were 7.4, 7.3 and 3.6 M/s.
+// Placement (2026-12-23, same way): 5.9 M markers/s with two delta triples per axis serving the three
+// components, 4.3 M/s with a triple per component and axis. Inner-fluid integrals: 39 us per sphere of
+// d_p/lambda = 8 (25 k spheres/s), 200 us at 16, 670 us at 25.6.
 #include <benchmark/benchmark.h>
 #include <mpi.h>
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
+#include "rheobed/dns/fluid.hpp"
 #include "rheobed/dns/ibm.hpp"
+#include "rheobed/dns/inner_fluid.hpp"
 
 using namespace rheobed::dns;
 
@@ -65,12 +71,48 @@ void BM_Force(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.ibm->markers()));
 }
+// The inner-fluid integrals (inner_fluid.hpp): the three components' cell volume fractions and sums, per
+// sphere, over 64 spheres at scattered sub-cell offsets (one sphere repeated would let the branch
+// predictor learn its cells: it ran 19 % faster here than in a bed).
+void BM_InnerIntegrals(benchmark::State& state) {
+  const double dp = static_cast<double>(state.range(0)) / 10.0;
+  Setup s(dp);
+  Fluid fluid(s.domain, s.slab, FluidOptions{});
+  for (int c = 0; c < 3; ++c) fluid.u[c] = s.field;
+  std::vector<ImmersedBody> bodies;
+  const double centre = 0.5 * s.domain.cells[0];
+  for (int b = 0; b < 64; ++b)  // offsets from a low-discrepancy sequence in [0, 1)^3
+    bodies.push_back({{centre + std::fmod(0.618034 * b, 1.0), centre + std::fmod(0.754878 * b, 1.0),
+                       centre + std::fmod(0.569840 * b, 1.0)},
+                      {},
+                      {},
+                      0.5 * dp});
+  std::vector<Vec3> linear, angular;
+  for (auto _ : state) {
+    inner_fluid_integrals(fluid, bodies, linear, angular);
+    benchmark::DoNotOptimize(linear.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(bodies.size()));
+}
+
+// Placing one sphere's markers with their three stencils.
+void BM_Place(benchmark::State& state) {
+  Setup s(static_cast<double>(state.range(0)) / 10.0);
+  const std::vector<ImmersedBody> bodies = s.ibm->bodies();
+  for (auto _ : state) {
+    s.ibm->place(bodies);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.ibm->markers()));
+}
 }  // namespace
 
 // Argument: d_p/lambda x 10.
 BENCHMARK(BM_Interpolate)->Arg(80)->Arg(160)->Arg(256);
 BENCHMARK(BM_Spread)->Arg(80)->Arg(160)->Arg(256);
 BENCHMARK(BM_Force)->Arg(80)->Arg(160)->Arg(256);
+BENCHMARK(BM_InnerIntegrals)->Arg(80)->Arg(160)->Arg(256);
+BENCHMARK(BM_Place)->Arg(80)->Arg(160)->Arg(256);
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);

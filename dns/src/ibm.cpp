@@ -162,15 +162,24 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
       marker_x_.push_back(x);
       marker_volume_.push_back(sh.volume);
       marker_body_.push_back(static_cast<std::uint32_t>(b));
+      // Along axis a a component sits on the faces (its own axis: no shift) or at the centres (shift 1/2):
+      // two weight triples per axis serve the three components (18 deltas instead of 27).
+      int bases[3][2];
+      double weights[3][2][3];
+      for (int a = 0; a < 3; ++a)
+        for (int v = 0; v < 2; ++v) {
+          const double q = pos[a] - (v == 0 ? 0.0 : 0.5);  // in the index space of the component
+          bases[a][v] = static_cast<int>(std::floor(q + 0.5)) - 1;
+          for (int n = 0; n < 3; ++n) weights[a][v][n] = roma_delta(q - (bases[a][v] + n));
+        }
       for (int c = 0; c < 3; ++c) {
         Stencil s{};
         if (owns[c]) owned_[c].push_back(marker);
         double weight_sum[3] = {0, 0, 0}, wall_value = 0;
         for (int a = 0; a < 3; ++a) {
-          const double q = pos[a] - (a == c ? 0.0 : 0.5);  // in the index space of component c
-          const int base = static_cast<int>(std::floor(q + 0.5)) - 1;
+          const int v = a == c ? 0 : 1, base = bases[a][v];
           for (int n = 0; n < 3; ++n) {
-            const double w = roma_delta(q - (base + n));
+            const double w = weights[a][v][n];
             // Across slabs z is periodic: the local planes centre - 1 .. centre + 1, ghosts included.
             const Mapped m = split_ && a == 2 ? Mapped{centre_local[c] - 1 + n, 1.0, 0.0, true}
                                               : map_index(domain_, base + n, a, c);
