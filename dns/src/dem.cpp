@@ -73,47 +73,6 @@ double split_length(const DemOptions& o) {
   return o.split_axis == 0 ? o.length_x : o.length_z;
 }
 
-// Linked cells of at least `size` over the box (periodic x and z, walls in y): visit(a, b) for every
-// a < `first` and every b in the 27 cells around a's (b = a included), in a fixed order. With fewer than
-// 3 cells along an axis (where the periodic stencil would visit a cell twice): every b < x.size().
-template <typename F>
-void visit_neighbours(const std::vector<Vec3>& x, std::size_t first, double lx, double ly, double lz,
-                      double size, F&& visit) {
-  const std::size_t n = x.size();
-  const int nx = std::max(1, static_cast<int>(lx / size)), ny = std::max(1, static_cast<int>(ly / size)),
-            nz = std::max(1, static_cast<int>(lz / size));
-  if (nx < 3 || ny < 3 || nz < 3) {
-    for (std::size_t a = 0; a < first; ++a)
-      for (std::size_t b = 0; b < n; ++b) visit(a, b);
-    return;
-  }
-  std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx) * ny * nz);
-  auto cell_of = [&](Vec3 p, int& i, int& j, int& k) {
-    const double fx = p.x / lx - std::floor(p.x / lx), fz = p.z / lz - std::floor(p.z / lz);
-    i = std::min(nx - 1, static_cast<int>(fx * nx));
-    j = std::clamp(static_cast<int>(p.y / ly * ny), 0, ny - 1);
-    k = std::min(nz - 1, static_cast<int>(fz * nz));
-  };
-  for (std::size_t a = 0; a < n; ++a) {
-    int i, j, k;
-    cell_of(x[a], i, j, k);
-    cells[(static_cast<std::size_t>(k) * ny + j) * nx + i].push_back(static_cast<std::uint32_t>(a));
-  }
-  for (std::size_t a = 0; a < first; ++a) {
-    int i, j, k;
-    cell_of(x[a], i, j, k);
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj) {
-        const int jj = j + dj;
-        if (jj < 0 || jj >= ny) continue;
-        for (int di = -1; di <= 1; ++di) {
-          const int ii = (i + di + nx) % nx, kk = (k + dk + nz) % nz;
-          for (std::uint32_t b : cells[(static_cast<std::size_t>(kk) * ny + jj) * nx + ii]) visit(a, b);
-        }
-      }
-  }
-}
-
 }  // namespace
 
 void Dem::init() {
@@ -129,14 +88,7 @@ void Dem::init() {
   global_size_ = p_.size();
   // The set is the same on every rank here: the check throws on every rank alike.
   if (const std::string e = inside_error(p_.size()); !e.empty()) throw std::invalid_argument(e);
-  for (Vec3& x : p_.x) wrap(x);  // into [0, L): ownership, ghost bands and cells assume it
-}
-
-void Dem::wrap(Vec3& x) const {
-  x.x -= o_.length_x * std::floor(x.x / o_.length_x);
-  x.z -= o_.length_z * std::floor(x.z / o_.length_z);
-  if (x.x >= o_.length_x) x.x = 0;  // -tiny + L rounds to L
-  if (x.z >= o_.length_z) x.z = 0;
+  for (Vec3& x : p_.x) box_.wrap(x);  // into [0, L): ownership, ghost bands and cells assume it
 }
 
 std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all,
@@ -186,7 +138,10 @@ void Dem::throw_pending() {
 Dem::~Dem() = default;
 
 Dem::Dem(const DemState& state, const DemOptions& options, MPI_Comm comm)
-    : p_(state.particles), o_(options), slabs_(comm, o_.split_axis, split_length(o_)) {
+    : p_(state.particles),
+      o_(options),
+      slabs_(comm, o_.split_axis, split_length(o_)),
+      box_{o_.length_x, o_.height, o_.length_z} {
   init();
   restore(state);
 }
@@ -232,9 +187,10 @@ int relax_overlaps_apart(ParticleSet& p, const DemOptions& o, double tolerance, 
       shift[a] -= (share_a * overlap) * e;
       shift[b] += ((1.0 - share_a) * overlap) * e;
     };
-    visit_neighbours(p.x, n, o.length_x, o.height, o.length_z, 2 * r_max, [&](std::size_t a, std::size_t b) {
-      if (b > a) pair(a, b);
-    });
+    visit_neighbours(p.x, n, PeriodicBox{o.length_x, o.height, o.length_z}, 2 * r_max,
+                     [&](std::size_t a, std::size_t b) {
+                       if (b > a) pair(a, b);
+                     });
     bool walls = false;
     for (std::size_t a = 0; a < n; ++a) {
       if (p.fixed[a]) continue;
@@ -257,7 +213,10 @@ int relax_overlaps_apart(ParticleSet& p, const DemOptions& o, double tolerance, 
 }
 
 Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
-    : p_(std::move(particles)), o_(options), slabs_(comm, o_.split_axis, split_length(o_)) {
+    : p_(std::move(particles)),
+      o_(options),
+      slabs_(comm, o_.split_axis, split_length(o_)),
+      box_{o_.length_x, o_.height, o_.length_z} {
   if (o_.relax_overlaps) relax_overlaps_apart(p_, o_);  // the same set on every rank: the same result
   init();
   keep_owned(ParticleSet(p_), {});
@@ -265,8 +224,8 @@ Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
   prepare();
   build_neighbours({});
   std::string overlap;
-  for (const auto& [a, b] : pairs_) {  // initially overlapping particles are refused, naming them
-    const double gap = norm(minimum_image(p_.x[b] - p_.x[a])) - p_.radius[a] - p_.radius[b];
+  for (const auto& [a, b] : list_.pairs()) {  // initially overlapping particles are refused, naming them
+    const double gap = norm(box_.minimum_image(p_.x[b] - p_.x[a])) - p_.radius[a] - p_.radius[b];
     // Resting contacts of a settled bed overlap by at most ~1e-3 R (the stiffness floor): those load fine;
     // deeper overlaps are not a physical start.
     if (gap < -1e-2 * std::min(p_.radius[a], p_.radius[b])) {
@@ -279,25 +238,11 @@ Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
   compute_forces(0.0);
 }
 
-Vec3 Dem::minimum_image(Vec3 d) const {
-  // Positions are wrapped into [0, L) every step, so one period at most (std::round was a libm call in
-  // the hottest loop).
-  if (d.x > 0.5 * o_.length_x)
-    d.x -= o_.length_x;
-  else if (d.x < -0.5 * o_.length_x)
-    d.x += o_.length_x;
-  if (d.z > 0.5 * o_.length_z)
-    d.z -= o_.length_z;
-  else if (d.z < -0.5 * o_.length_z)
-    d.z += o_.length_z;
-  return d;
-}
-
 Dem::ContactMap Dem::live_pair_contacts() const {
   ContactMap live;
-  for (std::size_t q = 0; q < pairs_.size(); ++q)
+  for (std::size_t q = 0; q < list_.size(); ++q)
     if (pair_contacts_[q].active)
-      live.emplace(Key{p_.id[pairs_[q].first], p_.id[pairs_[q].second]}, pair_contacts_[q]);
+      live.emplace(Key{p_.id[list_[q].first], p_.id[list_[q].second]}, pair_contacts_[q]);
   return live;
 }
 
@@ -319,10 +264,10 @@ void Dem::migrate(ContactMap& contacts) {
       error = "particle " + std::to_string(p_.id[i]) + " crossed more than one slab between list rebuilds";
   }
   if (const std::string e = slabs_.first_error(error); !e.empty()) throw std::runtime_error(e);
-  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+  for (std::size_t q = 0; q < list_.size(); ++q) {
     const Contact& c = pair_contacts_[q];
     if (!c.active) continue;
-    const auto [a, b] = pairs_[q];
+    const auto [a, b] = list_[q];
     for (std::uint32_t end : {a, b})
       if (end < owned_ && dest[end] >= 0)
         records[dest[end]].push_back({p_.id[a], p_.id[b], c.normal, c.tangential, c.spring, c.dry});
@@ -405,30 +350,19 @@ void Dem::forward_ghosts() {
 }
 
 void Dem::build_neighbours(const ContactMap& old) {
-  pairs_.clear();
-  // Candidates among the owned spheres and the ghosts; a listed pair has at least one owned sphere.
-  auto close = [&](std::size_t a, std::size_t b) {
+  // Candidates among the owned spheres and the ghosts within the cut-off plus the skin.
+  list_.build(p_, owned_, box_, reach_, [&](std::size_t a, std::size_t b) {
     if (p_.fixed[a] && p_.fixed[b]) return false;
     const double cut =
         p_.radius[a] + p_.radius[b] + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
-    const Vec3 d = minimum_image(p_.x[b] - p_.x[a]);
+    const Vec3 d = box_.minimum_image(p_.x[b] - p_.x[a]);
     return dot(d, d) < cut * cut;
-  };
-  // Each pair once: two owned spheres from the lower index, an owned sphere and a ghost from the owned one;
-  // stored with the lower id first (the orientation both ranks of a shared pair compute it in).
-  auto add = [&](std::size_t a, std::size_t b) {
-    if (b < owned_ ? b <= a : false) return;
-    if (!close(a, b)) return;
-    if (p_.id[b] < p_.id[a]) std::swap(a, b);
-    pairs_.emplace_back(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
-  };
-  visit_neighbours(p_.x, owned_, o_.length_x, o_.height, o_.length_z, reach_, add);  // linked cells, O(N)
-  x_at_build_.assign(p_.x.begin(), p_.x.begin() + static_cast<std::ptrdiff_t>(owned_));
-  pair_contacts_.assign(pairs_.size(), Contact{});
+  });
+  pair_contacts_.assign(list_.size(), Contact{});
   // A contact whose pair left the list had no overlap (the list reaches beyond contact): it has ended.
   if (!old.empty())
-    for (std::size_t q = 0; q < pairs_.size(); ++q) {
-      const auto it = old.find(Key{p_.id[pairs_[q].first], p_.id[pairs_[q].second]});
+    for (std::size_t q = 0; q < list_.size(); ++q) {
+      const auto it = old.find(Key{p_.id[list_[q].first], p_.id[list_[q].second]});
       if (it != old.end()) pair_contacts_[q] = it->second;
     }
 }
@@ -492,10 +426,10 @@ void Dem::pair_forces(double dt) {
   Vec3* ftan = p_.f_tangential.data();
   Vec3* flub = p_.f_lubrication.data();
   Vec3* torque = p_.t_contact.data();
-  const std::size_t pairs = pairs_.size();
+  const std::size_t pairs = list_.size();
   for (std::size_t q = 0; q < pairs; ++q) {
-    const std::size_t a = pairs_[q].first, b = pairs_[q].second;
-    const Vec3 d = minimum_image(x[b] - x[a]);
+    const std::size_t a = list_[q].first, b = list_[q].second;
+    const Vec3 d = box_.minimum_image(x[b] - x[a]);
     const double ra = radius[a], rb = radius[b], touch = ra + rb;
     const double dist2 = dot(d, d);
     Contact& slot = pair_contacts_[q];
@@ -610,9 +544,9 @@ Dem::Contact* Dem::find_or_start(Contact& slot, bool start, double m_eff, double
 
 void Dem::dry_collisions(std::vector<unsigned char>& flags) const {
   flags.assign(owned_, 0);
-  for (std::size_t q = 0; q < pairs_.size(); ++q)
+  for (std::size_t q = 0; q < list_.size(); ++q)
     if (const Contact& c = pair_contacts_[q]; c.active && c.dry)
-      for (const std::uint32_t end : {pairs_[q].first, pairs_[q].second})
+      for (const std::uint32_t end : {list_[q].first, list_[q].second})
         if (end < owned_) flags[end] = 1;
   for (const auto& walls : wall_contacts_)
     for (std::size_t i = 0; i < owned_; ++i)
@@ -736,9 +670,9 @@ double Dem::lubrication_step_limit() const {
 
 std::vector<std::pair<std::uint32_t, std::uint32_t>> Dem::close_pairs(double gap) const {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> close;
-  for (const auto& [a, b] : pairs_) {
+  for (const auto& [a, b] : list_.pairs()) {
     if (a >= owned_ || b >= owned_) continue;
-    const Vec3 d = minimum_image(p_.x[b] - p_.x[a]);
+    const Vec3 d = box_.minimum_image(p_.x[b] - p_.x[a]);
     if (norm(d) - p_.radius[a] - p_.radius[b] < gap) close.emplace_back(a, b);
   }
   return close;
@@ -783,7 +717,7 @@ void Dem::advance(double dt, std::int64_t steps, ContactSums* sums) {
         x.z -= o_.length_z;
       else if (x.z < 0 && (x.z += o_.length_z) >= o_.length_z)
         x.z = 0;
-      const Vec3 d = minimum_image(x - x_at_build_[i]);
+      const Vec3 d = box_.minimum_image(x - list_.x_at_build()[i]);
       moved2 = std::max(moved2, dot(d, d));
       outside = outside || !(x.y >= 0 && x.y <= o_.height) || !std::isfinite(x.x + x.z);
     }
@@ -830,8 +764,8 @@ std::size_t Dem::contacts() const {
   // Twice each contact: a pair of two owned spheres, or a wall contact, counts 2 here; a pair with a ghost
   // 1 on each of the two ranks that compute it.
   long long twice = 0;
-  for (std::size_t q = 0; q < pairs_.size(); ++q)
-    if (pair_contacts_[q].active) twice += (pairs_[q].first < owned_ && pairs_[q].second < owned_) ? 2 : 1;
+  for (std::size_t q = 0; q < list_.size(); ++q)
+    if (pair_contacts_[q].active) twice += (list_[q].first < owned_ && list_[q].second < owned_) ? 2 : 1;
   for (const auto& w : wall_contacts_)
     for (std::size_t i = 0; i < owned_; ++i) twice += w[i].active ? 2 : 0;
   if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &twice, 1, MPI_LONG_LONG, MPI_SUM, slabs_.comm());
@@ -849,23 +783,23 @@ DemState Dem::state() const {
   DemState s;
   s.evaluation = evaluation_;
   std::vector<ContactRecord> records;
-  for (std::size_t q = 0; q < pairs_.size(); ++q)
+  for (std::size_t q = 0; q < list_.size(); ++q)
     if (const Contact& c = pair_contacts_[q]; c.active)
       records.push_back(
-          {p_.id[pairs_[q].first], p_.id[pairs_[q].second], c.normal, c.tangential, c.spring, c.dry});
+          {p_.id[list_[q].first], p_.id[list_[q].second], c.normal, c.tangential, c.spring, c.dry});
   for (int w = 0; w < 2; ++w)
     for (std::size_t i = 0; i < owned_; ++i)
       if (const Contact& c = wall_contacts_[w][i]; c.active)
         records.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring, c.dry});
   if (slabs_.ranks() == 1) {
     s.particles = p_;
-    s.x_at_build = x_at_build_;
+    s.x_at_build = list_.x_at_build();
     s.rank_counts = {static_cast<std::int64_t>(owned_)};
   } else {
     std::vector<Migrant> mine;
     for (std::size_t i = 0; i < owned_; ++i) mine.push_back(pack(p_, i));
     for (const Migrant& m : slabs_.allgather(mine)) unpack(s.particles, m);
-    s.x_at_build = slabs_.allgather(x_at_build_);  // (the owned spheres')
+    s.x_at_build = slabs_.allgather(list_.x_at_build());  // (the owned spheres')
     records = slabs_.allgather(records);
     const std::vector<std::int64_t> count{static_cast<std::int64_t>(owned_)};
     s.rank_counts = slabs_.allgather(count);
@@ -891,12 +825,12 @@ void Dem::restore(const DemState& s) {
   // built from (the same list, in the same order, as before the save); then the saved positions.
   ParticleSet all = s.particles;
   all.x = s.x_at_build;
-  for (Vec3& x : all.x) wrap(x);  // (no-ops for a state this class saved)
+  for (Vec3& x : all.x) box_.wrap(x);  // (no-ops for a state this class saved)
   const std::vector<std::size_t> kept = keep_owned(all, s.rank_counts);
   std::vector<Vec3> x_now;
   for (std::size_t i : kept) {
     x_now.push_back(s.particles.x[i]);
-    wrap(x_now.back());
+    box_.wrap(x_now.back());
   }
   exchange_ghosts();
   prepare();
@@ -934,9 +868,8 @@ DemEnergy Dem::energy() const {
         0.5 * p_.mass(i) * dot(p_.u[i], p_.u[i]) + 0.5 * p_.inertia(i) * dot(p_.omega[i], p_.omega[i]);
     e.potential -= dot(p_.f_gravity[i], p_.x[i]);  // the submerged weight (prepare())
   }
-  if (slabs_.ranks() >
-      1) {  // summed in rank order on every rank: the same bits everywhere (a stop test on it
-            // must agree), which an all-reduce does not promise
+  if (slabs_.ranks() > 1) {  // summed in rank order on every rank: the same bits everywhere (a stop test on
+                             // it must agree), which an all-reduce does not promise
     const std::vector<DemEnergy> parts = slabs_.allgather(std::vector<DemEnergy>{e});
     e = {};
     for (const DemEnergy& part : parts) {

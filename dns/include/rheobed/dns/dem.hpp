@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "rheobed/dns/contact.hpp"
+#include "rheobed/dns/neighbour_list.hpp"
 #include "rheobed/dns/particle_set.hpp"
 #include "rheobed/dns/particle_slabs.hpp"
 
@@ -216,7 +217,6 @@ class Dem {
   using ContactMap = std::unordered_map<Key, Contact, KeyHash>;
   void init();
   std::string inside_error(std::size_t count) const;  // first of the first `count` spheres outside
-  void wrap(Vec3& x) const;                           // x and z into [0, L)
   [[noreturn]] void throw_pending();  // pending_error_ (of whichever rank has one) on every rank
   // Takes this rank's spheres of `all` (by the saved distribution, else by their positions, all.x);
   // returns their indices in `all`.
@@ -241,7 +241,6 @@ class Dem {
   void forward_ghosts();               // positions and velocities of the ghosts from their owners
   // Rebuilds the Verlet list; the contacts of pairs that stay in it move along with them.
   void build_neighbours(const ContactMap& contacts);
-  Vec3 minimum_image(Vec3 d) const;
   template <bool kLubrication, bool kFriction>
   void pair_forces(double dt);
   void advance(double dt, std::int64_t steps, ContactSums* sums);
@@ -254,17 +253,17 @@ class Dem {
   ParticleSet p_;
   DemOptions o_;
   ParticleSlabs slabs_;  // the decomposition (particle_slabs.hpp)
+  PeriodicBox box_;      // the geometry (neighbour_list.hpp)
   std::size_t owned_ = 0, global_size_ = 0;
   std::vector<std::uint32_t> send_[2];  // owned spheres sent as ghosts to the lower [0] and upper [1] rank
   std::size_t received_[2] = {0, 0};    // ghosts from the upper [0] and lower [1] rank, in that order
   // The contact history lives beside the Verlet list (one slot per listed pair, two wall slots per
   // particle): an index instead of a hash lookup per pair and step. Keyed by particle ids only in
   // checkpoints (state/restore), migration and when the list is rebuilt.
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs_;  // Verlet list, (lower id, higher id)
-  std::vector<Contact> pair_contacts_;                          // beside pairs_
-  std::vector<Contact> wall_contacts_[2];                       // per particle, walls y = 0 and y = L_y
-  std::vector<Vec3> x_at_build_;                                // owned spheres
-  std::vector<double> inv_mass_, inv_inertia_;                  // owned spheres
+  NeighbourList list_;                          // the Verlet list (neighbour_list.hpp)
+  std::vector<Contact> pair_contacts_;          // beside the list's pairs
+  std::vector<Contact> wall_contacts_[2];       // per particle, walls y = 0 and y = L_y
+  std::vector<double> inv_mass_, inv_inertia_;  // owned spheres
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
   std::string pending_error_;  // found in the pair loop on this rank, thrown on all at the next reduction
