@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   double cells_per_diameter = 10, width = 10, release = 12, cfl = 0.4, retraction = 0.3;
   int substeps = 15;
   double collision_steps = 10, restitution = 0.97, lubrication_cells = 2, startup_gap = 0;
-  bool dry_collisions = false;
+  bool dry_collisions = false, subtract_range = false;
   CLI::App app{"Gondret's sphere-wall rebound by the coupled IBM-DEM engine (one rank)"};
   app.add_option("--case", name, "St27 or St152")->check(CLI::IsMember({"St27", "St152"}));
   app.add_option("--cells-per-diameter", cells_per_diameter, "d_p/lambda")->check(CLI::Range(4.0, 40.0));
@@ -98,6 +98,9 @@ int main(int argc, char** argv) {
                  "hold the sphere at the case's impact velocity until its gap falls below this x D (PARTIES' "
                  "startup_init for these cases; 0: free fall from rest)")
       ->check(CLI::Range(0.0, 40.0));
+  app.add_flag(
+      "--lubrication-subtract-range", subtract_range,
+      "the film minus its value at the range (Breugem 2010; dem.lubrication_model = \"subtract-range\")");
   app.add_flag("--dry-collisions", dry_collisions,
                "no hydrodynamic force on the sphere while a contact that started above St_crit lasts "
                "(PARTIES' DRY_COLLISION)");
@@ -129,6 +132,7 @@ int main(int argc, char** argv) {
     dem_options.collision_time = collision_steps * dt;
     dem_options.lubrication_viscosity = c.mu;
     dem_options.lubrication_range = lubrication_cells * d.spacing;
+    dem_options.lubrication_subtract_range = subtract_range;
     dem_options.friction.reset();  // a normal impact
     ParticleSet sphere;
     const double R = 0.5 * c.d;

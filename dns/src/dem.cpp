@@ -454,7 +454,7 @@ void Dem::pair_forces(double dt) {
     Vec3 fl{};
     if (kLubrication) {
       fl = lubrication_force(eta, ra * rb / touch, -overlap, o_.min_gap_fraction * std::min(ra, rb),
-                             o_.lubrication_range, gn * n);
+                             o_.lubrication_range, gn * n, o_.lubrication_subtract_range);
       flub[a] += fl;
       flub[b] -= fl;
     }
@@ -495,7 +495,7 @@ void Dem::wall_force(std::size_t a, int wall, double dt) {
   Vec3 fl{}, fn{}, ft{};
   if (o_.lubrication_viscosity) {
     fl = lubrication_force(*o_.lubrication_viscosity, r, -overlap, o_.min_gap_fraction * r,
-                           o_.lubrication_range, g_n);
+                           o_.lubrication_range, g_n, o_.lubrication_subtract_range);
     p_.f_lubrication[a] += fl;
   }
   if (overlap <= 0) {

@@ -225,10 +225,12 @@ void Model::check_side_walls() const {
 }
 
 void Model::advance(double dt, std::int64_t steps) {
+  if (!fluid_ && !dem_)
+    throw std::logic_error("Model::advance: a bed scene's particles come from bed generation");
   if (!fluid_) {  // dry: the DEM's fixed step
     dem_->advance(dt, steps);
     step_ += steps;
-    time_ = static_cast<double>(step_) * dt;  // not accumulated: a restart or a chunk reproduces it exactly
+    time_ = origin_time_ + static_cast<double>(step_ - origin_step_) * dt;  // not accumulated (model.hpp)
     return;
   }
   if (steps != 1) throw std::logic_error("Model::advance: a flow advances one step at a time");

@@ -29,8 +29,9 @@ void assign(std::vector<T>& to, const std::vector<T>& from) {
   to = from;
 }
 
-// Each entry of ParticleSet's field table (dem.hpp) beside the column of the schema that holds it
-// (base/particle_snapshot.hpp): snapshots, beds and checkpoints all go through it.
+// Each entry of ParticleSet's field table (particle_set.hpp) beside the column of the schema that holds it
+// (base/particle_snapshot.hpp): snapshots, beds and checkpoints all go through it. A list of its own (the
+// schema's names differ), held to the table's length.
 constexpr auto kColumns =
     std::make_tuple(std::pair{&ParticleSet::id, &base::ParticleRecords::id},
                     std::pair{&ParticleSet::fixed, &base::ParticleRecords::fixed},

@@ -2,7 +2,9 @@
 
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <type_traits>
+#include <utility>
 
 #include "rheobed/base/constants.hpp"
 
@@ -34,6 +36,26 @@ double ParticleSet::inertia(std::size_t i) const {
 // Every field is in the table: the set is exactly its vectors (all of one size in this library).
 static_assert(sizeof(ParticleSet) == ParticleSet::field_count() * sizeof(std::vector<double>),
               "a ParticleSet member is missing from ParticleSet::fields()");
+// No entry listed twice (push and unpack would append twice to one vector and never to another): the
+// entries of one type differ pairwise.
+template <std::size_t I, std::size_t J>
+constexpr bool entries_differ() {
+  constexpr auto f = ParticleSet::fields();
+  if constexpr (std::is_same_v<std::tuple_element_t<I, decltype(f)>, std::tuple_element_t<J, decltype(f)>>)
+    return std::get<I>(f) != std::get<J>(f);
+  else
+    return true;
+}
+template <std::size_t I, std::size_t... J>
+constexpr bool differs_from_later(std::index_sequence<J...>) {
+  return ((J <= I || entries_differ<I, J>()) && ...);
+}
+template <std::size_t... I>
+constexpr bool all_entries_differ(std::index_sequence<I...> all) {
+  return (differs_from_later<I>(all) && ...);
+}
+static_assert(all_entries_differ(std::make_index_sequence<ParticleSet::field_count()>{}),
+              "an entry of ParticleSet::fields() is listed twice");
 static_assert(std::get<0>(ParticleSet::fields()) == &ParticleSet::id,
               "id must come first (records sort by it)");
 

@@ -42,14 +42,4 @@ std::string ParticleSlabs::first_error(const std::string& local) const {
   return message;
 }
 
-double ParticleSlabs::max(double v) const {
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_MAX, comm_);
-  return v;
-}
-
-long long ParticleSlabs::sum(long long v) const {
-  if (ranks_ > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_LONG_LONG, MPI_SUM, comm_);
-  return v;
-}
-
 }  // namespace rheobed::dns

@@ -405,6 +405,12 @@ Table<DemOptions> dem_table() {
   t.number(
       "min_gap_fraction", "1", "zeta_min / R", [](DemOptions& o) -> double& { return o.min_gap_fraction; },
       Range::greater_than(0));
+  t.choice<bool>(
+      "lubrication_model",
+      "the film: the paper's Cox-Brenner force below the range, or that minus its value at the range "
+      "(Breugem 2010: rises from 0 there)",
+      [](DemOptions& o) -> bool& { return o.lubrication_subtract_range; },
+      {{"cox-brenner", false}, {"subtract-range", true}});
   t.number(
       "skin_m", "m", "Verlet skin (0: 0.1 R_max)", [](DemOptions& o) -> double& { return o.skin; },
       Range::at_least(0));
@@ -522,7 +528,7 @@ void scene_rules(const Scene& sc, const Fail& fail) {
       fail.at("dem.collision_time_s", "follows the step in a scene with a fluid: set ibm.collision_steps");
   }
   // The DEM has walls in y only. In a fluid, x and z may be walls too: the fluid and the immersed boundaries
-  // see them, the DEM does not, and the run stops if a sphere comes within 2 lambda of one (simulation.cpp).
+  // see them, the DEM does not, and the run stops if a sphere comes within 2 lambda of one (model.cpp).
   if (d.boundary[1] != Boundary::kWall ||
       (!sc.has_fluid && (d.boundary[0] != Boundary::kPeriodic || d.boundary[2] != Boundary::kPeriodic)))
     fail.at("domain.boundaries", sc.has_fluid

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "rheobed/base/atomic_file.hpp"
 #include "rheobed/base/constants.hpp"
@@ -117,6 +118,7 @@ SnapshotInfo Simulation::snapshot_info() const {
   info.domain_m = {d.length(0), d.length(1), d.length(2)};
   info.cells = {d.cells[0], d.cells[1], d.cells[2]};
   info.periodic = {!d.wall(0), !d.wall(1), !d.wall(2)};
+  info.gravity_m_s2 = {0, 0, 0};  // a flow without particles has none (the header's default is Earth's)
   if (const Dem* dem = model_.dem()) {
     const Vec3 g = dem->options().gravity;
     info.gravity_m_s2 = {g.x, g.y, g.z};
@@ -149,6 +151,7 @@ std::string Simulation::provenance() const {
 }
 
 std::vector<double> Simulation::gather(Variable var) const {
+  if (!model_.fluid()) throw std::logic_error("Simulation::gather: a dry scene has no fluid");
   const Fluid& fluid = *model_.fluid();
   const Slab& slab = fluid.slab();
   const Field& f = var == kPressure ? fluid.p : fluid.u[var];
@@ -213,6 +216,10 @@ void Simulation::write_checkpoint(const std::filesystem::path& path) {
     // /particles and /dem under the same header).
     auto parts = [&](hid_t file) {
       h5::write_attribute(file, "scene", to_toml(scene_));
+      // A dry run's clock origin (model.hpp): a restart at the same step continues its time bit for bit.
+      h5::write_attribute(file, "clock_origin_step", static_cast<long long>(model_.clock_origin().first));
+      h5::write_attribute(file, "clock_origin_time_s", model_.clock_origin().second);
+      h5::write_attribute(file, "clock_dt_s", scene_.dt.value_or(0.0));
       series_.store(file, "series");
       std::vector<double> snaps;
       for (const Output& o : snapshots_)
@@ -250,8 +257,8 @@ void Simulation::restart(const std::filesystem::path& path) {
   Fluid* fluid = model_.fluid();
   Dem* dem = model_.dem();
   std::vector<double> fields[4];
-  double header[3] = {0, 0, 0};  // time, step, forcing
-  std::vector<double> snaps;     // (step, time, particles) per snapshot
+  double header[6] = {0, 0, 0, 0, 0, -1};  // time, step, forcing, clock origin step and time, its dt
+  std::vector<double> snaps;               // (step, time, particles) per snapshot
   std::string error;
   if (model_.rank() == 0) {
     try {
@@ -269,6 +276,11 @@ void Simulation::restart(const std::filesystem::path& path) {
       header[0] = h5::read_double_attribute(file, "time_s");
       header[1] = static_cast<double>(h5::read_int_attribute(file, "step"));
       header[2] = h5::read_double_attribute(file, "body_force_x");
+      if (h5::has_attribute(file, "clock_dt_s")) {
+        header[3] = static_cast<double>(h5::read_int_attribute(file, "clock_origin_step"));
+        header[4] = h5::read_double_attribute(file, "clock_origin_time_s");
+        header[5] = h5::read_double_attribute(file, "clock_dt_s");
+      }
       if (fluid) {
         const std::size_t n = static_cast<std::size_t>(d.total_cells());
         for (Variable v : {0, 1, 2, kPressure}) {
@@ -324,7 +336,7 @@ void Simulation::restart(const std::filesystem::path& path) {
   // needs a snapshot: a list on rank 0 alone would leave the other ranks in a gather rank 0 never joins).
   unsigned long long n = snaps.size();
   if (model_.ranks() > 1) {
-    MPI_Bcast(header, 3, MPI_DOUBLE, 0, model_.comm());
+    MPI_Bcast(header, 6, MPI_DOUBLE, 0, model_.comm());
     MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, 0, model_.comm());
     snaps.resize(n);
     if (n > 0) MPI_Bcast(snaps.data(), static_cast<int>(n), MPI_DOUBLE, 0, model_.comm());
@@ -334,6 +346,15 @@ void Simulation::restart(const std::filesystem::path& path) {
     snapshots_.push_back({static_cast<std::int64_t>(snaps[3 * r]), snaps[3 * r + 1],
                           static_cast<std::size_t>(snaps[3 * r + 2])});
   model_.set_clock(static_cast<std::int64_t>(header[1]), header[0]);
+  // A dry run that keeps its step keeps its clock's origin: t = t_0 + (n - n_0) dt as if never stopped
+  // (checkpoints from before the origin was stored: the origin (0, 0), as they counted). With a new step
+  // the clock starts afresh from the checkpoint's time.
+  if (!fluid) {
+    if (header[5] < 0)
+      model_.set_clock_origin(0, 0.0);
+    else if (scene_.dt && header[5] == *scene_.dt)
+      model_.set_clock_origin(static_cast<std::int64_t>(header[3]), header[4]);
+  }
   if (fluid) {
     // The forcing a flow rate had reached; a body force is the scene's (a restart that accepts a new force
     // takes it: before 2026-12-23 the checkpoint's force was kept, so a run chain never changed its forcing).

@@ -102,4 +102,13 @@ TEST(Contact, LubricationIsLimitedAndLocal) {
   EXPECT_DOUBLE_EQ(lubrication_force(eta, R, 2 * zmin, zmin, range, g).y, 0.5 * near.y);
   EXPECT_EQ(lubrication_force(eta, R, 1.01 * range, zmin, range, g).y, 0.0);  // beyond 2 lambda
   EXPECT_EQ(lubrication_force(eta, R, -1e-6, zmin, range, g).y, 0.0);         // in contact: none
+  // Breugem's correction takes the force at the range off: zero there (mutation tried: the flag ignored,
+  // then the force at the range is the full one and this fails), the full force less that one inside.
+  EXPECT_NEAR(lubrication_force(eta, R, range, zmin, range, g, true).y, 0.0, 1e-15 * std::abs(near.y));
+  const double full_at_range = lubrication_force(eta, R, range, zmin, range, g).y;
+  EXPECT_NEAR(lubrication_force(eta, R, 0.5 * range, zmin, range, g, true).y,
+              lubrication_force(eta, R, 0.5 * range, zmin, range, g).y - full_at_range,
+              1e-12 * std::abs(full_at_range));
+  EXPECT_NEAR(lubrication_force(eta, R, 1e-300, zmin, range, g, true).y, near.y - full_at_range,
+              1e-12 * std::abs(near.y));
 }

@@ -161,3 +161,31 @@ TEST(Model, AFlowAdvancesOneStepAtATimeAndADryRunInChunks) {
   EXPECT_EQ(b.time(), 6 * 2e-5);
   EXPECT_EQ(a.dem()->particles().x[1].y, b.dem()->particles().x[1].y);  // Dem::advance: bit for bit
 }
+
+// A dry run's clock across restarts: the same step continues t = n dt bit for bit (the origin is in the
+// checkpoint); a new step starts from the checkpoint's time (before the origin was stored, t = n dt_new
+// jumped back: 6 x 2e-5 then 10 x 1e-5 = 1e-4 < 1.2e-4; mutation tried, the stored origin ignored on a
+// dt change: this fails). A flow's files carry no gravity it does not have.
+TEST(Model, ADryClockSurvivesRestartsAndAStepChange) {
+  Dir dir("clock");
+  const Scene dry = parse_scene(kDry, "dry.toml");
+  Scene first = dry, same = dry, finer = dry;
+  first.max_steps = 6;
+  same.max_steps = 13;
+  finer.max_steps = 10;
+  finer.dt = 1e-5;
+  Simulation a(first, MPI_COMM_SELF, dir.path / "a");
+  a.run();
+  Simulation b(same, MPI_COMM_SELF, dir.path / "b");
+  b.restart(dir.path / "a" / "checkpoint.h5");
+  b.run();
+  EXPECT_EQ(b.time(), 13 * 2e-5);  // what one run of 13 steps reads
+  Simulation c(finer, MPI_COMM_SELF, dir.path / "c");
+  c.restart(dir.path / "a" / "checkpoint.h5");
+  c.run();
+  EXPECT_DOUBLE_EQ(c.time(), 6 * 2e-5 + 4 * 1e-5);
+  Simulation flow(parse_scene(kFlow, "flow.toml"), MPI_COMM_SELF, dir.path / "flow");
+  flow.run();
+  h5::Handle f = h5::open_file_readonly(dir.path / "flow" / "checkpoint.h5");
+  EXPECT_EQ(h5::read_double_attributes(f, "gravity_m_s2"), (std::vector<double>{0, 0, 0}));
+}

@@ -126,12 +126,14 @@ inline Vec3 tangential_force(TangentialSpring& s, const TangentialCoefficients& 
 
 // Lubrication (Cox & Brenner) for a gap zeta_gap > 0 [m] within 2 lambda, limited at zeta_min
 // (3e-3 R_p, the surface roughness); zero outside (0, range]. Finite as the gap -> 0.
+// With `subtract_range` the force at the range is taken off (Breugem 2010's correction of the film the grid
+// already resolves in part): -6 pi eta R^2 (1/max(zeta, zeta_min) - 1/range) g_n, which rises from zero at
+// the range instead of switching on at its full value.
 inline Vec3 lubrication_force(double fluid_viscosity, double effective_radius, double gap, double min_gap,
-                              double range, Vec3 g_n) {
+                              double range, Vec3 g_n, bool subtract_range = false) {
   if (!(gap > 0.0) || gap > range) return {};
-  return -1.0 *
-         (6.0 * base::kPi * fluid_viscosity * effective_radius * effective_radius / std::max(gap, min_gap)) *
-         g_n;
+  const double inverse_gap = 1.0 / std::max(gap, min_gap) - (subtract_range ? 1.0 / range : 0.0);
+  return -1.0 * (6.0 * base::kPi * fluid_viscosity * effective_radius * effective_radius * inverse_gap) * g_n;
 }
 
 }  // namespace rheobed::dns

@@ -63,7 +63,10 @@ struct DemOptions {
   std::optional<double> lubrication_viscosity;
   double lubrication_range = 0;    // 2 lambda [m]
   double min_gap_fraction = 3e-3;  // zeta_min = this x R_p (pairs: the smaller radius; a wall: R)
-  double skin = 0;                 // Verlet skin [m] (0: 0.1 R_max)
+  // The film minus its value at the range (contact.hpp lubrication_force; Breugem 2010): off, the paper's
+  // full Cox-Brenner force below the range.
+  bool lubrication_subtract_range = false;
+  double skin = 0;  // Verlet skin [m] (0: 0.1 R_max)
   // Virtual mass C_v (Schwarz, Kempe & Froehlich 2015; free_bodies.hpp): the integrator's inertia is
   // m_p + C_v rho_f V_p (and I_p (1 + C_v rho_f/rho_p)); the coupling adds C_v rho_f V_p du^{k-1}/(2 alpha_k
   // dt) to the hydrodynamic force, which leaves steady states alone and stabilises light spheres. 0 (the

@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <utility>
 
 #include "rheobed/dns/coupling.hpp"
 #include "rheobed/dns/dem.hpp"
@@ -46,12 +47,15 @@ class Model {
   // Collective. Throws SceneError when a sphere of a coupled scene comes within 2 lambda of an x or z wall
   // (the DEM has walls in y only).
   void advance(double dt, std::int64_t steps = 1);
-  // The state's clock: steps taken and the physical time [s]. A dry run's time is step x dt (its step is
-  // fixed: chunks of steps and restarts reproduce it exactly); a flow's accumulates the steps taken (they
-  // may differ). set_clock: a restart's, or bed generation's end.
+  // The state's clock: steps taken and the physical time [s]. A dry run's time is t_0 + (n - n_0) dt from
+  // the origin (n_0, t_0) where its step dt began (not accumulated: chunks of steps give the same bits, and
+  // a restart that keeps dt and the origin continues them); a flow's accumulates the steps taken (they may
+  // differ). set_clock (a restart's, or bed generation's end) makes that point the origin too.
   std::int64_t step() const { return step_; }
   double time() const { return time_; }
-  void set_clock(std::int64_t step, double time) { step_ = step, time_ = time; }
+  void set_clock(std::int64_t step, double time) { step_ = origin_step_ = step, time_ = origin_time_ = time; }
+  void set_clock_origin(std::int64_t step, double time) { origin_step_ = step, origin_time_ = time; }
+  std::pair<std::int64_t, double> clock_origin() const { return {origin_step_, origin_time_}; }
 
   // The step the scene allows now: time.dt_s, or (CFL-limited) cfl lambda/max(|u|+|v|+|w|) of the flow
   // (`flow`: its diagnostics at hand) and cfl lambda/max |u_p| of the spheres, capped by time.max_dt_s.
@@ -98,8 +102,8 @@ class Model {
   std::unique_ptr<ParticleCoupling> coupling_;
   std::optional<PaperDrivingFigures> paper_;
   std::vector<int> side_walls_;  // x or z walls of a coupled scene (the fluid's only)
-  std::int64_t step_ = 0;
-  double time_ = 0;
+  std::int64_t step_ = 0, origin_step_ = 0;
+  double time_ = 0, origin_time_ = 0;
 };
 
 }  // namespace rheobed::dns

@@ -25,8 +25,8 @@ struct ParticleSet {
   // Every per-particle field, declared once: resize, push, the MPI records of migration, ghosts and
   // gathers (dem.cpp) walk this table, and the particle files map each entry onto a column of their
   // schema (particle_io.cpp, which does not compile while an entry lacks its column). A new field is one
-  // member above and one entry here (a member left out of the table fails the size check in dem.cpp).
-  // `id` comes first: the MPI records are sorted by it.
+  // member above and one entry here (a member left out of the table fails the size check in particle_set.cpp,
+  // an entry listed twice the check beside it). `id` comes first: the MPI records are sorted by it.
   static constexpr auto fields() {
     return std::make_tuple(&ParticleSet::id, &ParticleSet::fixed, &ParticleSet::radius, &ParticleSet::density,
                            &ParticleSet::x, &ParticleSet::u, &ParticleSet::omega, &ParticleSet::f_normal,

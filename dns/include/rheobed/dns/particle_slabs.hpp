@@ -78,9 +78,6 @@ class ParticleSlabs {
     MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, comm_);
     return all;
   }
-  // Reductions over the ranks (the value itself on one rank).
-  double max(double v) const;
-  long long sum(long long v) const;
 
  private:
   template <typename T>

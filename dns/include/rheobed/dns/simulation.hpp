@@ -59,7 +59,7 @@ namespace rheobed::dns {
 void request_stop(int signal = 0);
 // The signal passed to request_stop() (0 if none).
 int stop_signal();
-// Whether request_stop() was called (the particle run polls it once a step).
+// Whether request_stop() was called.
 bool stop_requested();
 
 class Simulation {
