@@ -2,8 +2,9 @@
 # Crash-safe runs: run-dns killed with SIGKILL at random moments (mid-step, mid-checkpoint write, mid-
 # snapshot), resumed each time from its last checkpoint, ends bit-identical to an uninterrupted run; a full
 # output file system (a file-size limit) fails with one line, exit 2, and leaves the previous checkpoint
-# readable. Scenes: a fluid channel with a checkpoint every step and the bundled resting bed (a dry
-# particle scene) with a checkpoint every 100 steps.
+# readable. Scenes: a fluid channel with a checkpoint every step, the bundled resting bed (a dry particle
+# scene) with a checkpoint every 100 steps, and two spheres settling in a channel flow (coupled) with one
+# every step.
 # usage: kill_resume_test.sh BUILD_DIR SOURCE_DIR [KILLS_PER_SCENE]
 # Mutations this catches: a checkpoint renamed into place before it is complete (the resume reads a torn
 # file), a restart that does not restore the series or the contact history (the end state differs), a
@@ -22,6 +23,31 @@ sed -e 's/cells = \[4, 32, 4\]/cells = [16, 32, 16]/' -e 's/^end_time_s = .*/max
 sed -e 's/max_steps = 10000/max_steps = 20000/' -e 's/checkpoint_every = 5000/checkpoint_every = 100/' \
   -e 's/snapshot_every = 5000/snapshot_every = 2000/' "$src/datasets/scenes/bed_reduced_rest.toml" >"$tmp/dem.toml"
 cp "$src/datasets/scenes/bed_reduced.h5" "$tmp/bed_reduced.h5"
+# Particles in a flow (the coupled engine, one checkpoint format with fields, particles and /coupling):
+# two spheres of d_p = 8 lambda settling through a channel flow towards the bottom wall (the film keeps
+# them apart within the run: /dem's contact datasets are empty, which h5diff reports as not comparable).
+cat >"$tmp/coupled.toml" <<'SCENE'
+name = "coupled_kill"
+[domain]
+cells = [16, 24, 16]
+spacing_m = 1e-4
+boundaries = ["periodic", "wall", "periodic"]
+[fluid]
+density_kg_m3 = 1000
+viscosity_pa_s = 0.03
+[driving]
+body_force_n_m3 = 2000
+[time]
+dt_s = 2e-4
+max_steps = 150
+[particles]
+spheres = [[8e-4, 0.45e-3, 8e-4, 4e-4, 2500], [8e-4, 1.5e-3, 8e-4, 4e-4, 2500]]
+[output]
+series_every = 1
+snapshot_every = 50
+checkpoint_every = 1
+progress_every = 0
+SCENE
 
 # kill_chain SCENE DIR N: runs SCENE into DIR, killing it N times at random moments (0.05 to 0.95 s after
 # each start) and resuming from DIR/checkpoint.h5, then lets the last resume finish. Echoes the kills.
@@ -47,18 +73,18 @@ kill_chain() {
   done
 }
 
-for kind in fluid dem; do
+for kind in fluid dem coupled; do
   run "$dns" "$tmp/$kind.toml" --out "$tmp/${kind}_ref"
   check "$kind: uninterrupted run" rc 0
   half=$((kills / 2))
   for chain in a b; do
     n=$(kill_chain "$tmp/$kind.toml" "$tmp/${kind}_$chain" "$half")
     check "$kind chain $chain: resumed to the end after $half kills" test "$n" = "$half"
-    if [ "$kind" = fluid ]; then
-      objects=(/u /v /w /p /series /snapshots)
-    else
-      objects=(/particles /dem /series /snapshots)
-    fi
+    case $kind in
+      fluid) objects=(/u /v /w /p /series /snapshots) ;;
+      dem) objects=(/particles /dem /series /snapshots) ;;
+      coupled) objects=(/u /v /w /p /particles /dem /coupling /series /snapshots) ;;
+    esac
     for o in "${objects[@]}"; do
       check "$kind chain $chain: $o bit-identical to the uninterrupted run" \
         h5diff "$tmp/${kind}_ref/checkpoint.h5" "$tmp/${kind}_$chain/checkpoint.h5" "$o" "$o"
