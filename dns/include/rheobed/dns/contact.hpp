@@ -132,8 +132,9 @@ inline Vec3 tangential_force(TangentialSpring& s, const TangentialCoefficients& 
 inline Vec3 lubrication_force(double fluid_viscosity, double effective_radius, double gap, double min_gap,
                               double range, Vec3 g_n, bool subtract_range = false) {
   if (!(gap > 0.0) || gap > range) return {};
-  const double inverse_gap = 1.0 / std::max(gap, min_gap) - (subtract_range ? 1.0 / range : 0.0);
-  return -1.0 * (6.0 * base::kPi * fluid_viscosity * effective_radius * effective_radius * inverse_gap) * g_n;
+  const double coefficient = 6.0 * base::kPi * fluid_viscosity * effective_radius * effective_radius;
+  if (subtract_range) return -1.0 * (coefficient * (1.0 / std::max(gap, min_gap) - 1.0 / range)) * g_n;
+  return -1.0 * (coefficient / std::max(gap, min_gap)) * g_n;  // (the paper's law, its bits as before)
 }
 
 }  // namespace rheobed::dns
