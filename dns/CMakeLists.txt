@@ -20,6 +20,7 @@ add_library(rheobed_dns
   src/particle_set.cpp
   src/particle_slabs.cpp
   src/dem.cpp
+  src/integrator.cpp
   src/bed.cpp
   src/particle_io.cpp
   src/model.cpp)

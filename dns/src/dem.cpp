@@ -554,16 +554,7 @@ void Dem::dry_collisions(std::vector<unsigned char>& flags) const {
 }
 
 void Dem::prepare() {
-  // Per-sphere constants of the hot loops, for the owned spheres (after every change of the owned set).
-  inv_mass_.resize(owned_);
-  inv_inertia_.resize(owned_);
-  for (std::size_t i = 0; i < owned_; ++i) {
-    const double volume = 4.0 / 3.0 * kPi * p_.radius[i] * p_.radius[i] * p_.radius[i];
-    const double added = o_.virtual_mass * o_.fluid_density * volume;  // C_v m_f (0 without fluid)
-    inv_mass_[i] = 1.0 / (p_.mass(i) + added);
-    inv_inertia_[i] = 1.0 / (p_.inertia(i) * (1.0 + added / p_.mass(i)));
-    p_.f_gravity[i] = p_.fixed[i] ? Vec3{} : ((p_.density[i] - o_.fluid_density) * volume) * o_.gravity;
-  }
+  verlet_.prepare(p_, owned_, o_);
 }
 
 void Dem::compute_forces(double dt, bool owned_cleared) {
@@ -642,7 +633,7 @@ double Dem::lubrication_step_limit() const {
   std::vector<std::pair<double, double>> kinds;
   for (std::size_t i = 0; i < owned_; ++i) {
     if (p_.fixed[i]) continue;
-    const std::pair<double, double> k{p_.radius[i], 1.0 / inv_mass_[i]};
+    const std::pair<double, double> k{p_.radius[i], verlet_.mass(i)};
     if (std::find(kinds.begin(), kinds.end(), k) == kinds.end()) kinds.push_back(k);
   }
   const double eta = *o_.lubrication_viscosity;
@@ -679,49 +670,11 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> Dem::close_pairs(double gap
 }
 
 void Dem::advance(double dt, std::int64_t steps, ContactSums* sums) {
-  // Velocity Verlet: half kick, drift, forces at the half-step velocity, half kick. The second half kick of
-  // a step and the first of the next use the same forces: one pass does both (the same operations in the
-  // same order as separate passes, so n steps here are bit for bit n calls of step()), then the drift, and
-  // clears the contact forces for the next evaluation.
-  const double h = 0.5 * dt;
+  // Velocity Verlet (integrator.hpp): kicks and drift, then the forces at the half-step velocity.
   for (std::int64_t k = 0; k < steps; ++k) {
-    double moved2 = 0;  // the largest squared displacement since the list was built
-    bool outside = false;
-    const bool pending = k > 0;  // the previous step's second half kick
-    for (std::size_t i = 0; i < owned_; ++i) {
-      if (p_.fixed[i]) {  // fixed spheres collect the reactions (reported, never applied)
-        p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
-        continue;
-      }
-      const Vec3 f =
-          p_.f_normal[i] + p_.f_tangential[i] + p_.f_lubrication[i] + p_.f_hydro[i] + p_.f_gravity[i];
-      const Vec3 t = p_.t_contact[i] + p_.t_hydro[i];
-      const double cu = h * inv_mass_[i], cw = h * inv_inertia_[i];
-      Vec3& u = p_.u[i];
-      Vec3& w = p_.omega[i];
-      if (pending) {
-        u += cu * f;
-        w += cw * t;
-      }
-      u += cu * f;
-      w += cw * t;
-      p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
-      Vec3& x = p_.x[i];
-      x += dt * u;
-      // Back into [0, L): a step moves a sphere by far less than a period (std::floor was a libm call).
-      if (x.x >= o_.length_x)
-        x.x -= o_.length_x;
-      else if (x.x < 0 && (x.x += o_.length_x) >= o_.length_x)
-        x.x = 0;  // -tiny + L rounds to L
-      if (x.z >= o_.length_z)
-        x.z -= o_.length_z;
-      else if (x.z < 0 && (x.z += o_.length_z) >= o_.length_z)
-        x.z = 0;
-      const Vec3 d = box_.minimum_image(x - list_.x_at_build()[i]);
-      moved2 = std::max(moved2, dot(d, d));
-      outside = outside || !(x.y >= 0 && x.y <= o_.height) || !std::isfinite(x.x + x.z);
-    }
-    update(dt, moved2, outside);  // velocity-dependent parts at the half-step velocity
+    const VelocityVerlet::Drift drift =
+        verlet_.kick_and_drift(p_, owned_, dt, k > 0, box_, list_.x_at_build());
+    update(dt, drift.moved2, drift.outside);  // velocity-dependent parts at the half-step velocity
     if (sums)
       for (std::size_t i = 0; i < owned_; ++i) {
         sums->normal[i] += p_.f_normal[i];
@@ -734,14 +687,7 @@ void Dem::advance(double dt, std::int64_t steps, ContactSums* sums) {
   int pending = pending_error_.empty() ? 0 : 1;  // an error of the last force evaluation, on every rank
   if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &pending, 1, MPI_INT, MPI_MAX, slabs_.comm());
   if (pending) throw_pending();
-  for (std::size_t i = 0; i < owned_; ++i) {  // the last second half kick
-    if (p_.fixed[i]) continue;
-    const Vec3 f =
-        p_.f_normal[i] + p_.f_tangential[i] + p_.f_lubrication[i] + p_.f_hydro[i] + p_.f_gravity[i];
-    const Vec3 t = p_.t_contact[i] + p_.t_hydro[i];
-    p_.u[i] += (h * inv_mass_[i]) * f;
-    p_.omega[i] += (h * inv_inertia_[i]) * t;
-  }
+  verlet_.final_kick(p_, owned_, dt);
   // The ghosts got the half-step velocities in update(): send the end-of-step ones, so that what a caller
   // reads of a ghost (the IBM's markers on it) is the owner's state. The next step's update() overwrites
   // them before any force uses them, so the dynamics do not change.

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "rheobed/dns/contact.hpp"
+#include "rheobed/dns/integrator.hpp"
 #include "rheobed/dns/neighbour_list.hpp"
 #include "rheobed/dns/particle_set.hpp"
 #include "rheobed/dns/particle_slabs.hpp"
@@ -236,7 +237,7 @@ class Dem {
   // After a drift (largest squared displacement since the list build; a sphere outside the walls): rebuild
   // or refresh the ghosts, then the forces.
   void update(double dt, double moved2, bool outside);
-  void prepare();  // inverse masses and gravity of the owned spheres
+  void prepare();  // the integrator's constants and the gravity of the owned spheres
   void compute_forces(double dt, bool owned_cleared = false);
   ContactMap live_pair_contacts() const;
   void migrate(ContactMap& contacts);  // sends spheres that left the slab, with their contacts
@@ -263,10 +264,10 @@ class Dem {
   // The contact history lives beside the Verlet list (one slot per listed pair, two wall slots per
   // particle): an index instead of a hash lookup per pair and step. Keyed by particle ids only in
   // checkpoints (state/restore), migration and when the list is rebuilt.
-  NeighbourList list_;                          // the Verlet list (neighbour_list.hpp)
-  std::vector<Contact> pair_contacts_;          // beside the list's pairs
-  std::vector<Contact> wall_contacts_[2];       // per particle, walls y = 0 and y = L_y
-  std::vector<double> inv_mass_, inv_inertia_;  // owned spheres
+  NeighbourList list_;                     // the Verlet list (neighbour_list.hpp)
+  std::vector<Contact> pair_contacts_;     // beside the list's pairs
+  std::vector<Contact> wall_contacts_[2];  // per particle, walls y = 0 and y = L_y
+  VelocityVerlet verlet_;                  // the integrator (integrator.hpp)
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
   std::string pending_error_;  // found in the pair loop on this rank, thrown on all at the next reduction
