@@ -3,6 +3,7 @@
 #include "rheobed/base/format.hpp"
 
 #include <sstream>
+#include <string>
 
 namespace rheobed::base::xdmf {
 namespace {
@@ -16,9 +17,9 @@ const char* precision(const std::string& number_type) {
 }
 
 void data_item(std::ostringstream& x, const std::string& dims, const Field& f, const std::string& file) {
-  x << "<DataItem Dimensions=\"" << dims << (f.components == 3 ? " 3" : "") << "\" NumberType=\""
-    << f.number_type << "\" Precision=\"" << precision(f.number_type) << "\" Format=\"HDF\">" << file << ":"
-    << f.dataset << "</DataItem>";
+  x << "<DataItem Dimensions=\"" << dims << (f.components > 1 ? " " + std::to_string(f.components) : "")
+    << "\" NumberType=\"" << f.number_type << "\" Precision=\"" << precision(f.number_type)
+    << "\" Format=\"HDF\">" << file << ":" << f.dataset << "</DataItem>";
 }
 
 void header(std::ostringstream& x, const std::string& name) {
@@ -30,7 +31,8 @@ void attributes(std::ostringstream& x, const std::vector<Field>& fields, const s
                 const std::string& file, const char* center) {
   for (const Field& f : fields) {
     x << "  <Attribute Name=\"" << f.name << "\" AttributeType=\""
-      << (f.components == 3 ? "Vector" : "Scalar") << "\" Center=\"" << center << "\">";
+      << (f.components == 9 ? "Tensor" : (f.components == 3 ? "Vector" : "Scalar")) << "\" Center=\""
+      << center << "\">";
     data_item(x, dims, f, file);
     x << "</Attribute>\n";
   }

@@ -222,12 +222,16 @@ DemState read_dem_checkpoint(const std::filesystem::path& path, std::int64_t& st
   return s;
 }
 
-std::vector<base::xdmf::Field> particle_xdmf_fields() {
+std::vector<base::xdmf::Field> particle_xdmf_fields(bool moments) {
   std::vector<base::xdmf::Field> f;
   for (const base::ParticleColumn& c : base::kParticleColumns) {
     if (c.name == "x") continue;
     const std::string type = c.type == "int64" ? "Int" : (c.type == "uint8" ? "UChar" : "Float");
     f.push_back({std::string(c.name), "/particles/" + std::string(c.name), c.components, type});
+  }
+  if (moments) {
+    f.push_back({"D_hydro", "/particles/D_hydro", 9, "Float"});
+    f.push_back({"Q_hydro_yy", "/particles/Q_hydro_yy", 3, "Float"});
   }
   return f;
 }

@@ -439,9 +439,9 @@ void Simulation::write_xdmf() const {
   }
   if (model_.dem()) {
     for (std::size_t s = 0; s < steps.size(); ++s) steps[s].points = snapshots_[s].particles;
-    base::write_text_atomically(
-        out_ / "particles.xmf",
-        base::xdmf::point_series("particles", steps, "/particles/x", particle_xdmf_fields()));
+    base::write_text_atomically(out_ / "particles.xmf",
+                                base::xdmf::point_series("particles", steps, "/particles/x",
+                                                         particle_xdmf_fields(model_.coupling() != nullptr)));
   }
 }
 

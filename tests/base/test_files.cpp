@@ -296,11 +296,15 @@ TEST(Xdmf, PointSeriesCarriesThePhysicalTimeAndEveryField) {
       base::xdmf::point_series("p", {{0, 0.0, "s0.h5", 3}, {100, 2.5e-3, "s100.h5", 3}}, "/particles/x",
                                {{"radius", "/particles/radius", 1, "Float"},
                                 {"F_hydro", "/particles/F_hydro", 3, "Float"},
-                                {"id", "/particles/id", 1, "Int"}});
+                                {"id", "/particles/id", 1, "Int"},
+                                {"D_hydro", "/particles/D_hydro", 9, "Float"}});
   EXPECT_NE(x.find("<Time Value=\"0.0025\"/>"), std::string::npos) << x;  // seconds, not the step number
   EXPECT_NE(x.find("s100.h5:/particles/F_hydro"), std::string::npos);
   EXPECT_NE(x.find("AttributeType=\"Vector\""), std::string::npos);
   EXPECT_NE(x.find("NumberType=\"Int\""), std::string::npos);
+  // A tensor (the coupled runs' D_hydro) is one attribute of 9 components, not a scalar of N x 9.
+  EXPECT_NE(x.find("<Attribute Name=\"D_hydro\" AttributeType=\"Tensor\""), std::string::npos) << x;
+  EXPECT_NE(x.find("Dimensions=\"3 9\""), std::string::npos) << x;
   const std::string g =
       base::xdmf::grid_series("f", {{5, 1.5, "a.h5", 0}}, {4, 8, 2}, 0.1, {{"u", "/fluid/u", 1, "Float"}});
   EXPECT_NE(g.find("Dimensions=\"3 9 5\""), std::string::npos) << g;

@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "rheobed/base/h5.hpp"
@@ -162,6 +164,15 @@ TEST(CoupledRun, OutputsAndRestartBitForBit) {
   // series of them.
   EXPECT_TRUE(fs::exists(dir.path / "a" / "snapshots" / "snap_00000040.h5"));
   EXPECT_TRUE(fs::exists(dir.path / "a" / "particles.xmf"));
+  {  // every per-particle dataset of the snapshot, the force moments included (mutation tried: the moments
+     // left out of particles.xmf: this fails)
+    std::ifstream in(dir.path / "a" / "particles.xmf");
+    std::ostringstream text;
+    text << in.rdbuf();
+    const std::string xmf = text.str();
+    for (const char* name : {"F_hydro", "T_contact", "D_hydro", "Q_hydro_yy", "fixed"})
+      EXPECT_NE(xmf.find(std::string("<Attribute Name=\"") + name + "\""), std::string::npos) << name;
+  }
   const ParticleSet snap = read_particles(dir.path / "a" / "snapshots" / "snap_00000040.h5");
   ASSERT_EQ(snap.size(), 3u);
   EXPECT_GT(std::abs(snap.f_hydro[2].x), 0.0);  // the shear drags the upper sphere

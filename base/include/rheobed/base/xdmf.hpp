@@ -21,7 +21,7 @@ struct Step {
 struct Field {
   std::string name;                   // as ParaView shows it
   std::string dataset;                // HDF5 path in the step's file, e.g. "/fluid/u"
-  int components = 1;                 // 1 (scalar) or 3 (vector)
+  int components = 1;                 // 1 (scalar), 3 (vector) or 9 (tensor, row-major)
   std::string number_type = "Float";  // "Float" (float64), "Int" (int64) or "UChar" (uint8)
 };
 

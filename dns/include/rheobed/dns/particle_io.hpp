@@ -44,8 +44,9 @@ void write_dem_checkpoint(const std::filesystem::path& path, const DemState& sta
                           const std::function<void(hid_t)>& extra = {});
 DemState read_dem_checkpoint(const std::filesystem::path& path, std::int64_t& step, double& time,
                              const std::function<void(hid_t)>& extra = {});
-// Every per-particle dataset of the schema as an XDMF attribute (ParaView shows them all; x is the geometry).
-std::vector<base::xdmf::Field> particle_xdmf_fields();
+// Every per-particle dataset of the schema as an XDMF attribute (ParaView shows them all; x is the geometry);
+// `moments`: also a coupled run's D_hydro (a tensor) and Q_hydro_yy (write_particle_group).
+std::vector<base::xdmf::Field> particle_xdmf_fields(bool moments = false);
 
 // Whether the file has the /dem group (a bed written by bed generation, or a checkpoint).
 bool has_contact_history(const std::filesystem::path& path);
