@@ -8,7 +8,8 @@
 # usage: kill_resume_test.sh BUILD_DIR SOURCE_DIR [KILLS_PER_SCENE]
 # Mutations this catches: a checkpoint renamed into place before it is complete (the resume reads a torn
 # file), a restart that does not restore the series or the contact history (the end state differs), a
-# temporary that survives the kill and is never cleaned (counted below).
+# temporary that survives the kill and is never cleaned (counted below), a coupled restart that does not
+# restore the coupling's inner-fluid integrals (tried: the coupled chains differ from the first resumed step).
 set -u
 build=$1 src=$2 kills=${3:-20}
 dns=$build/dns/run-dns

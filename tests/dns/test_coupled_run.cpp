@@ -2,7 +2,6 @@
 // rules of the one source of truth, outputs, and a checkpoint that restarts bit for bit (fields, particles
 // with their contact history, the inner-fluid integrals).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -14,6 +13,7 @@
 #include "rheobed/dns/particle_io.hpp"
 #include "rheobed/dns/scene.hpp"
 #include "rheobed/dns/simulation.hpp"
+#include "scratch_dir.hpp"
 
 using namespace rheobed::dns;
 namespace fs = std::filesystem;
@@ -21,14 +21,8 @@ namespace h5 = rheobed::base::h5;
 
 namespace {
 
-struct Dir {
-  fs::path path;
-  explicit Dir(const std::string& name)
-      : path(fs::temp_directory_path() / ("rheobed_coupled_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() { fs::remove_all(path); }
+struct Dir : ScratchDir {
+  explicit Dir(const std::string& name) : ScratchDir("coupled", name) {}
 };
 
 // A Poiseuille flow over three spheres of d_p = 8 lambda: one resting on the bottom wall, one just above it

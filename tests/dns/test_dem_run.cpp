@@ -1,7 +1,6 @@
 // Dry particle scenes through run-dns's machinery: parsing, bed generation writing a loadable bed with its
 // contact history, snapshots, and checkpoints that restart bit for bit.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -13,6 +12,7 @@
 #include "rheobed/dns/particle_io.hpp"
 #include "rheobed/dns/scene.hpp"
 #include "rheobed/dns/simulation.hpp"
+#include "scratch_dir.hpp"
 
 using namespace rheobed::dns;
 namespace fs = std::filesystem;
@@ -53,15 +53,8 @@ std::string error_of(const std::string& text) {
   return "";
 }
 
-struct Dir {
-  fs::path path;
-  // Per process: ctest runs the tests of this file in parallel processes.
-  explicit Dir(const std::string& name)
-      : path(fs::temp_directory_path() / ("rheobed_demrun_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() { fs::remove_all(path); }
+struct Dir : ScratchDir {
+  explicit Dir(const std::string& name) : ScratchDir("demrun", name) {}
 };
 
 // One bed for the tests of this file (generated once: ~1 s).

@@ -2,7 +2,6 @@
 // particles and particles in a flow each build only their physics, and every run writes the same
 // checkpoint format with exactly the parts its scene has.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <stdexcept>
@@ -11,6 +10,7 @@
 #include "rheobed/base/h5.hpp"
 #include "rheobed/dns/scene.hpp"
 #include "rheobed/dns/simulation.hpp"
+#include "scratch_dir.hpp"
 
 using namespace rheobed::dns;
 namespace fs = std::filesystem;
@@ -18,14 +18,8 @@ namespace h5 = rheobed::base::h5;
 
 namespace {
 
-struct Dir {
-  fs::path path;
-  explicit Dir(const std::string& name)
-      : path(fs::temp_directory_path() / ("rheobed_model_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() { fs::remove_all(path); }
+struct Dir : ScratchDir {
+  explicit Dir(const std::string& name) : ScratchDir("model", name) {}
 };
 
 const std::string kOutput = R"(
