@@ -19,6 +19,7 @@ add_library(rheobed_dns
   src/contact.cpp
   src/particle_set.cpp
   src/particle_slabs.cpp
+  src/interactions.cpp
   src/dem.cpp
   src/integrator.cpp
   src/bed.cpp

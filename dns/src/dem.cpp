@@ -15,10 +15,6 @@
 
 namespace rheobed::dns {
 namespace {
-using rheobed::base::kPi;
-}
-
-namespace {
 // The bytes of one sphere's fields, in the table's order.
 constexpr std::size_t sphere_bytes() {
   std::size_t n = 0;
@@ -31,7 +27,7 @@ constexpr std::size_t sphere_bytes() {
 // table's order (memcpy: every element is trivially copyable), and its wall contacts (migration only).
 struct Dem::Migrant {
   std::array<unsigned char, sphere_bytes()> sphere;
-  Contact wall[2];
+  ContactHistory wall[2];
   std::int64_t id() const {
     std::int64_t v;
     std::memcpy(&v, sphere.data(), sizeof v);
@@ -82,7 +78,7 @@ void Dem::init() {
   double r_max = 0;
   for (double r : p_.radius) r_max = std::max(r_max, r);
   if (o_.skin <= 0) o_.skin = 0.1 * r_max;
-  reach_ = 2 * r_max + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
+  reach_ = 2 * r_max + o_.skin + interactions_.range();
   if (const std::string e = slab_width_error(o_, r_max, slabs_.ranks()); !e.empty())
     throw std::invalid_argument("dem: " + e);
   global_size_ = p_.size();
@@ -117,7 +113,7 @@ std::vector<std::size_t> Dem::keep_owned(const ParticleSet& all,
     p_ = std::move(mine);
   }
   owned_ = p_.size();
-  for (auto& w : wall_contacts_) w.assign(owned_, Contact{});
+  for (int w = 0; w < 2; ++w) interactions_.walls(w).assign(owned_, ContactHistory{});
   return kept;
 }
 
@@ -130,8 +126,8 @@ std::string Dem::inside_error(std::size_t count) const {
 }
 
 void Dem::throw_pending() {
-  const std::string e = slabs_.first_error(pending_error_);
-  pending_error_.clear();
+  const std::string e = slabs_.first_error(interactions_.pending_error());
+  interactions_.clear_pending_error();
   throw std::runtime_error(e);
 }
 
@@ -141,7 +137,8 @@ Dem::Dem(const DemState& state, const DemOptions& options, MPI_Comm comm)
     : p_(state.particles),
       o_(options),
       slabs_(comm, o_.split_axis, split_length(o_)),
-      box_{o_.length_x, o_.height, o_.length_z} {
+      box_{o_.length_x, o_.height, o_.length_z},
+      interactions_(o_) {
   init();
   restore(state);
 }
@@ -216,7 +213,8 @@ Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
     : p_(std::move(particles)),
       o_(options),
       slabs_(comm, o_.split_axis, split_length(o_)),
-      box_{o_.length_x, o_.height, o_.length_z} {
+      box_{o_.length_x, o_.height, o_.length_z},
+      interactions_(o_) {
   if (o_.relax_overlaps) relax_overlaps_apart(p_, o_);  // the same set on every rank: the same result
   init();
   keep_owned(ParticleSet(p_), {});
@@ -238,15 +236,7 @@ Dem::Dem(ParticleSet particles, const DemOptions& options, MPI_Comm comm)
   compute_forces(0.0);
 }
 
-Dem::ContactMap Dem::live_pair_contacts() const {
-  ContactMap live;
-  for (std::size_t q = 0; q < list_.size(); ++q)
-    if (pair_contacts_[q].active)
-      live.emplace(Key{p_.id[list_[q].first], p_.id[list_[q].second]}, pair_contacts_[q]);
-  return live;
-}
-
-void Dem::migrate(ContactMap& contacts) {
+void Dem::migrate(HistoryMap& contacts) {
   // Where each owned sphere goes: -1 stays, 0 to the lower rank, 1 to the upper one (on 2 ranks both are
   // the same rank: "upper").
   std::vector<int> dest(owned_, -1);
@@ -265,7 +255,7 @@ void Dem::migrate(ContactMap& contacts) {
   }
   if (const std::string e = slabs_.first_error(error); !e.empty()) throw std::runtime_error(e);
   for (std::size_t q = 0; q < list_.size(); ++q) {
-    const Contact& c = pair_contacts_[q];
+    const ContactHistory& c = interactions_.pairs()[q];
     if (!c.active) continue;
     const auto [a, b] = list_[q];
     for (std::uint32_t end : {a, b})
@@ -273,16 +263,16 @@ void Dem::migrate(ContactMap& contacts) {
         records[dest[end]].push_back({p_.id[a], p_.id[b], c.normal, c.tangential, c.spring, c.dry});
   }
   ParticleSet kept;
-  std::vector<Contact> walls[2];
+  std::vector<ContactHistory> walls[2];
   for (std::size_t i = 0; i < owned_; ++i) {
     if (dest[i] < 0) {
       kept.push(p_, i);
-      for (int w = 0; w < 2; ++w) walls[w].push_back(wall_contacts_[w][i]);
+      for (int w = 0; w < 2; ++w) walls[w].push_back(interactions_.walls(w)[i]);
       continue;
     }
     Migrant m = pack(p_, i);
-    m.wall[0] = wall_contacts_[0][i];
-    m.wall[1] = wall_contacts_[1][i];
+    m.wall[0] = interactions_.walls(0)[i];
+    m.wall[1] = interactions_.walls(1)[i];
     out[dest[i]].push_back(m);
   }
   // Arrivals: from the upper rank (its "to lower") first, then from the lower one.
@@ -296,15 +286,16 @@ void Dem::migrate(ContactMap& contacts) {
   for (const auto& in : {slabs_.sendrecv(records[0], slabs_.lower(), slabs_.upper(), 14),
                          slabs_.sendrecv(records[1], slabs_.upper(), slabs_.lower(), 16)})
     for (const ContactRecord& r : in)  // a pair known here already holds the same (bit-identical) history
-      contacts.emplace(Key{r.first, r.second}, Contact{r.normal, r.tangential, r.spring, true, r.dry});
+      contacts.emplace(Interactions::Key{r.first, r.second},
+                       ContactHistory{r.normal, r.tangential, r.spring, true, r.dry});
   p_ = std::move(kept);
   owned_ = p_.size();
-  for (int w = 0; w < 2; ++w) wall_contacts_[w] = std::move(walls[w]);
+  for (int w = 0; w < 2; ++w) interactions_.walls(w) = std::move(walls[w]);
 }
 
 void Dem::exchange_ghosts() {
   p_.resize(owned_);
-  for (auto& w : wall_contacts_) w.resize(owned_);
+  for (int w = 0; w < 2; ++w) interactions_.walls(w).resize(owned_);
   received_[0] = received_[1] = 0;
   if (slabs_.ranks() == 1) return;
   std::vector<Migrant> out[2];
@@ -349,208 +340,27 @@ void Dem::forward_ghosts() {
     }
 }
 
-void Dem::build_neighbours(const ContactMap& old) {
+void Dem::build_neighbours(const HistoryMap& old) {
   // Candidates among the owned spheres and the ghosts within the cut-off plus the skin.
   list_.build(p_, owned_, box_, reach_, [&](std::size_t a, std::size_t b) {
     if (p_.fixed[a] && p_.fixed[b]) return false;
-    const double cut =
-        p_.radius[a] + p_.radius[b] + o_.skin + (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
+    const double cut = p_.radius[a] + p_.radius[b] + o_.skin + interactions_.range();
     const Vec3 d = box_.minimum_image(p_.x[b] - p_.x[a]);
     return dot(d, d) < cut * cut;
   });
-  pair_contacts_.assign(list_.size(), Contact{});
-  // A contact whose pair left the list had no overlap (the list reaches beyond contact): it has ended.
-  if (!old.empty())
-    for (std::size_t q = 0; q < list_.size(); ++q) {
-      const auto it = old.find(Key{p_.id[list_[q].first], p_.id[list_[q].second]});
-      if (it != old.end()) pair_contacts_[q] = it->second;
-    }
-}
-
-Dem::Contact Dem::make_contact(double m_eff, double r_eff, double approach_speed, const Floor& floor) const {
-  Contact c;
-  const double tc = o_.collision_time;
-  if (o_.normal == NormalLaw::kMaterialHertz) {
-    const double k = hertz_stiffness(o_.youngs_modulus, o_.poisson_ratio, r_eff);
-    c.normal = hertz_normal_coefficients(o_.restitution, k, m_eff, approach_speed);
-    const double duration = damped_contact_time(o_.restitution, k, m_eff, approach_speed);
-    c.tangential = tangential_coefficients(o_.restitution, duration, m_eff, o_.poisson_ratio);
-  } else {
-    c.normal = adaptive_normal_coefficients(o_.restitution, tc, m_eff, approach_speed);
-    // The floor of DESIGN.md §5: the submerged weight of the particle (radius R) overlaps by at most
-    // overlap_fraction R. A floored k_n gets the dashpot that keeps e at that stiffness (the contact is then
-    // shorter than T_c); keeping the T_c dashpot with a stiffer spring would change e.
-    const double k_min = minimum_stiffness(floor.load, floor.radius, o_.overlap_fraction);
-    if (k_min > c.normal.stiffness)
-      c.normal = hertz_normal_coefficients(o_.restitution, k_min, m_eff, approach_speed);
-    c.tangential = tangential_coefficients(o_.restitution, tc, m_eff, o_.poisson_ratio);
-  }
-  return c;
-}
-
-double Dem::submerged_weight(std::size_t i) const {
-  if (p_.fixed[i]) return 0.0;
-  const double r = p_.radius[i];
-  return std::abs(p_.density[i] - o_.fluid_density) * (4.0 / 3.0 * kPi * r * r * r) * norm(o_.gravity);
-}
-
-double Dem::impact_speed_floor(double density, double diameter) const {
-  // Wet: the St_crit speed; dry: the floor that keeps an enduring contact's k_n finite.
-  return o_.lubrication_viscosity
-             ? critical_impact_speed(*o_.lubrication_viscosity, density, diameter, o_.st_crit)
-             : o_.min_impact_speed;
-}
-
-void Dem::start_pair(Contact& slot, std::size_t a, std::size_t b, double approach_speed) {
-  const double ra = p_.radius[a], rb = p_.radius[b];
-  const double ma = p_.mass(a), mb = p_.mass(b);
-  const double m_eff = p_.fixed[a] ? mb : (p_.fixed[b] ? ma : ma * mb / (ma + mb));
-  // The floor's load and radius: the heavier submerged weight of the two, over the smaller radius (for
-  // equal spheres: the sphere's weight and R, DESIGN.md §5; for unequal ones the stricter bound).
-  const Floor stiffness_floor{std::max(submerged_weight(a), submerged_weight(b)), std::min(ra, rb)};
-  const double floor = impact_speed_floor(std::max(p_.density[a], p_.density[b]), 2 * std::min(ra, rb));
-  find_or_start(slot, true, m_eff, ra * rb / (ra + rb), approach_speed, floor, stiffness_floor);
-}
-
-// The pair loop, compiled once per combination of the optional parts (no per-pair tests of the options).
-template <bool kLubrication, bool kFriction>
-void Dem::pair_forces(double dt) {
-  const double eta = kLubrication ? *o_.lubrication_viscosity : 0.0;
-  const double mu = kFriction ? *o_.friction : 0.0;
-  const double mu_s = kFriction ? o_.static_friction.value_or(mu) : 0.0;
-  const Vec3* x = p_.x.data();
-  const Vec3* u = p_.u.data();
-  const Vec3* om = p_.omega.data();
-  const double* radius = p_.radius.data();
-  Vec3* fnorm = p_.f_normal.data();
-  Vec3* ftan = p_.f_tangential.data();
-  Vec3* flub = p_.f_lubrication.data();
-  Vec3* torque = p_.t_contact.data();
-  const std::size_t pairs = list_.size();
-  for (std::size_t q = 0; q < pairs; ++q) {
-    const std::size_t a = list_[q].first, b = list_[q].second;
-    const Vec3 d = box_.minimum_image(x[b] - x[a]);
-    const double ra = radius[a], rb = radius[b], touch = ra + rb;
-    const double dist2 = dot(d, d);
-    Contact& slot = pair_contacts_[q];
-    // Most listed pairs are apart (the list reaches a skin beyond contact): without lubrication they need
-    // no square root.
-    if (!kLubrication && dist2 >= touch * touch) {
-      release(slot);
-      continue;
-    }
-    const double dist = std::sqrt(dist2);
-    if (!(dist > 0)) {  // reported on every rank at the next reduction (update() or the end of advance())
-      if (pending_error_.empty())
-        pending_error_ =
-            "particles " + std::to_string(p_.id[a]) + " and " + std::to_string(p_.id[b]) + " coincide";
-      continue;
-    }
-    const Vec3 n = (1.0 / dist) * d;
-    const double overlap = touch - dist;
-    // g = u_a - u_b + omega_a x (R_a n) + omega_b x (R_b n), one cross product.
-    const Vec3 g = (u[a] - u[b]) + cross(ra * om[a] + rb * om[b], n);
-    const double gn = dot(g, n);  // > 0: approaching
-    Vec3 fl{};
-    if (kLubrication) {
-      fl = lubrication_force(eta, ra * rb / touch, -overlap, o_.min_gap_fraction * std::min(ra, rb),
-                             o_.lubrication_range, gn * n, o_.lubrication_subtract_range);
-      flub[a] += fl;
-      flub[b] -= fl;
-    }
-    const bool record = record_ && a < owned_;
-    if (overlap <= 0 || (!slot.active && !(gn > 0))) {
-      if (overlap <= 0) release(slot);  // the contact (if any) has ended; a touching, receding pair waits
-      if (record && (fl.x != 0 || fl.y != 0 || fl.z != 0))
-        contact_forces_.push_back({p_.id[a], p_.id[b], d, Vec3{}, Vec3{}, fl});
-      continue;
-    }
-    if (!slot.active) start_pair(slot, a, b, gn);  // a contact starts only while approaching
-    // Along n: fn = -(k delta^3/2 + d g_n) n, so |fn| needs no square root.
-    const double fn_along = slot.normal.stiffness * overlap * std::sqrt(overlap) + slot.normal.damping * gn;
-    const Vec3 fn = -fn_along * n;
-    fnorm[a] += fn;
-    fnorm[b] -= fn;
-    Vec3 ft{};
-    if (kFriction) {
-      ft = tangential_force(slot.spring, slot.tangential, mu, mu_s, fn_along, n, g - gn * n, dt);
-      ftan[a] += ft;
-      ftan[b] -= ft;
-      const Vec3 nxf = cross(n, ft);  // R n x F_t on both spheres
-      torque[a] += ra * nxf;
-      torque[b] += rb * nxf;
-    }
-    if (record) contact_forces_.push_back({p_.id[a], p_.id[b], d, fn, ft, fl});
-  }
-}
-
-void Dem::wall_force(std::size_t a, int wall, double dt) {
-  const double r = p_.radius[a], y = p_.x[a].y;
-  const Vec3 n = wall == 0 ? Vec3{0, -1, 0} : Vec3{0, 1, 0};
-  const double overlap = wall == 0 ? r - y : y + r - o_.height;
-  const Vec3 g = p_.u[a] + cross(p_.omega[a], r * n);
-  const double gn = dot(g, n);
-  const Vec3 g_n = gn * n, g_t = g - g_n;
-  const double m = p_.mass(a);
-  Vec3 fl{}, fn{}, ft{};
-  if (o_.lubrication_viscosity) {
-    fl = lubrication_force(*o_.lubrication_viscosity, r, -overlap, o_.min_gap_fraction * r,
-                           o_.lubrication_range, g_n, o_.lubrication_subtract_range);
-    p_.f_lubrication[a] += fl;
-  }
-  if (overlap <= 0) {
-    release(wall_contacts_[wall][a]);
-  } else {
-    const double floor = impact_speed_floor(p_.density[a], 2 * r);
-    Contact* found =
-        find_or_start(wall_contacts_[wall][a], gn > 0, m, r, gn, floor, Floor{submerged_weight(a), r});
-    if (found) {
-      Contact& c = *found;
-      fn = normal_force(c.normal, overlap, n, g_n);
-      p_.f_normal[a] += fn;
-      if (o_.friction) {
-        ft = tangential_force(c.spring, c.tangential, *o_.friction, o_.static_friction.value_or(*o_.friction),
-                              norm(fn), n, g_t, dt);
-        p_.f_tangential[a] += ft;
-        p_.t_contact[a] += cross(r * n, ft);
-      }
-    }
-  }
-  if (record_ && (overlap > 0 || fl.x != 0 || fl.y != 0 || fl.z != 0)) {
-    const Vec3 branch = wall == 0 ? Vec3{0, -y, 0} : Vec3{0, o_.height - y, 0};
-    contact_forces_.push_back({p_.id[a], -1 - wall, branch, fn, ft, fl});
-  }
+  interactions_.adopt(list_, p_, old);
 }
 
 std::vector<Dem::ContactForce> Dem::gather_contacts() const {
-  std::vector<ContactForce> all = slabs_.allgather(contact_forces_);
+  std::vector<ContactForce> all = slabs_.allgather(interactions_.forces());
   std::stable_sort(all.begin(), all.end(), [](const ContactForce& a, const ContactForce& b) {
     return a.first != b.first ? a.first < b.first : a.second < b.second;
   });
   return all;
 }
 
-Dem::Contact* Dem::find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed,
-                                 double speed_floor, const Floor& floor) {
-  if (!slot.active) {
-    if (!start) return nullptr;
-    slot = make_contact(m_eff, r_eff, std::max(speed, speed_floor), floor);
-    slot.active = true;
-    // Wet scenes only: there the floor is the St_crit speed, so "above the floor" is "St above St_crit".
-    slot.dry = o_.lubrication_viscosity.has_value() && speed > speed_floor;
-  }
-  return &slot;
-}
-
 void Dem::dry_collisions(std::vector<unsigned char>& flags) const {
-  flags.assign(owned_, 0);
-  for (std::size_t q = 0; q < list_.size(); ++q)
-    if (const Contact& c = pair_contacts_[q]; c.active && c.dry)
-      for (const std::uint32_t end : {list_[q].first, list_[q].second})
-        if (end < owned_) flags[end] = 1;
-  for (const auto& walls : wall_contacts_)
-    for (std::size_t i = 0; i < owned_; ++i)
-      if (walls[i].active && walls[i].dry) flags[i] = 1;
+  interactions_.dry_collisions(list_, owned_, flags);
 }
 
 void Dem::prepare() {
@@ -564,35 +374,19 @@ void Dem::compute_forces(double dt, bool owned_cleared) {
   for (std::size_t i = owned_cleared ? owned_ : 0; i < n; ++i)
     p_.f_normal[i] = p_.f_tangential[i] = p_.f_lubrication[i] = p_.t_contact[i] = {};
   ++evaluation_;
-  if (record_) contact_forces_.clear();
-  if (o_.lubrication_viscosity)
-    o_.friction ? pair_forces<true, true>(dt) : pair_forces<true, false>(dt);
-  else
-    o_.friction ? pair_forces<false, true>(dt) : pair_forces<false, false>(dt);
-  const double near = (o_.lubrication_viscosity ? o_.lubrication_range : 0.0);
-  for (std::size_t i = 0; i < owned_; ++i) {
-    if (p_.fixed[i]) continue;
-    if (p_.x[i].y - p_.radius[i] <= near)
-      wall_force(i, 0, dt);
-    else
-      release(wall_contacts_[0][i]);
-    if (p_.x[i].y + p_.radius[i] >= o_.height - near)
-      wall_force(i, 1, dt);
-    else
-      release(wall_contacts_[1][i]);
-  }
+  interactions_.evaluate(p_, owned_, list_, box_, dt);
 }
 
 void Dem::update(double dt, double moved2, bool outside) {
   // One reduction per step decides for every rank: a sphere outside the walls, and whether any sphere has
   // moved half the skin since the list was built.
-  double flags[3] = {moved2, outside ? 1.0 : 0.0, pending_error_.empty() ? 0.0 : 1.0};
+  double flags[3] = {moved2, outside ? 1.0 : 0.0, interactions_.pending_error().empty() ? 0.0 : 1.0};
   if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, flags, 3, MPI_DOUBLE, MPI_MAX, slabs_.comm());
   if (flags[2] > 0) throw_pending();
   if (flags[1] > 0)
     throw std::runtime_error(slabs_.first_error(outside ? inside_error(owned_) : std::string()));
   if (4 * flags[0] > o_.skin * o_.skin) {
-    ContactMap live = live_pair_contacts();
+    HistoryMap live = interactions_.live_pairs(list_, p_);
     if (slabs_.ranks() > 1) migrate(live);
     exchange_ghosts();
     prepare();
@@ -624,11 +418,13 @@ void Dem::set_collision_time(double t) {
   if (!(t > 0) || !std::isfinite(t))
     throw std::invalid_argument("DEM: the collision time must be > 0 and finite");
   o_.collision_time = t;
+  interactions_.set_collision_time(t);
 }
 
 double Dem::lubrication_step_limit() const {
   double limit = std::numeric_limits<double>::infinity();
-  if (!o_.lubrication_viscosity) return limit;
+  const std::optional<LubricationPart>& lubrication = interactions_.law().lubrication;
+  if (!lubrication) return limit;
   // The kinds of mobile spheres (radius, integrator mass): a bed has few.
   std::vector<std::pair<double, double>> kinds;
   for (std::size_t i = 0; i < owned_; ++i) {
@@ -636,10 +432,7 @@ double Dem::lubrication_step_limit() const {
     const std::pair<double, double> k{p_.radius[i], verlet_.mass(i)};
     if (std::find(kinds.begin(), kinds.end(), k) == kinds.end()) kinds.push_back(k);
   }
-  const double eta = *o_.lubrication_viscosity;
-  auto damper = [&](double r_eff, double r_min) {
-    return 6.0 * kPi * eta * r_eff * r_eff / (o_.min_gap_fraction * r_min);
-  };
+  auto damper = [&](double r_eff, double r_min) { return lubrication->largest_damping(r_eff, r_min); };
   for (std::size_t a = 0; a < kinds.size(); ++a) {
     const auto [ra, ma] = kinds[a];
     limit = std::min(limit, ma / damper(ra, ra));  // a wall
@@ -684,7 +477,8 @@ void Dem::advance(double dt, std::int64_t steps, ContactSums* sums) {
       }
   }
   if (steps <= 0) return;
-  int pending = pending_error_.empty() ? 0 : 1;  // an error of the last force evaluation, on every rank
+  int pending =
+      interactions_.pending_error().empty() ? 0 : 1;  // an error of the last force evaluation, on every rank
   if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &pending, 1, MPI_INT, MPI_MAX, slabs_.comm());
   if (pending) throw_pending();
   verlet_.final_kick(p_, owned_, dt);
@@ -709,11 +503,7 @@ ParticleSet Dem::gather() const {
 std::size_t Dem::contacts() const {
   // Twice each contact: a pair of two owned spheres, or a wall contact, counts 2 here; a pair with a ghost
   // 1 on each of the two ranks that compute it.
-  long long twice = 0;
-  for (std::size_t q = 0; q < list_.size(); ++q)
-    if (pair_contacts_[q].active) twice += (list_[q].first < owned_ && list_[q].second < owned_) ? 2 : 1;
-  for (const auto& w : wall_contacts_)
-    for (std::size_t i = 0; i < owned_; ++i) twice += w[i].active ? 2 : 0;
+  long long twice = interactions_.twice_contacts(list_, owned_);
   if (slabs_.ranks() > 1) MPI_Allreduce(MPI_IN_PLACE, &twice, 1, MPI_LONG_LONG, MPI_SUM, slabs_.comm());
   return static_cast<std::size_t>(twice / 2);
 }
@@ -728,15 +518,7 @@ double Dem::max_speed() const {
 DemState Dem::state() const {
   DemState s;
   s.evaluation = evaluation_;
-  std::vector<ContactRecord> records;
-  for (std::size_t q = 0; q < list_.size(); ++q)
-    if (const Contact& c = pair_contacts_[q]; c.active)
-      records.push_back(
-          {p_.id[list_[q].first], p_.id[list_[q].second], c.normal, c.tangential, c.spring, c.dry});
-  for (int w = 0; w < 2; ++w)
-    for (std::size_t i = 0; i < owned_; ++i)
-      if (const Contact& c = wall_contacts_[w][i]; c.active)
-        records.push_back({p_.id[i], -1 - w, c.normal, c.tangential, c.spring, c.dry});
+  std::vector<ContactRecord> records = interactions_.records(list_, p_, owned_);
   if (slabs_.ranks() == 1) {
     s.particles = p_;
     s.x_at_build = list_.x_at_build();
@@ -780,26 +562,26 @@ void Dem::restore(const DemState& s) {
   }
   exchange_ghosts();
   prepare();
-  ContactMap records;
+  HistoryMap records;
   // Files written before the MPI particles (no rank_counts) stored a pair's spring in the orientation of
   // the particles' order in the file, not lower id first: turn those round.
   std::unordered_map<std::int64_t, std::size_t> file_index;
   if (s.rank_counts.empty())
     for (std::size_t i = 0; i < s.particles.size(); ++i) file_index.emplace(s.particles.id[i], i);
   for (const auto& r : s.contacts) {
-    Contact c{r.normal, r.tangential, r.spring, true, r.dry};
+    ContactHistory c{r.normal, r.tangential, r.spring, true, r.dry};
     if (r.second >= 0 && !file_index.empty()) {
       const auto fa = file_index.find(r.first), fb = file_index.find(r.second);
       if (fa != file_index.end() && fb != file_index.end() && fa->second > fb->second)
         c.spring.xi = -1.0 * c.spring.xi;
     }
-    records.emplace(Key{r.first, r.second}, c);
+    records.emplace(Interactions::Key{r.first, r.second}, c);
   }
   build_neighbours(records);
   for (int w = 0; w < 2; ++w)
     for (std::size_t i = 0; i < owned_; ++i) {
-      const auto it = records.find(Key{p_.id[i], -1 - w});
-      if (it != records.end()) wall_contacts_[w][i] = it->second;
+      const auto it = records.find(Interactions::Key{p_.id[i], -1 - w});
+      if (it != records.end()) interactions_.walls(w)[i] = it->second;
     }
   for (std::size_t i = 0; i < owned_; ++i) p_.x[i] = x_now[i];
   forward_ghosts();

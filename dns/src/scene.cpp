@@ -377,6 +377,10 @@ Table<DemOptions> dem_table() {
     };
     t.custom(k).custom(f).custom(st);
   }
+  t.number(
+      "rolling_friction", "1",
+      "mu_r: rolling resistance, a torque mu_r R_eff F_n against the relative rolling (absent: none)",
+      [](DemOptions& o) -> std::optional<double>& { return o.rolling_friction; }, Range::at_least(0));
   {
     Key<DemOptions> k;  // 0 (the default) leaves lubrication out of the pair kernel
     k.name = "lubrication_viscosity_pa_s", k.type = "number", k.unit = "Pa s";

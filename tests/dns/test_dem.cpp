@@ -742,3 +742,86 @@ TEST(Dem, SettlingThroughTheWallFilmFollowsTheOverdampedApproach) {
     EXPECT_NEAR(zeta / zeta0, std::exp(-t / ts), 1e-4) << target;
   }
 }
+
+// Rolling resistance (interactions.hpp RollingPart: M_r = -mu_r R_eff |F_n| w/|w|, w the rolling part of
+// the relative rotation, limited to the torque that stops w within the step). The truth is rigid-body
+// mechanics, not the law's code: a sphere rolling without slip on the floor under a torque mu_r R W about
+// its centre decelerates, by the angular momentum about the contact point, at a = mu_r R W R/(I + m R^2) =
+// (5/7) mu_r g, so it stops after t = 7 v0/(5 mu_r g) and s = v0 t/2; it then stays at rest (model A
+// without the limit would reverse w every step and chatter); and a spin about the contact normal
+// (twisting, not rolling) is not resisted at all.
+// Measured: t 0.14272 s (0.14271), s 3.5680 mm (3.5678); at rest |omega| 1.9e-9 rad/s. Mutations tried: the
+// torque left out of the wall kernel (rolls on: fails), the limit removed (|omega| 4.3e-3 rad/s at rest:
+// fails), w not projected into the tangent plane (the twist stops: fails).
+TEST(Dem, RollingResistanceStopsARollingSphereAndLeavesATwistAlone) {
+  DemOptions o = dry_box();
+  o.gravity = {0, -9.81, 0};
+  o.friction = 0.5;  // sticks: rolls without slip
+  const double mu_r = 0.05, g = 9.81, dt = kTc / 100;
+  o.rolling_friction = mu_r;
+  ParticleSet p;
+  p.add(0, {0.005, kR, 0.01}, kR, kRho);
+  Dem dem(std::move(p), o);
+  for (int s = 0; s < 20000; ++s) dem.step(dt);  // settle onto the floor
+  auto& q = dem.particles();
+  const double v0 = 0.05, x0 = q.x[0].x;
+  q.u[0] = {v0, q.u[0].y, 0};
+  q.omega[0] = {0, 0, -v0 / kR};
+  double t = 0;
+  while (q.u[0].x > 1e-9 * v0 && t < 1.0) {
+    dem.step(dt);
+    t += dt;
+  }
+  const double t_stop = 7 * v0 / (5 * mu_r * g), s_stop = v0 * t_stop / 2;
+  std::printf("rolling: stops after %.5f s (%.5f), %.4f mm (%.4f)\n", t, t_stop, 1e3 * (q.x[0].x - x0),
+              1e3 * s_stop);
+  EXPECT_NEAR(t, t_stop, 2e-3 * t_stop);
+  EXPECT_NEAR(q.x[0].x - x0, s_stop, 2e-3 * s_stop);
+  const double x_stop = q.x[0].x;
+  for (int s = 0; s < 10000; ++s) dem.step(dt);  // at rest, and staying there
+  std::printf("rolling: at rest |omega| = %.3g rad/s, drift %.3g m\n", norm(q.omega[0]), q.x[0].x - x_stop);
+  EXPECT_LT(norm(q.omega[0]), 1e-6);
+  EXPECT_LT(std::abs(q.x[0].x - x_stop), 1e-6);  // (4e-8 m: the spring's relaxation; rolling on: metres)
+  // A twist about the contact normal: no rolling, no resistance.
+  const double spin = 50;
+  q.omega[0] = {0, spin, 0};
+  for (int s = 0; s < 10000; ++s) dem.step(dt);
+  EXPECT_NEAR(q.omega[0].y, spin, 1e-9 * spin);
+}
+
+// Rolling resistance between two spheres: a head-on impact (along x) of equal spheres spinning oppositely
+// about z rolls their surfaces over each other without slip (no tangential force), so only the rolling
+// torque changes the spins: each by -mu_r R_eff J_n/I with R_eff = R/2 and J_n the normal impulse (from
+// the momentum change), equal and opposite (the total angular momentum stays zero). Measured: 175.3582
+// against 175.3752 rad/s, 7e-4 of the change (the dashpot's pull at the end of the rebound, where |F_n| is
+// not F_n . n). Mutations tried: the torque on the second sphere with the same sign (the spins' sum -3.5
+// rad/s, slip: fails); R in place of R_eff (twice the change: fails).
+TEST(Dem, RollingResistanceBetweenSpheresFollowsTheNormalImpulse) {
+  DemOptions o = dry_box();
+  const double mu_r = 0.1, spin = 200, dt = kTc / 100;
+  o.rolling_friction = mu_r;
+  ParticleSet p;
+  const double gap = 10.5 * kU * dt;
+  p.add(0, {0.01 - kR - gap / 2, 0.01, 0.01}, kR, kRho, false, {kU / 2, 0, 0});
+  p.add(1, {0.01 + kR + gap / 2, 0.01, 0.01}, kR, kRho, false, {-kU / 2, 0, 0});
+  p.omega[0] = {0, 0, spin};
+  p.omega[1] = {0, 0, -spin};
+  Dem dem(std::move(p), o);
+  bool touched = false;
+  for (int s = 0; s < 100000; ++s) {
+    dem.step(dt);
+    if (dem.contacts() > 0) touched = true;
+    if (touched && dem.contacts() == 0) break;
+  }
+  ASSERT_TRUE(touched);
+  const auto& q = dem.particles();
+  const double m = q.mass(0), inertia = q.inertia(0);
+  const double impulse = m * (kU / 2 - q.u[0].x);  // the normal impulse on sphere 0 (along -x)
+  const double expected = spin - mu_r * (kR / 2) * impulse / inertia;
+  std::printf("rolling pair: omega %.6f and %.6f rad/s (expected +-%.6f)\n", q.omega[0].z, q.omega[1].z,
+              expected);
+  EXPECT_NEAR(q.omega[0].z, expected, 2e-3 * (spin - expected));
+  EXPECT_NEAR(q.omega[0].z + q.omega[1].z, 0.0, 1e-9 * spin);
+  EXPECT_NEAR(q.omega[0].x, 0.0, 1e-12);
+  EXPECT_NEAR(q.u[0].y, 0.0, 1e-12);  // no tangential force: no slip
+}

@@ -1,5 +1,5 @@
 // Particle contact laws of the DEM (Biegert et al. 2017; the paper's eqs particle_forces-lin_tan;
-// DESIGN.md §5), as small pure functions: the kernels that the coming particle module composes.
+// DESIGN.md §5), as small pure functions: the kernels that interactions.hpp composes into a contact law.
 //
 //   normal      F_n = -k_n zeta^{3/2} n - d_n g_n   (Hertzian spring, linear dashpot)
 //   tangential  F_t = -k_t xi - d_t g_t, capped at mu_f |F_n|, spring xi kept in the tangent plane

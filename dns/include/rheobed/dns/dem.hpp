@@ -15,10 +15,12 @@
 // counts the force sums run in another order (round-off). With one rank no MPI call is made (MPI need not
 // even be initialised).
 //
-// Contact history is keyed by the ordered pair of particle ids (and (id, wall) for walls): k_n, d_n are set
-// once, when a contact starts while approaching, from the adaptive collision time model with the impact
-// speed floored at the St_crit speed and k_n floored by the submerged weight (enduring contacts), or from the
-// material Hertz law; the tangential spring lives as long as the contact.
+// The interactions (interactions.hpp): the contact law composed of its parts (normal, tangential,
+// lubrication, rolling resistance) and the contact history beside the Verlet list, keyed by the ordered pair
+// of particle ids (and (id, wall) for walls) where it leaves the list: k_n, d_n are set once, when a contact
+// starts while approaching, from the adaptive collision time model with the impact speed floored at the
+// St_crit speed and k_n floored by the submerged weight (enduring contacts), or from the material Hertz law;
+// the tangential spring lives as long as the contact.
 #pragma once
 
 #include <mpi.h>
@@ -32,13 +34,12 @@
 
 #include "rheobed/dns/contact.hpp"
 #include "rheobed/dns/integrator.hpp"
+#include "rheobed/dns/interactions.hpp"
 #include "rheobed/dns/neighbour_list.hpp"
 #include "rheobed/dns/particle_set.hpp"
 #include "rheobed/dns/particle_slabs.hpp"
 
 namespace rheobed::dns {
-
-enum class NormalLaw { kAdaptive, kMaterialHertz };
 
 struct DemOptions {
   // Geometry: periodic in x and z with these lengths, walls at y = 0 and y = height.
@@ -67,6 +68,9 @@ struct DemOptions {
   // The film minus its value at the range (contact.hpp lubrication_force; Breugem 2010): off, the paper's
   // full Cox-Brenner force below the range.
   bool lubrication_subtract_range = false;
+  // Rolling resistance mu_r (interactions.hpp RollingPart: a constant directional torque mu_r R_eff |F_n|
+  // against the rolling part of the relative rotation; absent: none, the paper's model).
+  std::optional<double> rolling_friction;
   double skin = 0;  // Verlet skin [m] (0: 0.1 R_max)
   // Virtual mass C_v (Schwarz, Kempe & Froehlich 2015; free_bodies.hpp): the integrator's inertia is
   // m_p + C_v rho_f V_p (and I_p (1 + C_v rho_f/rho_p)); the coupling adds C_v rho_f V_p du^{k-1}/(2 alpha_k
@@ -92,16 +96,6 @@ std::string slab_width_error(const DemOptions& options, double r_max, int ranks)
 // rank relaxes the same global set alike).
 int relax_overlaps_apart(ParticleSet& particles, const DemOptions& options, double tolerance = 1e-4,
                          int max_sweeps = 10000);
-
-// One contact's history, for checkpoints: the pair (id, id) or (id, -1 - wall), the coefficients set when
-// it started, the tangential spring and whether it is a dry collision (Dem::dry_collisions()).
-struct ContactRecord {
-  std::int64_t first = 0, second = 0;
-  NormalCoefficients normal{};
-  TangentialCoefficients tangential{};
-  TangentialSpring spring{};
-  bool dry = false;
-};
 
 // Everything a step depends on, so that a restart continues bit for bit: the particles with their forces
 // (velocity Verlet starts from the last forces), the positions the Verlet list was built from (the list,
@@ -170,15 +164,9 @@ class Dem {
   // every contact and lubricated gap of an owned sphere once (a pair on the rank that owns its lower-id
   // sphere), the forces on `first` (second = -1 - wall for the walls y = 0 and y = L_y), and the branch
   // from first's centre to second's (minimum image) or to the contact point on the wall.
-  struct ContactForce {
-    std::int64_t first = 0, second = 0;
-    Vec3 branch, normal, tangential, lubrication;
-  };
-  void record_contacts(bool on) {
-    record_ = on;
-    contact_forces_.clear();
-  }
-  const std::vector<ContactForce>& contact_forces() const { return contact_forces_; }
+  using ContactForce = dns::ContactForce;  // (interactions.hpp)
+  void record_contacts(bool on) { interactions_.record(on); }
+  const std::vector<ContactForce>& contact_forces() const { return interactions_.forces(); }
   // Every rank's records on every rank, sorted by (first, second). Collective.
   std::vector<ContactForce> gather_contacts() const;
   // This rank's spheres: the first owned() are its own, the rest ghost copies (whose forces mean nothing).
@@ -190,6 +178,7 @@ class Dem {
   int rank() const { return slabs_.rank(); }
   int ranks() const { return slabs_.ranks(); }
   const DemOptions& options() const { return o_; }
+  const Interactions& interactions() const { return interactions_; }
   // The adaptive law's T_c for contacts that start from now on (a coupled run: N_c x the step taken).
   void set_collision_time(double t);
   // Collective (every rank must call them; every rank gets the result):
@@ -202,57 +191,27 @@ class Dem {
   void restore(const DemState& state);
 
  private:
-  struct Contact {
-    NormalCoefficients normal;
-    TangentialCoefficients tangential;
-    TangentialSpring spring;
-    bool active = false;
-    bool dry = false;  // started above St_crit (dry_collisions())
-  };
   struct Migrant;
   static Migrant pack(const ParticleSet& p, std::size_t i);  // sphere i, without wall contacts
   static void unpack(ParticleSet& p, const Migrant& m);      // appends it
-  using Key = std::pair<std::int64_t, std::int64_t>;         // (id, id) or (id, -1 - wall)
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      return std::hash<std::int64_t>()(k.first * 1000003 ^ (k.second + 0x9E3779B97F4A7C15LL));
-    }
-  };
-  using ContactMap = std::unordered_map<Key, Contact, KeyHash>;
+  using HistoryMap = Interactions::HistoryMap;
   void init();
   std::string inside_error(std::size_t count) const;  // first of the first `count` spheres outside
-  [[noreturn]] void throw_pending();  // pending_error_ (of whichever rank has one) on every rank
+  [[noreturn]] void throw_pending();  // the interactions' pending error (of whichever rank) on every rank
   // Takes this rank's spheres of `all` (by the saved distribution, else by their positions, all.x);
   // returns their indices in `all`.
   std::vector<std::size_t> keep_owned(const ParticleSet& all, const std::vector<std::int64_t>& rank_counts);
-  // The contact of a pair or wall slot: the existing one, or a new one when `start`; nullptr otherwise.
-  // The k_n floor's inputs: the load [N] that may overlap the contact by at most overlap_fraction x radius.
-  struct Floor {
-    double load, radius;
-  };
-  // `speed` is the approach speed; the contact's coefficients take it raised to `speed_floor`.
-  Contact* find_or_start(Contact& slot, bool start, double m_eff, double r_eff, double speed,
-                         double speed_floor, const Floor& floor);
-  static void release(Contact& slot) { slot.active = false; }
   // After a drift (largest squared displacement since the list build; a sphere outside the walls): rebuild
   // or refresh the ghosts, then the forces.
   void update(double dt, double moved2, bool outside);
   void prepare();  // the integrator's constants and the gravity of the owned spheres
   void compute_forces(double dt, bool owned_cleared = false);
-  ContactMap live_pair_contacts() const;
-  void migrate(ContactMap& contacts);  // sends spheres that left the slab, with their contacts
+  void migrate(HistoryMap& contacts);  // sends spheres that left the slab, with their contacts
   void exchange_ghosts();              // new ghost sets from the owned spheres near the slab faces
   void forward_ghosts();               // positions and velocities of the ghosts from their owners
   // Rebuilds the Verlet list; the contacts of pairs that stay in it move along with them.
-  void build_neighbours(const ContactMap& contacts);
-  template <bool kLubrication, bool kFriction>
-  void pair_forces(double dt);
+  void build_neighbours(const HistoryMap& contacts);
   void advance(double dt, std::int64_t steps, ContactSums* sums);
-  double impact_speed_floor(double density, double diameter) const;
-  void start_pair(Contact& slot, std::size_t a, std::size_t b, double approach_speed);
-  void wall_force(std::size_t a, int wall, double dt);
-  Contact make_contact(double m_eff, double r_eff, double approach_speed, const Floor& floor) const;
-  double submerged_weight(std::size_t i) const;  // |rho_p - rho_f| V |g| [N]; 0 for a fixed sphere
 
   ParticleSet p_;
   DemOptions o_;
@@ -261,18 +220,11 @@ class Dem {
   std::size_t owned_ = 0, global_size_ = 0;
   std::vector<std::uint32_t> send_[2];  // owned spheres sent as ghosts to the lower [0] and upper [1] rank
   std::size_t received_[2] = {0, 0};    // ghosts from the upper [0] and lower [1] rank, in that order
-  // The contact history lives beside the Verlet list (one slot per listed pair, two wall slots per
-  // particle): an index instead of a hash lookup per pair and step. Keyed by particle ids only in
-  // checkpoints (state/restore), migration and when the list is rebuilt.
-  NeighbourList list_;                     // the Verlet list (neighbour_list.hpp)
-  std::vector<Contact> pair_contacts_;     // beside the list's pairs
-  std::vector<Contact> wall_contacts_[2];  // per particle, walls y = 0 and y = L_y
-  VelocityVerlet verlet_;                  // the integrator (integrator.hpp)
+  NeighbourList list_;                  // the Verlet list (neighbour_list.hpp)
+  Interactions interactions_;           // the contact law and history beside the list (interactions.hpp)
+  VelocityVerlet verlet_;               // the integrator (integrator.hpp)
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
-  std::string pending_error_;  // found in the pair loop on this rank, thrown on all at the next reduction
-  bool record_ = false;
-  std::vector<ContactForce> contact_forces_;
 };
 
 }  // namespace rheobed::dns
