@@ -57,7 +57,7 @@ ContactLaw ContactLaw::from(const DemOptions& o) {
 Interactions::Interactions(const DemOptions& o)
     : law_(ContactLaw::from(o)),
       height_(o.height),
-      buoyant_gravity_(norm(o.gravity)),
+      gravity_magnitude_(norm(o.gravity)),
       fluid_density_(o.fluid_density) {}
 
 void Interactions::adopt(const NeighbourList& list, const ParticleSet& p, const HistoryMap& old) {
@@ -92,7 +92,7 @@ std::vector<ContactRecord> Interactions::records(const NeighbourList& list, cons
 double Interactions::submerged_weight(const ParticleSet& p, std::size_t i) const {
   if (p.fixed[i]) return 0.0;
   const double r = p.radius[i];
-  return std::abs(p.density[i] - fluid_density_) * (4.0 / 3.0 * kPi * r * r * r) * buoyant_gravity_;
+  return std::abs(p.density[i] - fluid_density_) * (4.0 / 3.0 * kPi * r * r * r) * gravity_magnitude_;
 }
 
 double Interactions::impact_speed_floor(double density, double diameter) const {

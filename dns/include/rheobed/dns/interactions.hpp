@@ -198,9 +198,9 @@ class Interactions {
   [[gnu::noinline]] void record_force(const ContactForce& f);
 
   ContactLaw law_;
-  double height_ = 1;           // the wall y = L_y [m]
-  double buoyant_gravity_ = 0;  // |g| [m/s^2]
-  double fluid_density_ = 0;    // [kg/m^3]
+  double height_ = 1;             // the wall y = L_y [m]
+  double gravity_magnitude_ = 0;  // |g| [m/s^2]
+  double fluid_density_ = 0;      // [kg/m^3]
   std::vector<ContactHistory> pairs_, walls_[2];
   std::string pending_error_;
   bool record_ = false;
