@@ -465,6 +465,7 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> Dem::close_pairs(double gap
 void Dem::advance(double dt, std::int64_t steps, ContactSums* sums) {
   // Velocity Verlet (integrator.hpp): kicks and drift, then the forces at the half-step velocity.
   for (std::int64_t k = 0; k < steps; ++k) {
+    if (record_) interactions_.record(k + 1 == steps);
     const VelocityVerlet::Drift drift =
         verlet_.kick_and_drift(p_, owned_, dt, k > 0, box_, list_.x_at_build());
     update(dt, drift.moved2, drift.outside);  // velocity-dependent parts at the half-step velocity

@@ -160,12 +160,18 @@ class Dem {
   // Collision_above_critical) zeroes the hydrodynamic force of such a sphere: the stretched contact then
   // rebounds with e_dry (coupling.hpp, CouplingOptions::dry_collisions).
   void dry_collisions(std::vector<unsigned char>& flags) const;
-  // Per-contact forces of the last force evaluation, when recording is on (the snapshot writers turn it on):
+  // Per-contact forces of the last force evaluation of the last advance() (or step()), when recording is on
+  // (the snapshot writers turn it on):
   // every contact and lubricated gap of an owned sphere once (a pair on the rank that owns its lower-id
   // sphere), the forces on `first` (second = -1 - wall for the walls y = 0 and y = L_y), and the branch
   // from first's centre to second's (minimum image) or to the contact point on the wall.
   using ContactForce = dns::ContactForce;  // (interactions.hpp)
-  void record_contacts(bool on) { interactions_.record(on); }
+  // Only the last force evaluation of each advance() is recorded (the one a snapshot after it reads): the
+  // sub-steps before it would record as many contacts each for nothing.
+  void record_contacts(bool on) {
+    record_ = on;
+    interactions_.record(false);
+  }
   const std::vector<ContactForce>& contact_forces() const { return interactions_.forces(); }
   // Every rank's records on every rank, sorted by (first, second). Collective.
   std::vector<ContactForce> gather_contacts() const;
@@ -225,6 +231,7 @@ class Dem {
   VelocityVerlet verlet_;               // the integrator (integrator.hpp)
   double reach_ = 0;
   std::uint64_t evaluation_ = 0;
+  bool record_ = false;  // record_contacts()
 };
 
 }  // namespace rheobed::dns
