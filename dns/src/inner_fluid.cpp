@@ -15,7 +15,11 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
   // The signed distances phi at the corners of the faces' control volumes, once per lattice point: the
   // corners of component c's faces form a lattice (corner index m along axis a at (m + s_a - 1/2) lambda,
   // s_a = 0 on c's own axis, 1/2 otherwise), each shared by 8 faces.
-  std::vector<double> phi;
+  // (max(-phi, 0) and |phi| of each, which the faces' fractions sum.)
+  std::vector<double> solid_part, magnitude;
+  std::vector<int> face[3];
+  std::vector<unsigned char> here_face[3];
+  std::vector<double> arm[3];
   for (std::size_t b = 0; b < bodies.size(); ++b) {
     const ImmersedBody& body = bodies[b];
     const double R = body.radius;
@@ -38,7 +42,8 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
         if (!here) continue;
       }
       const int n0 = hi[0] - lo[0] + 2, n1 = hi[1] - lo[1] + 2, n2 = hi[2] - lo[2] + 2;
-      phi.resize(static_cast<std::size_t>(n0) * n1 * n2);
+      solid_part.resize(static_cast<std::size_t>(n0) * n1 * n2);
+      magnitude.resize(solid_part.size());
       for (int k = 0; k < n2; ++k)
         for (int j = 0; j < n1; ++j)
           for (int i = 0; i < n0; ++i) {
@@ -46,44 +51,61 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
             const Vec3 corner{(lo[0] + i + shift[0] - 0.5) * l - body.x.x,
                               (lo[1] + j + shift[1] - 0.5) * l - body.x.y,
                               (lo[2] + k + shift[2] - 0.5) * l - body.x.z};
-            phi[(static_cast<std::size_t>(k) * n1 + j) * n0 + i] = norm(corner) - R;
+            const double q = norm(corner) - R;
+            const std::size_t at = (static_cast<std::size_t>(k) * n1 + j) * n0 + i;
+            solid_part[at] = std::max(-q, 0.0);
+            magnitude[at] = std::abs(q);
           }
-      for (int k = lo[2]; k <= hi[2]; ++k)
-        for (int j = lo[1]; j <= hi[1]; ++j)
+      // Per axis, once per body and component (not per face: the modulo and the wall and slab tests were
+      // two integer divisions a face and axis): each index's face in this rank's field, whether there is
+      // one, and the lever arm's component.
+      for (int a = 0; a < 3; ++a) {
+        const int n = d.cells[a], count = hi[a] - lo[a] + 1;
+        face[a].resize(static_cast<std::size_t>(count));
+        here_face[a].resize(static_cast<std::size_t>(count));
+        arm[a].resize(static_cast<std::size_t>(count));
+        for (int t = 0; t < count; ++t) {
+          const int idx = lo[a] + t;
+          int m = idx;
+          bool ok = true;
+          if (d.wall(a))
+            ok = idx >= fluid.first(c, a) && idx < n;
+          else
+            m = ((idx % n) + n) % n;
+          if (a == 2 && slab.ranks > 1) {  // faces of this rank's planes only (z periodic across slabs)
+            ok = ok && m >= slab.z_begin && m < slab.z_begin + slab.nz;
+            m -= slab.z_begin;
+          }
+          face[a][static_cast<std::size_t>(t)] = m;
+          here_face[a][static_cast<std::size_t>(t)] = ok ? 1 : 0;
+          arm[a][static_cast<std::size_t>(t)] = (idx + shift[a]) * l - body.x[a];
+        }
+      }
+      for (int k = lo[2]; k <= hi[2]; ++k) {
+        const std::size_t tk = static_cast<std::size_t>(k - lo[2]);
+        if (!here_face[2][tk]) continue;
+        for (int j = lo[1]; j <= hi[1]; ++j) {
+          const std::size_t tj = static_cast<std::size_t>(j - lo[1]);
+          if (!here_face[1][tj]) continue;
           for (int i = lo[0]; i <= hi[0]; ++i) {
+            const std::size_t ti = static_cast<std::size_t>(i - lo[0]);
             double solid = 0, total = 0;
             for (int corner = 0; corner < 8; ++corner) {
               const int ci = i - lo[0] + (corner & 1), cj = j - lo[1] + ((corner >> 1) & 1),
                         ck = k - lo[2] + ((corner >> 2) & 1);
-              const double q = phi[(static_cast<std::size_t>(ck) * n1 + cj) * n0 + ci];
-              solid += std::max(-q, 0.0);
-              total += std::abs(q);
+              const std::size_t at = (static_cast<std::size_t>(ck) * n1 + cj) * n0 + ci;
+              solid += solid_part[at];
+              total += magnitude[at];
             }
-            if (!(solid > 0)) continue;  // wholly outside
-            const int idx[3] = {i, j, k};
-            int m[3];
-            bool inside = true;
-            for (int a = 0; a < 3; ++a) {
-              const int n = d.cells[a];
-              if (d.wall(a)) {
-                inside = inside && idx[a] >= fluid.first(c, a) && idx[a] < n;
-                m[a] = idx[a];
-              } else {
-                m[a] = ((idx[a] % n) + n) % n;
-              }
-            }
-            if (!inside) continue;
-            if (slab.ranks > 1) {  // faces of this rank's planes only (z periodic across slabs)
-              if (m[2] < slab.z_begin || m[2] >= slab.z_begin + slab.nz) continue;
-              m[2] -= slab.z_begin;
-            }
-            const Vec3 r{(i + shift[0]) * l - body.x.x, (j + shift[1]) * l - body.x.y,
-                         (k + shift[2]) * l - body.x.z};
+            if (!(solid > 0) || !here_face[0][ti]) continue;  // wholly outside, or not this rank's face
+            const Vec3 r{arm[0][ti], arm[1][tj], arm[2][tk]};
             const double alpha = solid / total;  // exactly 1 wholly inside
-            const double value = alpha * u(m[0], m[1], m[2]) * cell;
+            const double value = alpha * u(face[0][ti], face[1][tj], face[2][tk]) * cell;
             linear[b] += Vec3::along(c, value);
             angular[b] += cross(r, Vec3::along(c, value));
           }
+        }
+      }
     }
   }
   if (slab.ranks == 1) return;
