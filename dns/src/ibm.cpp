@@ -132,12 +132,25 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
       if (!near_slab) continue;
     }
     const MarkerShell& sh = shell(bodies[b].radius);
+    // Each partner's centre from this body's (minimum image), once: a marker at R d from the centre is
+    // then at R d - offset from the partner's, which rules out most markers (the far side) with a dot
+    // product. The margin (1e-6 lambda) is far beyond the two expressions' round-off, so the markers it
+    // does not rule out are decided by the exact test as before: the same markers, bit for bit.
+    near_.clear();
+    if (!partners.empty())
+      for (std::uint32_t q : partners[b]) {
+        const double cut = bodies[q].radius + reach + 1e-6 * l;
+        near_.push_back({minimum_image(bodies[q].x - bodies[b].x), cut * cut, q});
+      }
     for (const Vec3& d : sh.directions) {
       const Vec3 x = bodies[b].x + sh.radius * d;
       if (!partners.empty()) {
         bool near = false;
-        for (std::uint32_t q : partners[b])
-          near = near || norm(minimum_image(x - bodies[q].x)) - bodies[q].radius < reach;
+        for (const NearPartner& p : near_) {
+          const Vec3 r = sh.radius * d - p.offset;
+          if (dot(r, r) >= p.cut2) continue;  // certainly beyond the reach
+          near = near || norm(minimum_image(x - bodies[p.body].x)) - bodies[p.body].radius < reach;
+        }
         if (near) {
           ++excluded_;
           continue;

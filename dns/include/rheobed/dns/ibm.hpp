@@ -135,8 +135,14 @@ class ImmersedBoundary {
   Slab slab_;
   bool split_ = false;                    // more than one rank: z planes across slabs
   mutable std::vector<double> plane_[4];  // z-plane buffers of the halos
-  void exchange_z_ghosts(Field& f);       // ghost planes -1 and nz from the neighbours' edge planes
-  void add_z_ghosts(Field& f) const;      // ghost planes added into the neighbours' edge planes, then zeroed
+  struct NearPartner {                    // place(): a close partner of the body being placed
+    Vec3 offset;                          // its centre from the body's (minimum image)
+    double cut2;                          // (its radius + the exclusion reach + a margin)^2
+    std::uint32_t body;
+  };
+  std::vector<NearPartner> near_;
+  void exchange_z_ghosts(Field& f);   // ghost planes -1 and nz from the neighbours' edge planes
+  void add_z_ghosts(Field& f) const;  // ghost planes added into the neighbours' edge planes, then zeroed
   std::vector<Vec3> impulse_, angular_impulse_;
   std::vector<std::array<double, 9>> moment_impulse_;
   std::vector<Vec3> moment_yy_impulse_;
