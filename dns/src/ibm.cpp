@@ -135,7 +135,10 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
     // Each partner's centre from this body's (minimum image), once: a marker at R d from the centre is
     // then at R d - offset from the partner's, which rules out most markers (the far side) with a dot
     // product. The margin (1e-6 lambda) is far beyond the two expressions' round-off, so the markers it
-    // does not rule out are decided by the exact test as before: the same markers, bit for bit.
+    // does not rule out are decided by the exact test as before: the same markers, bit for bit. (The offset
+    // is to the partner's copy nearest this body's centre, the exact test's to the copy nearest the marker:
+    // they are one copy while every periodic length exceeds 2 (R_b + R_q) + 3.5 lambda; the reduced bed's
+    // shortest is 40 lambda, about twice that.)
     near_.clear();
     if (!partners.empty())
       for (std::uint32_t q : partners[b]) {

@@ -143,6 +143,10 @@ void Interactions::record_force(const ContactForce& f) {
 void Interactions::evaluate(ParticleSet& p, std::size_t owned, const NeighbourList& list,
                             const PeriodicBox& box, double dt) {
   if (record_) forces_.clear();
+  if (law_.rolling) {
+    rolling_.clear();
+    contact_count_.assign(p.size(), 0);
+  }
   // One instantiation per combination of the parts present.
   const bool lub = law_.lubrication.has_value(), fric = law_.tangential.has_value();
   if (law_.rolling) {
@@ -171,6 +175,26 @@ void Interactions::evaluate(ParticleSet& p, std::size_t owned, const NeighbourLi
         law_.rolling ? wall_force<true>(p, i, w, dt) : wall_force<false>(p, i, w, dt);
     }
   }
+  if (law_.rolling) apply_rolling(p, dt);
+}
+
+void Interactions::apply_rolling(ParticleSet& p, double dt) const {
+  // Each side's limit shares the stop among its own contacts: with one limit per contact, a sphere at rest
+  // on k contacts would have its rolling stopped k times over in a step (on three fixed spheres of a bed,
+  // omega -> -1.5 omega, the chatter the limit is there to prevent). An owned sphere's contacts are all
+  // computed on its rank, so its count, and so its torque, does not depend on the decomposition.
+  const RollingPart& rolling = *law_.rolling;
+  for (const RollingContact& c : rolling_) {
+    const bool wall = c.b == kWall;
+    const Vec3 relative = wall ? p.omega[c.a] : p.omega[c.a] - p.omega[c.b];
+    const double inverse_inertia =
+        (p.fixed[c.a] ? 0.0 : 1.0 / p.inertia(c.a)) + (wall || p.fixed[c.b] ? 0.0 : 1.0 / p.inertia(c.b));
+    p.t_contact[c.a] +=
+        rolling.torque(c.r_eff, c.normal_force, c.n, relative, inverse_inertia * contact_count_[c.a], dt);
+    if (!wall)
+      p.t_contact[c.b] -=
+          rolling.torque(c.r_eff, c.normal_force, c.n, relative, inverse_inertia * contact_count_[c.b], dt);
+  }
 }
 
 // The pair loop, compiled once per combination of the optional parts (no per-pair tests of the options).
@@ -179,7 +203,6 @@ void Interactions::pair_forces(ParticleSet& p, std::size_t owned, const Neighbou
                                const PeriodicBox& box, double dt) {
   const LubricationPart lubrication = kLubrication ? *law_.lubrication : LubricationPart{};
   const TangentialPart tangential = kFriction ? *law_.tangential : TangentialPart{};
-  const RollingPart rolling = kRolling ? *law_.rolling : RollingPart{};
   const Vec3* x = p.x.data();
   const Vec3* u = p.u.data();
   const Vec3* om = p.omega.data();
@@ -241,12 +264,11 @@ void Interactions::pair_forces(ParticleSet& p, std::size_t owned, const Neighbou
       torque[a] += ra * nxf;
       torque[b] += rb * nxf;
     }
-    if (kRolling) {
-      const double inverse_inertia =
-          (p.fixed[a] ? 0.0 : 1.0 / p.inertia(a)) + (p.fixed[b] ? 0.0 : 1.0 / p.inertia(b));
-      const Vec3 mr = rolling.torque(ra * rb / touch, fn_along, n, om[a] - om[b], inverse_inertia, dt);
-      torque[a] += mr;
-      torque[b] -= mr;
+    if (kRolling) {  // applied once every contact is counted (apply_rolling)
+      rolling_.push_back(
+          {static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), ra * rb / touch, fn_along, n});
+      ++contact_count_[a];
+      ++contact_count_[b];
     }
     if (record) record_force({p.id[a], p.id[b], d, fn, ft, fl});
   }
@@ -280,8 +302,10 @@ void Interactions::wall_force(ParticleSet& p, std::size_t a, int wall, double dt
         p.f_tangential[a] += ft;
         p.t_contact[a] += cross(r * n, ft);
       }
-      if (kRolling)
-        p.t_contact[a] += law_.rolling->torque(r, norm(fn), n, p.omega[a], 1.0 / p.inertia(a), dt);
+      if (kRolling) {
+        rolling_.push_back({static_cast<std::uint32_t>(a), kWall, r, norm(fn), n});
+        ++contact_count_[a];
+      }
     }
   }
   if (record_ && (overlap > 0 || fl.x != 0 || fl.y != 0 || fl.z != 0)) {

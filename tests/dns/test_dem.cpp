@@ -825,3 +825,34 @@ TEST(Dem, RollingResistanceBetweenSpheresFollowsTheNormalImpulse) {
   EXPECT_NEAR(q.omega[0].x, 0.0, 1e-12);
   EXPECT_NEAR(q.u[0].y, 0.0, 1e-12);  // no tangential force: no slip
 }
+
+// Rolling resistance on several contacts: a sphere resting in the pocket of three fixed spheres (contact
+// normals 35.3 degrees off the vertical; no tangential law, so the rolling torque alone acts on the spin)
+// and set spinning must come to rest and stay, as on one contact. The limit that stops w is shared among a
+// sphere's contacts: a limit per contact would stop its rolling sum_c P_c = 2.5 times over in a step
+// (horizontal spin -> -1.5 x itself), growing until model A's own torque caps it, the chatter the limit
+// exists to prevent. Measured: |omega| 3e-162 rad/s after 0.1 s (from 20 rad/s). Mutation tried: the limit
+// per contact (the count left out): |omega| 8.1e-4 rad/s at the end, fails.
+TEST(Dem, RollingResistanceBringsASphereOnSeveralContactsToRest) {
+  DemOptions o = dry_box();
+  o.gravity = {0, -9.81, 0};
+  o.friction.reset();  // no tangential law: the rolling torque alone stops the spin
+  o.rolling_friction = 0.05;
+  const double dt = kTc / 100;
+  ParticleSet p;
+  const double cx = 0.01, cz = 0.01, ring = 2 * kR / std::sqrt(3.0);
+  for (int k = 0; k < 3; ++k) {
+    const double angle = 2 * M_PI * k / 3;
+    p.add(k, {cx + ring * std::cos(angle), kR, cz + ring * std::sin(angle)}, kR, kRho, true);
+  }
+  p.add(3, {cx, kR + 2 * kR * std::sqrt(2.0 / 3.0) + 1e-7, cz}, kR, kRho);
+  Dem dem(std::move(p), o);
+  for (int s = 0; s < 20000; ++s) dem.step(dt);  // settle into the pocket
+  auto& q = dem.particles();
+  ASSERT_EQ(dem.contacts(), 3U);
+  q.omega[3] = {20, 0, 20};
+  for (int s = 0; s < 10000; ++s) dem.step(dt);
+  std::printf("pocket: |omega| %.3g rad/s after 0.1 s\n", norm(q.omega[3]));
+  EXPECT_LT(norm(q.omega[3]), 1e-6);
+  EXPECT_EQ(dem.contacts(), 3U);
+}

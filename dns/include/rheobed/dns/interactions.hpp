@@ -83,9 +83,12 @@ struct LubricationPart {
 // Rolling resistance, the constant directional torque (Zhou et al. 1999; Ai et al. 2011's model A): on p,
 // M_r = -mu_r R_eff |F_n| w/|w| with w the rolling part of omega_p - omega_q (its component in the tangent
 // plane: twisting about n is not rolling). Model A's torque reverses w once it has stopped and makes a
-// resting sphere chatter; here it is limited to the torque that stops w within the step,
-// |w|/(dt (1/I_p + 1/I_q)) (a wall or a fixed sphere: 1/I_q = 0), so a sphere comes to rest and stays. Only
-// with a normal contact (|F_n| > 0). mu_r is dimensionless (the lever arm is mu_r R_eff).
+// resting sphere chatter; here it is limited, on each side, to that side's share of the torque that stops w
+// within the step, |w|/(k dt (1/I_p + 1/I_q)) with k that sphere's number of contacts (a wall or a fixed
+// sphere: 1/I_q = 0; `inverse_inertia` is k (1/I_p + 1/I_q)), so a sphere comes to rest on any number of
+// contacts and stays. The limit uses the physical inertia (with a virtual mass it stops w more slowly, never
+// reverses it). Only with a normal contact (|F_n| > 0; the dashpot's pull at the end of a rebound counts by
+// its magnitude). mu_r is dimensionless (the lever arm is mu_r R_eff).
 struct RollingPart {
   double coefficient = 0;  // mu_r
   Vec3 torque(double r_eff, double normal_force, Vec3 n, Vec3 relative_omega, double inverse_inertia,
@@ -193,6 +196,16 @@ class Interactions {
   [[gnu::noinline]] void start_pair(const ParticleSet& p, ContactHistory& slot, std::size_t a, std::size_t b,
                                     double approach_speed) const;
   static void release(ContactHistory& slot) { slot.active = false; }
+  // Rolling resistance is applied after every contact of the evaluation is counted (apply_rolling).
+  static constexpr std::uint32_t kWall = 0xFFFFFFFFu;
+  struct RollingContact {
+    std::uint32_t a, b;  // b = kWall: a wall
+    double r_eff, normal_force;
+    Vec3 n;
+  };
+  void apply_rolling(ParticleSet& p, double dt) const;
+  std::vector<RollingContact> rolling_;
+  std::vector<std::uint32_t> contact_count_;  // this evaluation's contacts per sphere (rolling only)
   // Out of the kernels' way (rare: the code they would inline keeps the loop's registers busy).
   [[gnu::cold, gnu::noinline]] void note_coincident(std::int64_t a, std::int64_t b);
   [[gnu::noinline]] void record_force(const ContactForce& f);
