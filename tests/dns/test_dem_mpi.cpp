@@ -67,10 +67,16 @@ double max_difference(const ParticleSet& a, const ParticleSet& b, double lz) {
 // (first seen near step 10^4 here) then grows about 100-fold every 1000 steps. Before that they must agree
 // to round-off, through many collisions across the slab faces and migrations.
 TEST(DemMpi, CollisionsAcrossSlabFacesMatchOneRank) {
-  for (const int variant : {0, 1, 2}) {  // dry; lubricated (it widens the ghost layers); slabs in x
+  // dry; lubricated (it widens the ghost layers); slabs in x; with rolling resistance (its limit shares the
+  // stop among a sphere's contacts, and a sphere's owner sees them all). Mutation tried: the torque on the
+  // pair's second sphere limited by the first's count (which a ghost's rank knows only in part) still
+  // passes here: the gas's contacts are single, so the counts are 1; the shared limit is held by
+  // Dem.RollingResistanceBringsASphereOnSeveralContactsToRest.
+  for (const int variant : {0, 1, 2, 3}) {
     const bool lubricated = variant == 1;
     DemOptions o = box();
     if (variant == 2) o.split_axis = 0;
+    if (variant == 3) o.rolling_friction = 0.1;
     if (lubricated) {
       o.lubrication_viscosity = 1e-3;
       o.lubrication_range = 0.1 * kD;
@@ -86,7 +92,10 @@ TEST(DemMpi, CollisionsAcrossSlabFacesMatchOneRank) {
     // 0.1 s dry: each sphere crosses a face about twice. Lubrication couples every close pair and the
     // round-off
     // difference appears sooner (step ~3000): 0.03 s.
-    const int steps = lubricated ? 3000 : 10000;
+    // Rolling resistance's torque direction w/|w| amplifies round-off where |w| is small but above the
+    // limit's reach: 2 ranks against 1 differ by 1e-19 m at 3000 steps, 2e-14 at 6000, 9e-7 at 10 000 (the
+    // same gas without it stays at 3e-17): 3000 steps.
+    const int steps = (lubricated || variant == 3) ? 3000 : 10000;
     for (int s = 0; s < steps; ++s) {
       two.step(dt);
       one.step(dt);
@@ -107,8 +116,8 @@ TEST(DemMpi, CollisionsAcrossSlabFacesMatchOneRank) {
       std::printf(
           "%s%s60 spheres, %d steps: %lld contacts started, >= %lld migrations (net ownership changes); "
           "%d ranks vs 1: |dx| <= %.2e m, |du| <= %.2e m/s\n",
-          lubricated ? "lubricated: " : "", variant == 2 ? "x-slabs: " : "", steps, collisions,
-          migrations / 2, two.ranks(), dx, du);
+          lubricated ? "lubricated: " : "", variant == 2 ? "x-slabs: " : (variant == 3 ? "rolling: " : ""),
+          steps, collisions, migrations / 2, two.ranks(), dx, du);
     EXPECT_GE(collisions, 20);
     EXPECT_GE(migrations / 2, variant == 0 ? 20 : 5);
     EXPECT_EQ(two.contacts(), one.contacts());
