@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace rheobed::dns {
 namespace {
@@ -147,23 +148,17 @@ void Interactions::evaluate(ParticleSet& p, std::size_t owned, const NeighbourLi
     rolling_.clear();
     contact_count_.assign(p.size(), 0);
   }
-  // One instantiation per combination of the parts present.
-  const bool lub = law_.lubrication.has_value(), fric = law_.tangential.has_value();
-  if (law_.rolling) {
-    if (lub)
-      fric ? pair_forces<true, true, true>(p, owned, list, box, dt)
-           : pair_forces<true, false, true>(p, owned, list, box, dt);
-    else
-      fric ? pair_forces<false, true, true>(p, owned, list, box, dt)
-           : pair_forces<false, false, true>(p, owned, list, box, dt);
-  } else {
-    if (lub)
-      fric ? pair_forces<true, true, false>(p, owned, list, box, dt)
-           : pair_forces<true, false, false>(p, owned, list, box, dt);
-    else
-      fric ? pair_forces<false, true, false>(p, owned, list, box, dt)
-           : pair_forces<false, false, false>(p, owned, list, box, dt);
-  }
+  // One instantiation per combination of the parts present: each optional part's presence becomes a
+  // compile-time flag.
+  const auto present = [](bool on, auto&& next) { on ? next(std::true_type{}) : next(std::false_type{}); };
+  present(law_.lubrication.has_value(), [&](auto lubrication) {
+    present(law_.tangential.has_value(), [&](auto friction) {
+      present(law_.rolling.has_value(), [&](auto rolling) {
+        pair_forces<decltype(lubrication)::value, decltype(friction)::value, decltype(rolling)::value>(
+            p, owned, list, box, dt);
+      });
+    });
+  });
   const double near = range();
   for (std::size_t i = 0; i < owned; ++i) {
     if (p.fixed[i]) continue;

@@ -184,7 +184,6 @@ class Dem {
   int rank() const { return slabs_.rank(); }
   int ranks() const { return slabs_.ranks(); }
   const DemOptions& options() const { return o_; }
-  const Interactions& interactions() const { return interactions_; }
   // The adaptive law's T_c for contacts that start from now on (a coupled run: N_c x the step taken).
   void set_collision_time(double t);
   // Collective (every rank must call them; every rank gets the result):

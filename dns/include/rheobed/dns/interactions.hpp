@@ -171,7 +171,6 @@ class Interactions {
     record_ = on;
     forces_.clear();
   }
-  bool recording() const { return record_; }
   const std::vector<ContactForce>& forces() const { return forces_; }
 
   // Per owned sphere, 1 while it is in a dry collision (Dem::dry_collisions()).
@@ -179,12 +178,12 @@ class Interactions {
   // Twice the live contacts of this rank (a pair of two owned spheres and a wall contact 2, a pair with
   // a ghost 1 on each of its two ranks).
   long long twice_contacts(const NeighbourList& list, std::size_t owned) const;
+
+ private:
   // The impact-speed floor of a contact between spheres of this density and diameter (the pair's heavier
   // density over its smaller diameter).
   double impact_speed_floor(double density, double diameter) const;
   double submerged_weight(const ParticleSet& p, std::size_t i) const;  // |rho_p - rho_f| V |g|; 0: fixed
-
- private:
   template <bool kLubrication, bool kFriction, bool kRolling>
   void pair_forces(ParticleSet& p, std::size_t owned, const NeighbourList& list, const PeriodicBox& box,
                    double dt);
