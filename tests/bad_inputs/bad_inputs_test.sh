@@ -665,6 +665,8 @@ new_row; run_copy; row $F "option out of range" "--blocks 9 (more than the windo
 new_row; run_copy; row $F "option out of range" "--dy-d-p 0" "--dy-d-p" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --dy-d-p 0
 new_row; run_copy; row $F "option out of range" "--kernel-width-d-p 100 (wider than half the channel)" "--kernel-width-d-p" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --kernel-width-d-p 100
 new_row; run_copy; row $F "option out of range" "--interface-phi 1.5" "--interface-phi" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --interface-phi 1.5
+new_row; run_copy; row $F "option out of range" "--static-strain -1" "--static-strain" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --static-strain -1
+new_row; run_copy; echo "[paper_run" >"$R/run/scene.toml"; row $F "garbage file" "a scene.toml that is not TOML" "scene.toml" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
 new_row; run_copy; snap=$(ls "$R/run/snapshots"/snap_*.h5 | tail -1)
 "$py" -c "import h5py; h5py.File('$snap', 'r+').attrs['schema_version'] = 99"
 row $F "wrong-schema file" "a snapshot with schema_version = 99" "$(basename "$snap")|schema_version" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"

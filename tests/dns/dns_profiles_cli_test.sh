@@ -44,6 +44,14 @@ assert b1.attrs["snapshots"] == 2 and b2.attrs["snapshots"] == 2 and np.isclose(
 # and the rates, which are ratios). Mutation tried: dns-profiles adding every snapshot with weight 1 (equal
 # weights: the whole-window assertion fails).
 one = [h5py.File(d + "/one_%d.h5" % s) for s in (5, 10, 15, 20)]
+# The static base: the window flags it, each block takes the window's h_s (a replicate of the window, not
+# its own half of the strain; mutation tried: the blocks flagged by their own h_s, 0.01595 and 0.00785 m
+# against the window's 0.00735 m here: this fails), and one snapshot, which strains nothing, has none.
+assert "static_bed" in f["profile"] and f.attrs["static_strain"] == 0.01
+for b in (b1, b2):
+    assert b.attrs["h_s_m"] == f.attrs["h_s_m"], (b.attrs["h_s_m"], f.attrs["h_s_m"])
+    assert np.array_equal(b["profile/static_bed"][:], (b["profile/y_m"][:] <= f.attrs["h_s_m"]) * 1.0)
+assert "static_bed" not in one[0]["profile"] and "h_s_m" not in one[0].attrs
 for c in ("phi", "p_p_pa", "tau_contact_pa", "tau_viscous_pa"):
     v = [o["profile/" + c][:] for o in one]
     tol = 1e-12 * max(np.abs(x).max() for x in v)
@@ -99,7 +107,9 @@ PY
 fi
 
 if [ -x "$fit" ]; then
-  run "$fit" "$tmp/p/p.block_1.h5" "$tmp/p/p.block_2.h5" --scheme replicates --bootstrap 50 --out "$tmp/fit.json"
+  # --keep-static: a 15 ms start-up window strains the bed below 1 %, so every row with J < 0.01 is static.
+  run "$fit" "$tmp/p/p.block_1.h5" "$tmp/p/p.block_2.h5" --scheme replicates --bootstrap 50 --keep-static \
+    --out "$tmp/fit.json"
   check "fit-rheology reads the blocks as replicates" rc 0
   check "fit-rheology: replicates scheme" grep -q "replicates bootstrap" "$tmp/fit.json"
 fi

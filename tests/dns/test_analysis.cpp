@@ -10,6 +10,7 @@
 #include <functional>
 #include <numbers>
 
+#include "rheobed/base/constants.hpp"
 #include "rheobed/base/roma_delta.hpp"
 #include "rheobed/dns/analysis/depth_profiles.hpp"
 #include "rheobed/dns/dem.hpp"
@@ -18,6 +19,7 @@
 namespace {
 
 using namespace rheobed::dns::analysis;
+using rheobed::base::kNaN;
 using rheobed::base::roma_delta;
 using rheobed::base::roma_delta_cdf;
 constexpr double kPi = std::numbers::pi;
@@ -368,6 +370,80 @@ TEST(DepthProfiles, IndicatorLeavesTheSpheresOutOfTheFluidAverage) {
   avg.add(s);
   const auto p = avg.full_profile();
   for (double v : p.column("u_f_m_s")) EXPECT_NEAR(v, 1.0, 1e-12);  // mutation tried: no indicator -> fails
+}
+
+// A shear band over a bed at rest, manufactured: u = 0 below y_s and a (y - y_s) above it (a = 0.05 1/s),
+// the same field at t = 0 and t = T. The truth is the field's own strain a T, not the analysis: with T = 1 s
+// the rows above y_s are strained by 0.05 > 0.01 and the rows a kernel below y_s by exactly 0, so the
+// static base ends within a kernel of y_s; with T = 0.1 s no row reaches 0.01 and the base extends far
+// above y_s. One snapshot strains nothing: no column.
+Snapshot shear_band(double time_s, double y_s, double a) {
+  const int nx = 8, ny = 96, nz = 8;
+  const double dy = 1.25e-4, d = 8 * dy, L = ny * dy;
+  Snapshot s = spheres({nx * dy, L, nz * dy}, {{0.5 * d, 0.6 * d, 0.5 * d}}, 0.5 * d);
+  for (auto& v : s.particles.fixed) v = 1;
+  s.header.cells = {nx, ny, nz};
+  s.header.fluid_viscosity = 0.122;
+  s.header.fluid_density = 1000;
+  s.header.time_s = time_s;
+  FluidField fl;
+  fl.cells = {nx, ny, nz};
+  fl.spacing = {dy, dy, dy};
+  fl.u.assign(static_cast<std::size_t>(nx * ny * nz), 0);
+  fl.v.assign(fl.u.size(), 0);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        fl.u[static_cast<std::size_t>((k * ny + j) * nx + i)] = a * std::max(0.0, (j + 0.5) * dy - y_s);
+  s.fluid = fl;
+  return s;
+}
+
+TEST(DepthProfiles, TheStaticBaseIsTheRowsStrainedLessThanTheThresholdOverTheWindow) {
+  const double y_s = 4e-3, a = 0.05;
+  AnalysisOptions o;
+  o.exclude_below_y_ref = 0;
+  auto window = [&](double T) {
+    const Snapshot s0 = shear_band(0.0, y_s, a), s1 = shear_band(T, y_s, a);
+    WindowAverage avg(s0, o);
+    avg.add(s0);
+    avg.add(s1);
+    return std::make_pair(avg.full_profile(), avg.kernel().half_width());
+  };
+  const auto [p1, w] = window(1.0);
+  ASSERT_TRUE(p1.has_column("static_bed"));
+  const double h1 = p1.scalars.at("h_s_m");
+  EXPECT_GT(h1, y_s - w);
+  EXPECT_LT(h1, y_s + w);
+  const auto y = p1.column("y_m"), still = p1.column("static_bed");
+  for (std::size_t j = 0; j < y.size(); ++j) EXPECT_EQ(still[j], y[j] <= h1 ? 1.0 : 0.0) << y[j];
+  // A tenth of the window: the same rates, a tenth of the strain. Mutation tried: the criterion on the rate
+  // |gamma_dot| < strain (window_s left out): h_s stays at y_s and this fails.
+  const auto [p01, w01] = window(0.1);
+  EXPECT_GT(p01.scalars.at("h_s_m"), y_s + 2 * w01);
+  // One snapshot: no window, no column.
+  const Snapshot s0 = shear_band(0.0, y_s, a);
+  WindowAverage one(s0, o);
+  one.add(s0);
+  EXPECT_FALSE(one.full_profile().has_column("static_bed"));
+  EXPECT_FALSE(one.full_profile().scalars.contains("h_s_m"));
+}
+
+TEST(DepthProfiles, AStaticBaseStartsAtTheBottomRow) {
+  const std::vector<double> y = {0, 1, 2, 3, 4}, rest = {0, 0, 0, 1, 1}, moving = {1, 0, 0, 0, 0},
+                            gap = {0, kNaN, 0, 0, 1};
+  EXPECT_EQ(static_base_top(y, rest, 0.05, 0.01), 2.0);
+  // The bottom row strained: no base, even with rows at rest above it (mutation tried: skipping strained
+  // rows instead of stopping at the first -> 4 here).
+  EXPECT_TRUE(std::isnan(static_base_top(y, moving, 0.05, 0.01)));
+  EXPECT_EQ(static_base_top(y, gap, 0.05, 0.01), 0.0);  // a row without a rate ends the base
+  rheobed::rheology::Profile p;
+  p.set_column("y_m", y);
+  flag_static_base(p, kNaN, 0.01);
+  for (double v : p.column("static_bed")) EXPECT_EQ(v, 0.0);
+  flag_static_base(p, 2.5, 0.01);
+  EXPECT_EQ(std::vector<double>(p.column("static_bed").begin(), p.column("static_bed").end()),
+            (std::vector<double>{1, 1, 1, 0, 0}));
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 //   dns-profiles DIR --from T0 --to T1 --out profile.h5 [--csv profile.csv] [--summary s.json]
 //                [--plots DIR] [--kernel-width-d-p 1.5] [--dy-d-p 0.1] [--blocks N]
 //                [--y-ref-m Y] [--exclude-below-y-ref 0.68] [--interface-phi 0.05] [--keep-above-interface]
+//                [--static-strain 0.01]
 // The snapshots DIR/snapshots/snap_*.h5 with T0 <= time_s <= T1 are averaged in time by the trapezoidal
 // rule over their times (the method: depth_profiles.hpp, docs/dns-profiles.md). --blocks N also cuts them
 // into N consecutive blocks of (nearly) equal snapshot counts and writes each as its own Profile, OUT with
@@ -15,6 +16,9 @@
 // DIR2/snapshots/snap_*.h5 with /fluid_planes instead of /fluid: depth_profiles.hpp FluidPlanes), which
 // dns-profiles reads to the same Profile bit for bit, at a thousandth of the size of the fluid fields: how
 // datasets/dns bundles runs.
+// The static base (the rows from the bottom up strained less than --static-strain over the window) is
+// flagged static_bed = 1, which fit-rheology leaves out (depth_profiles.hpp static_base_top); y_ref is the
+// scene's paper_run.reference_height_m when it sets one.
 // Exit 0 on success, 2 on bad input (one line naming the file and the field), 1 on an internal failure.
 // Outputs are written atomically after the whole window was read.
 #include <CLI/CLI.hpp>
@@ -78,7 +82,12 @@ int main(int argc, char** argv) {
                  "coarse-graining kernel's half support in particle diameters (the paper: 1.5)");
   app.add_option("--dy-d-p", options.dy_d_p, "output spacing in particle diameters");
   app.add_option("--blocks", blocks, "also write N time-block Profiles (replicates for fit-rheology)");
-  app.add_option("--y-ref-m", options.y_ref_m, "reference length y_ref [m] (default L_y/3, the paper's)");
+  app.add_option(
+      "--y-ref-m", options.y_ref_m,
+      "reference length y_ref [m] (default: the scene's paper_run.reference_height_m, else L_y/3)");
+  app.add_option("--static-strain", options.static_strain,
+                 "rows from the bottom up strained less than this over the window are the static base "
+                 "(static_bed = 1; 0: no column)");
   app.add_option("--exclude-below-y-ref", options.exclude_below_y_ref,
                  "leave out the rows below this times y_ref (the paper: 0.68; 0 keeps all)");
   app.add_option("--interface-phi", options.interface_phi, "h_p where phi falls through this value");
@@ -99,6 +108,8 @@ int main(int argc, char** argv) {
     if (!(options.exclude_below_y_ref >= 0))
       throw UsageError("--exclude-below-y-ref", "expected a number >= 0");
     if (!(options.y_ref_m >= 0)) throw UsageError("--y-ref-m", "expected a length >= 0 (0: L_y/3)");
+    if (!(options.static_strain >= 0 && std::isfinite(options.static_strain)))
+      throw UsageError("--static-strain", "expected a strain >= 0 (0: no static_bed column)");
     if (!(options.interface_phi > 0 && options.interface_phi < 1))
       throw UsageError("--interface-phi", "expected a number in (0, 1)");
 
@@ -121,6 +132,8 @@ int main(int argc, char** argv) {
     if (static_cast<std::size_t>(blocks) > window.size())
       throw UsageError("--blocks", "expected at most " + std::to_string(window.size()) +
                                        " blocks (the window's snapshots)");
+    // y_ref as the run's scene has it (a [paper_run] scene may set it apart from L_y/3: the deeper bed).
+    if (options.y_ref_m == 0) options.y_ref_m = da::scene_reference_height(dir / "scene.toml");
     std::vector<fs::path> inputs = {dir / "scene.toml"};
     for (const auto& e : window) inputs.push_back(e.path);
     std::vector<rheobed::base::OutputPath> outputs = {{"--out", out},
@@ -188,7 +201,7 @@ int main(int argc, char** argv) {
     config << "from=" << t0 << " to=" << t1 << " kernel_width_d_p=" << options.kernel_width_d_p
            << " dy_d_p=" << options.dy_d_p << " blocks=" << blocks << " y_ref_m=" << options.y_ref_m
            << " exclude_below_y_ref=" << options.exclude_below_y_ref
-           << " interface_phi=" << options.interface_phi;
+           << " interface_phi=" << options.interface_phi << " static_strain=" << options.static_strain;
     const rr::Provenance provenance = rheobed::base::make_provenance("dns-profiles", config.str(), inputs);
     rr::Profile profile = whole->profile();
     profile.provenance = provenance;
@@ -200,6 +213,10 @@ int main(int argc, char** argv) {
     if (blocks > 1)
       for (int k = 1; k <= blocks; ++k) {
         rr::Profile b = parts[static_cast<std::size_t>(k - 1)]->profile();
+        // A block is a replicate of the window: its static base is the window's (static_base_top).
+        // (Whenever a block has a window the whole window has one, so a block never flags by its own.)
+        if (profile.scalars.contains("h_s_m"))
+          da::flag_static_base(b, profile.scalars.at("h_s_m"), options.static_strain);
         b.provenance = provenance;
         b.scalars["block"] = k;
         b.scalars["blocks"] = blocks;

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <sstream>
 #include <tuple>
 
 #include "rheobed/base/atomic_file.hpp"
+#include "rheobed/base/config.hpp"
 #include "rheobed/base/constants.hpp"
 #include "rheobed/base/error.hpp"
 #include "rheobed/base/h5.hpp"
@@ -585,6 +587,10 @@ rheology::Profile WindowAverage::full_profile() const {
   s["closure_y_min_m"] = lo;
   s["y_min_m"] = options_.exclude_below_y_ref * y_ref;
   s["closure_y_max_m"] = hi;
+  // The static base needs a window: one snapshot (or two at one time) strains nothing.
+  if (options_.static_strain > 0 && count_ > 1 && t_last_ > t_first_)
+    flag_static_base(out, static_base_top(y_, gamma_dot, t_last_ - t_first_, options_.static_strain),
+                     options_.static_strain);
   return out;
 }
 
@@ -607,6 +613,36 @@ rheology::Profile WindowAverage::profile() const {
                                        col.values.begin() + static_cast<std::ptrdiff_t>(last)),
                    col.unit);
   return out;
+}
+
+double static_base_top(std::span<const double> y, std::span<const double> gamma_dot, double window_s,
+                       double strain) {
+  double top = kNaN;
+  for (std::size_t j = 0; j < y.size() && j < gamma_dot.size(); ++j) {
+    // NaN fails the comparison too: a row without a rate ends the base.
+    if (!(std::abs(gamma_dot[j]) * window_s < strain)) break;
+    top = y[j];
+  }
+  return top;
+}
+
+void flag_static_base(rheology::Profile& profile, double h_s, double strain) {
+  const auto y = profile.column("y_m");
+  std::vector<double> still(y.size(), 0.0);
+  for (std::size_t j = 0; j < y.size(); ++j) still[j] = y[j] <= h_s ? 1.0 : 0.0;  // NaN h_s: none
+  profile.set_column("static_bed", std::move(still), std::string("1"));
+  profile.scalars["h_s_m"] = h_s;
+  profile.scalars["static_strain"] = strain;
+}
+
+double scene_reference_height(const fs::path& scene_toml) {
+  std::ifstream in(scene_toml);
+  if (!in) throw base::InputError(scene_toml.string(), "file", "expected a readable scene.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  const toml::table t = base::config::parse_toml(text.str(), scene_toml.string());
+  const std::optional<double> v = t["paper_run"]["reference_height_m"].value<double>();
+  return v && *v > 0 ? *v : 0.0;
 }
 
 }  // namespace rheobed::dns::analysis
