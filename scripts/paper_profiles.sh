@@ -6,27 +6,29 @@
 # plane averages, deflated, without /contacts: bundle_snapshots.py), which dns-profiles reads to the same
 # Profile but for the branch-vector columns.
 #
-#   scripts/paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs "Re17 Re33 Re8"] [--blocks N] [--plots]
-#                             [--keep-contacts]
+#   scripts/paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs "Re17 Re33 Re8 Re8_140"] [--blocks N] [--plots]
+#                             [--keep-contacts] [--no-reduced]
+# (--no-reduced: the profiles only, without the window's reduced snapshots; Re8_140: [100, 140] t_base.)
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
 bin=${RHEOBED_BIN:-$src/build/release}
 chain=${1:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots]}
 bundle=${2:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots]}
 shift 2
-runs="Re17 Re33 Re8" blocks=4 plots=0 keep_contacts=0
+runs="Re17 Re33 Re8" blocks=4 plots=0 keep_contacts=0 reduced=1
 while (($#)); do
   case $1 in
     --runs) runs=$2; shift 2 ;;
     --blocks) blocks=$2; shift 2 ;;
     --plots) plots=1; shift ;;
     --keep-contacts) keep_contacts=1; shift ;;
+    --no-reduced) reduced=0; shift ;;
     *) echo "paper_profiles.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 t_base=$(sed -n 's/.*t_base = \([0-9.eE+-]*\) s.*/\1/p' "$chain/t_base.txt")
 [[ -n $t_base ]] || { echo "paper_profiles.sh: no t_base in $chain/t_base.txt" >&2; exit 2; }
-declare -A avg0=([Re17]=16 [Re33]=44 [Re8]=77) avg1=([Re17]=47.2 [Re33]=52.15 [Re8]=92.05)
+declare -A avg0=([Re17]=16 [Re33]=44 [Re8]=77 [Re8_140]=100) avg1=([Re17]=47.2 [Re33]=52.15 [Re8]=92.05 [Re8_140]=140)
 mkdir -p "$bundle"
 cp "$chain/t_base.txt" "$bundle/"
 for run in $runs; do
@@ -39,12 +41,14 @@ for run in $runs; do
   plot_args=()
   ((plots)) && plot_args=(--plots "$out/plots")
   rm -rf "$out/reduced"
+  reduced_args=()
+  ((reduced)) && reduced_args=(--reduced-run "$out/reduced")
   "$bin/dns/analysis/dns-profiles" "$dir" --from "$t0" --to "$t1" --blocks "$blocks" --out "$out/profile.h5" \
-    --csv "$out/profile.csv" --summary "$out/profile.json" --reduced-run "$out/reduced" "${plot_args[@]}"
+    --csv "$out/profile.csv" --summary "$out/profile.json" "${reduced_args[@]}" "${plot_args[@]}"
   # The bundle's reduced snapshots: deflated, without /contacts unless --keep-contacts (bundle_snapshots.py).
   keep=()
   ((keep_contacts)) && keep=(--keep-contacts)
-  /usr/bin/python3 "$src/scripts/bundle_snapshots.py" "${keep[@]}" "$out"/reduced/snapshots/snap_*.h5
+  ((reduced)) && /usr/bin/python3 "$src/scripts/bundle_snapshots.py" "${keep[@]}" "$out"/reduced/snapshots/snap_*.h5
   cp "$dir/scene.toml" "$dir/series.h5" "$dir/run.log" "$dir/wall.txt" "$out/"
   echo "paper_profiles.sh: $run window [$t0, $t1] s -> $out"
 done

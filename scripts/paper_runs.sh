@@ -6,7 +6,7 @@
 # of the scene (the paper's 0.5). Snapshots with the fluid are written every SNAP steps inside each averaging
 # window's run, for dns-profiles (scripts/paper_profiles.sh).
 #
-#   scripts/paper_runs.sh --match Re|Sh --out DIR [--scene FILE] [--ranks N] [--runs "Re67 Re17 Re8 Re33"]
+#   scripts/paper_runs.sh --match Re|Sh --out DIR [--scene FILE] [--ranks N] [--runs "Re67 Re17 Re8 Re33 Re8_140"]
 #                         [--snapshot-every N] [--set KEY=VALUE ...]
 #
 # Each run writes DIR/<run>/ (run-dns's outputs, a log and wall.txt with its wall time in seconds). A run
@@ -42,12 +42,15 @@ t_base=$(mpirun --oversubscribe -np 1 "$bin/dns/run-dns" "$scene" "${sets[@]}" -
 rm -rf "$out/.t_base"
 [[ -n $t_base ]] || { echo "paper_runs.sh: run-dns did not report t_base for $scene" >&2; exit 1; }
 echo "paper_runs.sh: match $match, t_base = $t_base s" | tee "$out/t_base.txt"
-declare -A from=([Re67]="" [Re17]=Re67 [Re33]=Re67 [Re8]=Re17)
-declare -A t_end=([Re67]=10 [Re17]=47.2 [Re33]=52.15 [Re8]=92.05)
+# Re8_140 is not the paper's: Re8 continued at Re8's force to 140 t_base (averaged over [100, 140]), for a
+# bed whose base is still slowing down in the paper's window (docs/reference-runs.md "A deeper bed").
+declare -A from=([Re67]="" [Re17]=Re67 [Re33]=Re67 [Re8]=Re17 [Re8_140]=Re8)
+declare -A t_end=([Re67]=10 [Re17]=47.2 [Re33]=52.15 [Re8]=92.05 [Re8_140]=140)
 for run in $runs; do
   dir=$out/$run
   if [[ -f $dir/checkpoint.h5 ]]; then echo "paper_runs.sh: $run done already ($dir)"; continue; fi
-  [[ -n ${from[$run]+x} ]] || { echo "paper_runs.sh: unknown run '$run' (Re67 Re17 Re33 Re8)" >&2; exit 2; }
+  [[ -n ${from[$run]+x} ]] || { echo "paper_runs.sh: unknown run '$run' (Re67 Re17 Re33 Re8 Re8_140)" >&2; exit 2; }
+  row=${run%_140}  # the row of tab:bed_runs whose force the run takes
   restart=()
   if [[ -n ${from[$run]} ]]; then
     prev=$out/${from[$run]}/checkpoint.h5
@@ -60,7 +63,7 @@ for run in $runs; do
   start=$(date +%s.%N)
   rm -rf "$dir.partial"
   mpirun --oversubscribe -np "$ranks" "$bin/dns/run-dns" "$scene" "${sets[@]}" \
-    --set paper_run.match="\"$match\"" --set paper_run.run="\"$run\"" --set time.end_time_s="$end" \
+    --set paper_run.match="\"$match\"" --set paper_run.run="\"$row\"" --set time.end_time_s="$end" \
     --set output.snapshot_every="$every" "${restart[@]}" --out "$dir.partial" >"$out/$run.log" 2>&1 || {
     echo "paper_runs.sh: $run failed (log: $out/$run.log)" >&2
     exit 1

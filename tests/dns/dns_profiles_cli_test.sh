@@ -14,8 +14,9 @@ run "$prof" --help;   check "help exits 0" rc 0
    --set output.snapshot_every=5 >"$tmp/run.log" 2>&1)
 check "run-dns: the coupled run" test -e "$tmp/run/snapshots/snap_00000020.h5"
 
+# --static-strain 1e-3: the 15 ms start-up window strains the whole bed by less than the default 1 %.
 run "$prof" "$tmp/run" --from 0 --to 1 --out "$tmp/p/p.h5" --csv "$tmp/p/p.csv" --summary "$tmp/p/s.json" \
-    --blocks 2 --plots "$tmp/p/plots"
+    --blocks 2 --plots "$tmp/p/plots" --static-strain 1e-3
 check "profiles: exit 0" rc 0
 for f in p.h5 p.csv s.json p.block_1.h5 p.block_2.h5 p.block_1.csv plots/fig_bed_momx.png \
          plots/fig_bed_momy.pdf plots/fig_bed_flow.png plots/depth_profiles.csv; do
@@ -45,9 +46,10 @@ assert b1.attrs["snapshots"] == 2 and b2.attrs["snapshots"] == 2 and np.isclose(
 # weights: the whole-window assertion fails).
 one = [h5py.File(d + "/one_%d.h5" % s) for s in (5, 10, 15, 20)]
 # The static base: the window flags it, each block takes the window's h_s (a replicate of the window, not
-# its own half of the strain; mutation tried: the blocks flagged by their own h_s, 0.01595 and 0.00785 m
-# against the window's 0.00735 m here: this fails), and one snapshot, which strains nothing, has none.
-assert "static_bed" in f["profile"] and f.attrs["static_strain"] == 0.01
+# its own half of the strain; mutation tried: the blocks flagged by their own h_s, 9.25 and 8.85 mm
+# against the window's 5.95 mm here: this fails), and one snapshot, which strains nothing, has none.
+assert "static_bed" in f["profile"] and f.attrs["static_strain"] == 1e-3
+assert 0 < f["profile/static_bed"][:].sum() < len(y), "the base ends inside the bed"
 for b in (b1, b2):
     assert b.attrs["h_s_m"] == f.attrs["h_s_m"], (b.attrs["h_s_m"], f.attrs["h_s_m"])
     assert np.array_equal(b["profile/static_bed"][:], (b["profile/y_m"][:] <= f.attrs["h_s_m"]) * 1.0)
@@ -107,9 +109,7 @@ PY
 fi
 
 if [ -x "$fit" ]; then
-  # --keep-static: a 15 ms start-up window strains the bed below 1 %, so every row with J < 0.01 is static.
-  run "$fit" "$tmp/p/p.block_1.h5" "$tmp/p/p.block_2.h5" --scheme replicates --bootstrap 50 --keep-static \
-    --out "$tmp/fit.json"
+  run "$fit" "$tmp/p/p.block_1.h5" "$tmp/p/p.block_2.h5" --scheme replicates --bootstrap 50 --out "$tmp/fit.json"
   check "fit-rheology reads the blocks as replicates" rc 0
   check "fit-rheology: replicates scheme" grep -q "replicates bootstrap" "$tmp/fit.json"
 fi

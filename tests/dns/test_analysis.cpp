@@ -372,35 +372,43 @@ TEST(DepthProfiles, IndicatorLeavesTheSpheresOutOfTheFluidAverage) {
   for (double v : p.column("u_f_m_s")) EXPECT_NEAR(v, 1.0, 1e-12);  // mutation tried: no indicator -> fails
 }
 
-// A shear band over a bed at rest, manufactured: u = 0 below y_s and a (y - y_s) above it (a = 0.05 1/s),
-// the same field at t = 0 and t = T. The truth is the field's own strain a T, not the analysis: with T = 1 s
-// the rows above y_s are strained by 0.05 > 0.01 and the rows a kernel below y_s by exactly 0, so the
-// static base ends within a kernel of y_s; with T = 0.1 s no row reaches 0.01 and the base extends far
-// above y_s. One snapshot strains nothing: no column.
+// A shear band over a bed at rest, manufactured: touching spheres on a simple cubic lattice (a = d_p =
+// 1 mm, 20 layers), the layer at y_j moving at a (y_j - y_s) above y_s = 8 mm and at rest below it
+// (a = 0.05 1/s), the same at t = 0 and t = T. The truth is the lattice's own strain a T, not the analysis:
+// with T = 1 s the layers above y_s are strained by 0.05 > 0.01 and those more than a kernel and a radius
+// below it by exactly 0, so the static base ends within a kernel and a radius of y_s; with T = 0.1 s no row
+// reaches 0.01 and the base extends far above y_s. The fluid's rate is not the criterion: a pore flow
+// sheared everywhere (u_f = a y) changes nothing. One snapshot strains nothing: no column.
 Snapshot shear_band(double time_s, double y_s, double a) {
-  const int nx = 8, ny = 96, nz = 8;
-  const double dy = 1.25e-4, d = 8 * dy, L = ny * dy;
-  Snapshot s = spheres({nx * dy, L, nz * dy}, {{0.5 * d, 0.6 * d, 0.5 * d}}, 0.5 * d);
-  for (auto& v : s.particles.fixed) v = 1;
-  s.header.cells = {nx, ny, nz};
+  const double d = 1e-3;
+  const int nx = 4, ny = 20, nz = 3;
+  std::vector<std::array<double, 3>> x;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) x.push_back({(i + 0.5) * d, (j + 0.5) * d, (k + 0.5) * d});
+  Snapshot s = spheres({nx * d, ny * d, nz * d}, x, 0.5 * d);
+  for (std::size_t n = 0; n < x.size(); ++n) s.particles.u[n] = {a * std::max(0.0, x[n][1] - y_s), 0, 0};
+  s.header.time_s = time_s;
+  // A fluid sheared at the same rate a over the whole depth, the bed's base included.
+  const int m = 8;
+  s.header.cells = {nx * m, ny * m, nz * m};
   s.header.fluid_viscosity = 0.122;
   s.header.fluid_density = 1000;
-  s.header.time_s = time_s;
   FluidField fl;
-  fl.cells = {nx, ny, nz};
-  fl.spacing = {dy, dy, dy};
-  fl.u.assign(static_cast<std::size_t>(nx * ny * nz), 0);
+  fl.cells = s.header.cells;
+  fl.spacing = {d / m, d / m, d / m};
+  fl.u.assign(static_cast<std::size_t>(nx * m * ny * m * nz * m), 0);
   fl.v.assign(fl.u.size(), 0);
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i)
-        fl.u[static_cast<std::size_t>((k * ny + j) * nx + i)] = a * std::max(0.0, (j + 0.5) * dy - y_s);
+  for (int k = 0; k < nz * m; ++k)
+    for (int j = 0; j < ny * m; ++j)
+      for (int i = 0; i < nx * m; ++i)
+        fl.u[static_cast<std::size_t>((k * ny * m + j) * nx * m + i)] = a * (j + 0.5) * d / m;
   s.fluid = fl;
   return s;
 }
 
 TEST(DepthProfiles, TheStaticBaseIsTheRowsStrainedLessThanTheThresholdOverTheWindow) {
-  const double y_s = 4e-3, a = 0.05;
+  const double y_s = 8e-3, a = 0.05;
   AnalysisOptions o;
   o.exclude_below_y_ref = 0;
   auto window = [&](double T) {
@@ -412,9 +420,10 @@ TEST(DepthProfiles, TheStaticBaseIsTheRowsStrainedLessThanTheThresholdOverTheWin
   };
   const auto [p1, w] = window(1.0);
   ASSERT_TRUE(p1.has_column("static_bed"));
-  const double h1 = p1.scalars.at("h_s_m");
-  EXPECT_GT(h1, y_s - w);
-  EXPECT_LT(h1, y_s + w);
+  const double h1 = p1.scalars.at("h_s_m"), R = 0.5e-3;
+  // Mutation tried: the fluid's rate as the criterion: h_s = 0.15 mm and this fails.
+  EXPECT_GT(h1, y_s - w - R);
+  EXPECT_LT(h1, y_s + w + R);
   const auto y = p1.column("y_m"), still = p1.column("static_bed");
   for (std::size_t j = 0; j < y.size(); ++j) EXPECT_EQ(still[j], y[j] <= h1 ? 1.0 : 0.0) << y[j];
   // A tenth of the window: the same rates, a tenth of the strain. Mutation tried: the criterion on the rate

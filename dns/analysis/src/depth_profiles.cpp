@@ -485,10 +485,15 @@ rheology::Profile WindowAverage::full_profile() const {
     }
   }
   // gamma_dot: central differences of the smoothed velocity on the output grid (one-sided at the ends).
+  // gamma_dot_p: the same of u_p, the granular phase's rate, which decides the static base: in a bed at
+  // rest the pore flow's u_f varies with the packing (the reduced bed's base: du_f/dy of both signs up to
+  // 0.04 1/s where du_p/dy is 0.006 1/s), but the contact network strains only with the particles.
   const std::vector<double>& u_for_rate = fluid_ ? u_f : u_p;
+  std::vector<double> gamma_dot_p(n, kNaN);
   for (std::size_t j = 0; j < n; ++j) {
     const std::size_t a = j == 0 ? 0 : j - 1, b = j + 1 < n ? j + 1 : j;
     gamma_dot[j] = b > a ? (u_for_rate[b] - u_for_rate[a]) / (y_[b] - y_[a]) : kNaN;
+    gamma_dot_p[j] = b > a ? (u_p[b] - u_p[a]) / (y_[b] - y_[a]) : kNaN;
   }
   const bool dipoles = fluid_ && with_dipoles_ == count_ && count_ > 0;
   std::vector<double> dipole(n, 0.0);
@@ -515,6 +520,7 @@ rheology::Profile WindowAverage::full_profile() const {
   out.set_column("u_p_m_s", u_p);
   out.set_column("u_f_m_s", u_f);
   out.set_column("gamma_dot_1_s", gamma_dot);
+  out.set_column("gamma_dot_p_1_s", gamma_dot_p, "1/s");
   out.set_column("tau_pa", tau);
   out.set_column("p_p_pa", p_p);
   out.set_column("J", rh.J);
@@ -589,7 +595,7 @@ rheology::Profile WindowAverage::full_profile() const {
   s["closure_y_max_m"] = hi;
   // The static base needs a window: one snapshot (or two at one time) strains nothing.
   if (options_.static_strain > 0 && count_ > 1 && t_last_ > t_first_)
-    flag_static_base(out, static_base_top(y_, gamma_dot, t_last_ - t_first_, options_.static_strain),
+    flag_static_base(out, static_base_top(y_, gamma_dot_p, t_last_ - t_first_, options_.static_strain),
                      options_.static_strain);
   return out;
 }

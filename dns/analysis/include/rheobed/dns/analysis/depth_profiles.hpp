@@ -110,21 +110,22 @@ struct AnalysisOptions {
   double exclude_below_y_ref = 0.68;  // Profile rows below this times y_ref are left out (the paper)
   double y_ref_m = 0.0;               // reference length; 0: L_y/3 (the paper's y_ref = 10 d_p = L_y/3)
   bool keep_above_interface = false;  // profile(): also the rows above h_p (the clear fluid: mu, J -> inf)
-  // The static base: the rows from the bottom up whose shear strain over the window, |gamma_dot| (t1 - t0),
+  // The static base: the rows from the bottom up whose particles' shear strain over the window,
+  // |gamma_dot_p| (t1 - t0) with gamma_dot_p = du_p/dy (column gamma_dot_p_1_s),
   // stays below this (column static_bed = 1, scalar h_s_m its top; see static_base_top). 0: no column.
   double static_strain = 0.01;
 };
 
 // The top of the static base: the highest y of the contiguous rows from the bottom whose accumulated shear
-// strain |gamma_dot| window_s is below `strain`, or NaN when the bottom row already exceeds it (or is not
-// finite). A bed at rest there carries a solid's stress state, any tau/p_p below its yield, and its
-// gamma_dot is creep and sampling noise, not a flow's rate: the image method flags the same rows
-// (reconstruct's static_bed below h_s) and fit-rheology leaves them out. Why a strain and not a rate: a
-// granular contact network rearranges after a strain of order 0.1 to 1, so a row strained by less than
-// 1 % over the window has not flowed in it, whatever the window's length; a longer window lets slower
-// rows count as flowing, as the quasi-static limit J -> 0 asks. Why contiguous from the bottom: the bed's
-// shear rate grows with height, and a row of the clear fluid or the interface with a zero crossing of
-// gamma_dot is no base.
+// strain |gamma_dot| window_s (the particles' rate: full_profile passes du_p/dy) is below `strain`, or NaN
+// when the bottom row already exceeds it (or is not finite). A bed at rest there carries a solid's stress
+// state, any tau/p_p below its yield, and its gamma_dot is creep and sampling noise, not a flow's rate: the
+// image method flags the same rows (reconstruct's static_bed below h_s) and fit-rheology leaves them out. Why
+// a strain and not a rate: a granular contact network rearranges after a strain of order 0.1 to 1, so a row
+// strained by less than 1 % over the window has not flowed in it, whatever the window's length; a longer
+// window lets slower rows count as flowing, as the quasi-static limit J -> 0 asks. Why contiguous from the
+// bottom: the bed's shear rate grows with height, and a row of the clear fluid or the interface with a zero
+// crossing of gamma_dot is no base.
 double static_base_top(std::span<const double> y, std::span<const double> gamma_dot, double window_s,
                        double strain);
 // Sets the Profile's column static_bed (1 at and below h_s, 0 above; all 0 for a NaN h_s) and its scalars
