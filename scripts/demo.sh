@@ -85,8 +85,13 @@ done
 "$bin/fits/fit-rheology" "${dns_runs[@]}" "$out/experiments/run1.h5" "$out/experiments/run12.h5" \
   --out "$out/fits/expsim.json" --plots "$out/fits/expsim"
 "$bin/fits/fit-rheology" "${dns_runs[@]}" --out "$out/fits/dns_paper.json" --plots "$out/fits/dns_paper"
+# The deeper bed's Re8 continued to 140 t_base (datasets/dns/paper_deep; docs/reference-runs.md "A deeper
+# bed"): its four time blocks as replicates.
+"$bin/fits/fit-rheology" datasets/dns/paper_deep/match_re/Re8_140/profile.block_*.h5 --scheme replicates \
+  --out "$out/fits/dns_paper_deep_re8.json" --plots "$out/fits/dns_paper_deep_re8"
 /usr/bin/python3 scripts/compare_fits.py "$out/fits/dns_vs_image.csv" \
   "DNS Re17 Re33 Re8 (narrowed bed, d_p/lambda 8)=$out/fits/dns_paper.json" \
+  "DNS Re8 to 140 t_base (deeper bed, d_p/lambda 8)=$out/fits/dns_paper_deep_re8.json" \
   "image method, bundled frames=$out/fits/experiments.json" \
   "DNS and images together=$out/fits/expsim.json"
 # (9) the closed loop (docs/closed-loop.md): frames rendered from the bundled DNS snapshots, reconstruct-images

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The fits behind docs/reference-runs.md "What the runs give", from the bundle datasets/dns/paper_narrow:
+# The fits behind docs/reference-runs.md "What the runs give", from the bundles datasets/dns/paper_narrow and
+# datasets/dns/paper_deep (the deeper bed, whose Re8_140 continues Re8 to 140 t_base):
 # fit-rheology on each chain's runs pooled and run by run, on the time blocks as replicates, and on the
 # second half of each averaging window (dns-profiles on the bundled reduced runs: the averaging-window
 # effect); then the report tables (reference_runs_report.py).
@@ -8,7 +9,7 @@ set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
 bin=${RHEOBED_BIN:-$src/build/release}
 out=${1:?usage: reference_runs_fits.sh OUT_DIR}
-bundle=$src/datasets/dns/paper_narrow
+bundle=$src/datasets/dns
 mkdir -p "$out"
 # A fit that cannot be made (Re33 alone has no point below J_max) leaves {"error": "..."} for the report.
 fit() {
@@ -20,24 +21,26 @@ fit() {
   rm -f "$json.err"
 }
 chains=() fits=()
-for chain in match_re match_sh match_re_6; do
-  [[ -d $bundle/$chain ]] || continue
-  chains+=("$chain=$bundle/$chain")
+for path in paper_narrow/match_re paper_narrow/match_sh paper_narrow/match_re_6 paper_deep/match_re; do
+  [[ -d $bundle/$path ]] || continue
+  chain=${path#paper_narrow/}  # the narrowed bed's chains keep their names; the deeper bed's: deep_match_re
+  chain=${chain/paper_deep\//deep_}
+  chains+=("$chain=$bundle/$path")
   runs=()
-  for run in Re17 Re33 Re8; do
-    [[ -f $bundle/$chain/$run/profile.h5 ]] || continue
-    runs+=("$bundle/$chain/$run/profile.h5")
-    fit "$bundle/$chain/$run/profile.h5" --out "$out/${chain}_$run.json"
+  for run in Re17 Re33 Re8 Re8_140; do
+    [[ -f $bundle/$path/$run/profile.h5 ]] || continue
+    runs+=("$bundle/$path/$run/profile.h5")
+    fit "$bundle/$path/$run/profile.h5" --out "$out/${chain}_$run.json"
     fits+=("$chain $run=$out/${chain}_$run.json")
-    fit "$bundle/$chain/$run"/profile.block_*.h5 --scheme replicates --out "$out/${chain}_${run}_blocks.json"
+    fit "$bundle/$path/$run"/profile.block_*.h5 --scheme replicates --out "$out/${chain}_${run}_blocks.json"
     fits+=("$chain $run, 4 blocks as replicates=$out/${chain}_${run}_blocks.json")
-    if [[ -d $bundle/$chain/$run/reduced ]]; then  # the window's second half
+    if [[ -d $bundle/$path/$run/reduced ]]; then  # the window's second half
       mapfile -t t < <(/usr/bin/python3 -c "
 import glob, h5py
-ts = sorted(float(h5py.File(f, 'r').attrs['time_s']) for f in glob.glob('$bundle/$chain/$run/reduced/snapshots/*.h5'))
+ts = sorted(float(h5py.File(f, 'r').attrs['time_s']) for f in glob.glob('$bundle/$path/$run/reduced/snapshots/*.h5'))
 print(ts[0]); print(ts[-1])")
       mid=$(awk -v a="${t[0]}" -v b="${t[1]}" 'BEGIN { printf "%.9g", 0.5 * (a + b) }')
-      "$bin/dns/analysis/dns-profiles" "$bundle/$chain/$run/reduced" --from "$mid" --to 1e9 \
+      "$bin/dns/analysis/dns-profiles" "$bundle/$path/$run/reduced" --from "$mid" --to 1e9 \
         --out "$out/${chain}_${run}_late.h5" >/dev/null
       fit "$out/${chain}_${run}_late.h5" --out "$out/${chain}_${run}_late.json"
       fits+=("$chain $run, second half of the window=$out/${chain}_${run}_late.json")

@@ -19,7 +19,7 @@ import numpy as np
 
 def run_rows(label, bundle):
     rows = []
-    for run in ("Re17", "Re33", "Re8"):
+    for run in ("Re17", "Re33", "Re8", "Re8_140"):
         path = os.path.join(bundle, run, "profile.h5")
         if not os.path.exists(path):
             continue

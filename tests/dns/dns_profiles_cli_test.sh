@@ -65,6 +65,16 @@ echo $? >"$tmp/rc"
 check "profiles: the window, its blocks and the exclusion (h5py)" rc 0
 [ "$(cat "$tmp/rc")" = 0 ] || cat "$tmp/py.out"
 
+# y_ref from the scene: a [paper_run] scene's reference_height_m is the default (the deeper bed's 10 d_p of
+# L_y = 40 d_p); --y-ref-m overrides it. Mutation tried: the scene not read (y_ref = L_y/3 = 5.33 mm): fails.
+cp -r "$tmp/run" "$tmp/run_yref"
+printf '\n[paper_run]\nrun = "Re8"\nmatch = "Re"\nreference_height_m = 0.004\n' >>"$tmp/run_yref/scene.toml"
+run "$prof" "$tmp/run_yref" --from 0 --to 1 --out "$tmp/p/yref.h5" --summary "$tmp/p/yref.json"
+check "y_ref from the scene: exit 0" rc 0
+check "y_ref from the scene" grep -q '"y_ref_m": 0.004,' "$tmp/p/yref.json"
+run "$prof" "$tmp/run_yref" --from 0 --to 1 --out "$tmp/p/yref2.h5" --summary "$tmp/p/yref2.json" --y-ref-m 0.005
+check "--y-ref-m over the scene's" grep -q '"y_ref_m": 0.005,' "$tmp/p/yref2.json"
+
 # The reduced run (the fluid as plane averages, as datasets/dns bundles runs): dns-profiles reads it to the
 # same Profile, bit for bit, and its snapshots are far smaller. Mutation tried: fluid_planes() leaving out
 # <u v> (uv zero in the reduced file): tau_convective_pa differs and the h5diff fails.
