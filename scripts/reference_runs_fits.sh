@@ -21,7 +21,7 @@ fit() {
   rm -f "$json.err"
 }
 chains=() fits=()
-for path in paper_narrow/match_re paper_narrow/match_sh paper_narrow/match_re_6 paper_deep/match_re; do
+for path in paper_narrow/match_re paper_narrow/match_sh paper_narrow/match_re_6 paper_deep/match_re paper_deep/match_re_6; do
   [[ -d $bundle/$path ]] || continue
   chain=${path#paper_narrow/}  # the narrowed bed's chains keep their names; the deeper bed's: deep_match_re
   chain=${chain/paper_deep\//deep_}
@@ -29,7 +29,7 @@ for path in paper_narrow/match_re paper_narrow/match_sh paper_narrow/match_re_6 
   runs=()
   for run in Re17 Re33 Re8 Re8_140; do
     [[ -f $bundle/$path/$run/profile.h5 ]] || continue
-    runs+=("$bundle/$path/$run/profile.h5")
+    [[ $run == Re8_140 ]] || runs+=("$bundle/$path/$run/profile.h5")  # Re8 continued: not another run to pool
     fit "$bundle/$path/$run/profile.h5" --out "$out/${chain}_$run.json"
     fits+=("$chain $run=$out/${chain}_$run.json")
     fit "$bundle/$path/$run"/profile.block_*.h5 --scheme replicates --out "$out/${chain}_${run}_blocks.json"
