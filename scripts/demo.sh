@@ -12,7 +12,8 @@
 # dns-profiles on its snapshots: the depth profiles, both stress balances and their figures (a start-up
 # transient of 0.03 s, not a steady state); (7) fit-rheology on the bundled DNS run's time blocks
 # (datasets/dns/); (8) the paper's run chain on the narrowed bed: dns-profiles on the bundled runs and
-# fit-rheology on DNS and image profiles together, with the paper's section 5 figures (out/figures/);
+# fit-rheology on DNS and image profiles together, with the paper's section 5 figures (out/figures/), and
+# fit-rheology on the deeper bed's Re8 continued to 140 t_base (datasets/dns/paper_deep);
 # (9) the closed loop DNS -> frames -> reconstruct-images and the image method's bias against J.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -12,8 +12,8 @@
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
 bin=${RHEOBED_BIN:-$src/build/release}
-chain=${1:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots]}
-bundle=${2:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots]}
+chain=${1:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots] [--keep-contacts] [--no-reduced]}
+bundle=${2:?usage: paper_profiles.sh CHAIN_DIR BUNDLE_DIR [--runs LIST] [--blocks N] [--plots] [--keep-contacts] [--no-reduced]}
 shift 2
 runs="Re17 Re33 Re8" blocks=4 plots=0 keep_contacts=0 reduced=1
 while (($#)); do
@@ -40,9 +40,9 @@ for run in $runs; do
   t1=$(awk -v a="${avg1[$run]}" -v b="$t_base" 'BEGIN { printf "%.9g", a * b + 1e-9 }')
   plot_args=()
   ((plots)) && plot_args=(--plots "$out/plots")
-  rm -rf "$out/reduced"
   reduced_args=()
-  ((reduced)) && reduced_args=(--reduced-run "$out/reduced")
+  # With --no-reduced a reduced run already in the bundle stays (reference_runs_fits.sh reads it).
+  ((reduced)) && rm -rf "$out/reduced" && reduced_args=(--reduced-run "$out/reduced")
   "$bin/dns/analysis/dns-profiles" "$dir" --from "$t0" --to "$t1" --blocks "$blocks" --out "$out/profile.h5" \
     --csv "$out/profile.csv" --summary "$out/profile.json" "${reduced_args[@]}" "${plot_args[@]}"
   # The bundle's reduced snapshots: deflated, without /contacts unless --keep-contacts (bundle_snapshots.py).

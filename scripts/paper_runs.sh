@@ -4,7 +4,8 @@
 # and its end time t_end t_base (the paper's, except Re33, which stops at the end of its averaging window
 # 52.15 t_base instead of 58.8: the 6.65 t_base after it are never averaged). Steps follow the CFL number
 # of the scene (the paper's 0.5). Snapshots with the fluid are written every SNAP steps inside each averaging
-# window's run, for dns-profiles (scripts/paper_profiles.sh).
+# window's run, for dns-profiles (scripts/paper_profiles.sh). Re8_140 (not the paper's) continues Re8 at
+# Re8's force to 140 t_base (docs/reference-runs.md "A deeper bed").
 #
 #   scripts/paper_runs.sh --match Re|Sh --out DIR [--scene FILE] [--ranks N] [--runs "Re67 Re17 Re8 Re33 Re8_140"]
 #                         [--snapshot-every N] [--set KEY=VALUE ...]

@@ -667,6 +667,7 @@ new_row; run_copy; row $F "option out of range" "--kernel-width-d-p 100 (wider t
 new_row; run_copy; row $F "option out of range" "--interface-phi 1.5" "--interface-phi" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --interface-phi 1.5
 new_row; run_copy; row $F "option out of range" "--static-strain -1" "--static-strain" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --static-strain -1
 new_row; run_copy; echo "[paper_run" >"$R/run/scene.toml"; row $F "garbage file" "a scene.toml that is not TOML" "scene.toml" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
+new_row; run_copy; printf '\n[paper_run]\nreference_height_m = -1.0\n' >>"$R/run/scene.toml"; row $F "option out of range" "a scene with paper_run.reference_height_m = -1" "scene.toml|reference_height_m" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
 new_row; run_copy; snap=$(ls "$R/run/snapshots"/snap_*.h5 | tail -1)
 "$py" -c "import h5py; h5py.File('$snap', 'r+').attrs['schema_version'] = 99"
 row $F "wrong-schema file" "a snapshot with schema_version = 99" "$(basename "$snap")|schema_version" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"

@@ -71,9 +71,10 @@ cp -r "$tmp/run" "$tmp/run_yref"
 printf '\n[paper_run]\nrun = "Re8"\nmatch = "Re"\nreference_height_m = 0.004\n' >>"$tmp/run_yref/scene.toml"
 run "$prof" "$tmp/run_yref" --from 0 --to 1 --out "$tmp/p/yref.h5" --summary "$tmp/p/yref.json"
 check "y_ref from the scene: exit 0" rc 0
-check "y_ref from the scene" grep -q '"y_ref_m": 0.004,' "$tmp/p/yref.json"
+y_ref_is() { /usr/bin/python3 -c "import json, sys; sys.exit(json.load(open(sys.argv[1]))['y_ref_m'] != float(sys.argv[2]))" "$@"; }
+check "y_ref from the scene" y_ref_is "$tmp/p/yref.json" 0.004
 run "$prof" "$tmp/run_yref" --from 0 --to 1 --out "$tmp/p/yref2.h5" --summary "$tmp/p/yref2.json" --y-ref-m 0.005
-check "--y-ref-m over the scene's" grep -q '"y_ref_m": 0.005,' "$tmp/p/yref2.json"
+check "--y-ref-m over the scene's" y_ref_is "$tmp/p/yref2.json" 0.005
 
 # The reduced run (the fluid as plane averages, as datasets/dns bundles runs): dns-profiles reads it to the
 # same Profile, bit for bit, and its snapshots are far smaller. Mutation tried: fluid_planes() leaving out

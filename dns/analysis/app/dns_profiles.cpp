@@ -107,7 +107,8 @@ int main(int argc, char** argv) {
     if (blocks < 1) throw UsageError("--blocks", "expected an integer >= 1");
     if (!(options.exclude_below_y_ref >= 0))
       throw UsageError("--exclude-below-y-ref", "expected a number >= 0");
-    if (!(options.y_ref_m >= 0)) throw UsageError("--y-ref-m", "expected a length >= 0 (0: L_y/3)");
+    if (!(options.y_ref_m >= 0))
+      throw UsageError("--y-ref-m", "expected a length >= 0 (0: the scene's, else L_y/3)");
     if (!(options.static_strain >= 0 && std::isfinite(options.static_strain)))
       throw UsageError("--static-strain", "expected a strain >= 0 (0: no static_bed column)");
     if (!(options.interface_phi > 0 && options.interface_phi < 1))

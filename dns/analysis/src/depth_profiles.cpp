@@ -647,8 +647,14 @@ double scene_reference_height(const fs::path& scene_toml) {
   std::stringstream text;
   text << in.rdbuf();
   const toml::table t = base::config::parse_toml(text.str(), scene_toml.string());
-  const std::optional<double> v = t["paper_run"]["reference_height_m"].value<double>();
-  return v && *v > 0 ? *v : 0.0;
+  const auto key = t["paper_run"]["reference_height_m"];
+  if (!key) return 0.0;
+  // run-dns validates the scenes it writes; a hand-edited one gets the same bound here.
+  const std::optional<double> v = key.value<double>();
+  if (!v || !std::isfinite(*v) || !(*v > 0))
+    throw base::InputError(scene_toml.string(), "paper_run.reference_height_m",
+                           "expected a finite length > 0 [m]");
+  return *v;
 }
 
 }  // namespace rheobed::dns::analysis

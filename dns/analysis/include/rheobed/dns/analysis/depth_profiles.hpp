@@ -134,7 +134,8 @@ double static_base_top(std::span<const double> y, std::span<const double> gamma_
 void flag_static_base(rheology::Profile& profile, double h_s, double strain);
 
 // paper_run.reference_height_m of a run's resolved scene.toml, or 0 when the scene has none (a scene
-// without [paper_run], or one that leaves y_ref at L_y/3); InputError naming the file for unreadable TOML.
+// without [paper_run], or one that leaves y_ref at L_y/3); InputError naming the file for unreadable TOML
+// and the key for a value that is not a finite length > 0.
 double scene_reference_height(const std::filesystem::path& scene_toml);
 
 // Averages the snapshots of one window. The first snapshot fixes the domain; every later one must match it
