@@ -594,7 +594,7 @@ rheology::Profile WindowAverage::full_profile() const {
   s["y_min_m"] = options_.exclude_below_y_ref * y_ref;
   s["closure_y_max_m"] = hi;
   // The static base needs a window: one snapshot (or two at one time) strains nothing.
-  if (options_.static_strain > 0 && count_ > 1 && t_last_ > t_first_)
+  if (options_.static_strain > 0 && t_last_ > t_first_)
     flag_static_base(out, static_base_top(y_, gamma_dot_p, t_last_ - t_first_, options_.static_strain),
                      options_.static_strain);
   return out;
