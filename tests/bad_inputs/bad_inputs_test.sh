@@ -666,6 +666,7 @@ new_row; run_copy; row $F "option out of range" "--dy-d-p 0" "--dy-d-p" -- "$pro
 new_row; run_copy; row $F "option out of range" "--kernel-width-d-p 100 (wider than half the channel)" "--kernel-width-d-p" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --kernel-width-d-p 100
 new_row; run_copy; row $F "option out of range" "--interface-phi 1.5" "--interface-phi" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --interface-phi 1.5
 new_row; run_copy; row $F "option out of range" "--static-strain -1" "--static-strain" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --static-strain -1
+new_row; run_copy; row $F "option out of range" "--rate fluids (not fluid or particles)" "--rate" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5" --rate fluids
 new_row; run_copy; echo "[paper_run" >"$R/run/scene.toml"; row $F "garbage file" "a scene.toml that is not TOML" "scene.toml" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
 new_row; run_copy; printf '\n[paper_run]\nreference_height_m = -1.0\n' >>"$R/run/scene.toml"; row $F "option out of range" "a scene with paper_run.reference_height_m = -1" "scene.toml|reference_height_m" -- "$prof" "$R/run" --from 0 --to 1 --out "$R/p.h5"
 new_row; run_copy; snap=$(ls "$R/run/snapshots"/snap_*.h5 | tail -1)

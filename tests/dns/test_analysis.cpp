@@ -438,6 +438,53 @@ TEST(DepthProfiles, TheStaticBaseIsTheRowsStrainedLessThanTheThresholdOverTheWin
   EXPECT_FALSE(one.full_profile().scalars.contains("h_s_m"));
 }
 
+// The rheology columns' rate: the fluid's by default (the paper's), the particles' with Rate::particles; both
+// rates are written beside it. The truth is the construction: the fluid shears at a everywhere, the spheres
+// at a above y_s and not at all below.
+TEST(DepthProfiles, TheRheologyRateIsTheFluidsOrTheParticlesAsAsked) {
+  const double y_s = 8e-3, a = 0.05, eta = 0.122;
+  auto profile = [&](AnalysisOptions::Rate rate) {
+    AnalysisOptions o;
+    o.exclude_below_y_ref = 0;
+    o.rate = rate;
+    const Snapshot s0 = shear_band(0.0, y_s, a), s1 = shear_band(1.0, y_s, a);
+    WindowAverage avg(s0, o);
+    avg.add(s0);
+    avg.add(s1);
+    return std::make_pair(avg.full_profile(), avg.kernel().half_width());
+  };
+  const auto [fluid, w] = profile(AnalysisOptions::Rate::fluid);
+  const auto [particles, w2] = profile(AnalysisOptions::Rate::particles);
+  EXPECT_EQ(fluid.scalars.at("rate_particles"), 0.0);
+  EXPECT_EQ(particles.scalars.at("rate_particles"), 1.0);
+  const double R = 0.5e-3, top = 20e-3;
+  const auto y = fluid.column("y_m");
+  int base = 0, flowing = 0;
+  for (std::size_t j = 0; j < y.size(); ++j) {
+    const bool in_base = y[j] > w + R && y[j]<y_s - w - R, in_flow = y[j]> y_s + w + R && y[j] < top - w - R;
+    if (!in_base && !in_flow) continue;
+    base += in_base, flowing += in_flow;
+    // Mutation tried: options.rate ignored (the fluid's rate always): the particles' base rows read a and
+    // this fails.
+    EXPECT_NEAR(particles.column("gamma_dot_1_s")[j], in_base ? 0.0 : a, 1e-6 * a) << y[j];
+    EXPECT_NEAR(fluid.column("gamma_dot_1_s")[j], a, 1e-3 * a) << y[j];
+    for (const auto* p : {&fluid, &particles}) {
+      EXPECT_EQ(p->column("gamma_dot_f_1_s")[j], fluid.column("gamma_dot_1_s")[j]) << y[j];
+      EXPECT_EQ(p->column("gamma_dot_p_1_s")[j], particles.column("gamma_dot_1_s")[j]) << y[j];
+      // J follows the chosen rate (mutation tried: J from the fluid's rate whatever the option: fails).
+      const double g = p->column("gamma_dot_1_s")[j], pp = p->column("p_p_pa")[j];
+      ASSERT_GT(pp, 0) << y[j];
+      if (g != 0) {
+        EXPECT_NEAR(p->column("J")[j], eta * std::abs(g) / pp, 1e-12) << y[j];
+      } else {
+        EXPECT_FALSE(p->column("J")[j] > 0) << y[j];  // no rate, no J (NaN)
+      }
+    }
+  }
+  EXPECT_GT(base, 10);
+  EXPECT_GT(flowing, 10);
+}
+
 TEST(DepthProfiles, AStaticBaseStartsAtTheBottomRow) {
   const std::vector<double> y = {0, 1, 2, 3, 4}, rest = {0, 0, 0, 1, 1}, moving = {1, 0, 0, 0, 0},
                             gap = {0, kNaN, 0, 0, 1};

@@ -4,7 +4,7 @@
 //   dns-profiles DIR --from T0 --to T1 --out profile.h5 [--csv profile.csv] [--summary s.json]
 //                [--plots DIR] [--kernel-width-d-p 1.5] [--dy-d-p 0.1] [--blocks N]
 //                [--y-ref-m Y] [--exclude-below-y-ref 0.68] [--interface-phi 0.05] [--keep-above-interface]
-//                [--static-strain 0.01]
+//                [--static-strain 0.01] [--rate fluid|particles]
 // The snapshots DIR/snapshots/snap_*.h5 with T0 <= time_s <= T1 are averaged in time by the trapezoidal
 // rule over their times (the method: depth_profiles.hpp, docs/dns-profiles.md). --blocks N also cuts them
 // into N consecutive blocks of (nearly) equal snapshot counts and writes each as its own Profile, OUT with
@@ -18,9 +18,10 @@
 // datasets/dns bundles runs.
 // The static base (the rows from the bottom up strained less than --static-strain over the window) is
 // flagged static_bed = 1, which fit-rheology leaves out (depth_profiles.hpp static_base_top); y_ref is the
-// scene's paper_run.reference_height_m when it sets one.
-// Exit 0 on success, 2 on bad input (one line naming the file and the field), 1 on an internal failure.
-// Outputs are written atomically after the whole window was read.
+// scene's paper_run.reference_height_m when it sets one. --rate particles makes du_p/dy the rate of the
+// rheology columns instead of the fluid's d<u_f>/dy (the paper's; AnalysisOptions::rate says when it
+// matters). Exit 0 on success, 2 on bad input (one line naming the file and the field), 1 on an internal
+// failure. Outputs are written atomically after the whole window was read.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -31,6 +32,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <string>
 
 #include "rheobed/base/atomic_file.hpp"
 #include "rheobed/base/error.hpp"
@@ -88,6 +90,10 @@ int main(int argc, char** argv) {
   app.add_option("--static-strain", options.static_strain,
                  "rows from the bottom up strained less than this over the window are the static base "
                  "(static_bed = 1; 0: no column)");
+  std::string rate = "fluid";
+  app.add_option("--rate", rate,
+                 "the shear rate of gamma_dot_1_s, J, eta_s and eta_n: fluid (d<u_f>/dy, the paper's) or "
+                 "particles (du_p/dy); both are written beside it");
   app.add_option("--exclude-below-y-ref", options.exclude_below_y_ref,
                  "leave out the rows below this times y_ref (the paper: 0.68; 0 keeps all)");
   app.add_option("--interface-phi", options.interface_phi, "h_p where phi falls through this value");
@@ -111,6 +117,9 @@ int main(int argc, char** argv) {
       throw UsageError("--y-ref-m", "expected a length >= 0 (0: the scene's, else L_y/3)");
     if (!(options.static_strain >= 0 && std::isfinite(options.static_strain)))
       throw UsageError("--static-strain", "expected a strain >= 0 (0: no static_bed column)");
+    if (rate != "fluid" && rate != "particles")
+      throw UsageError("--rate", "expected fluid or particles, got '" + rate + "'");
+    options.rate = rate == "fluid" ? da::AnalysisOptions::Rate::fluid : da::AnalysisOptions::Rate::particles;
     if (!(options.interface_phi > 0 && options.interface_phi < 1))
       throw UsageError("--interface-phi", "expected a number in (0, 1)");
 
@@ -202,7 +211,8 @@ int main(int argc, char** argv) {
     config << "from=" << t0 << " to=" << t1 << " kernel_width_d_p=" << options.kernel_width_d_p
            << " dy_d_p=" << options.dy_d_p << " blocks=" << blocks << " y_ref_m=" << options.y_ref_m
            << " exclude_below_y_ref=" << options.exclude_below_y_ref
-           << " interface_phi=" << options.interface_phi << " static_strain=" << options.static_strain;
+           << " interface_phi=" << options.interface_phi << " static_strain=" << options.static_strain
+           << " rate=" << rate;
     const rr::Provenance provenance = rheobed::base::make_provenance("dns-profiles", config.str(), inputs);
     rr::Profile profile = whole->profile();
     profile.provenance = provenance;

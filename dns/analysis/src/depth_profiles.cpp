@@ -488,13 +488,14 @@ rheology::Profile WindowAverage::full_profile() const {
   // gamma_dot_p: the same of u_p, the granular phase's rate, which decides the static base: in a bed at
   // rest the pore flow's u_f varies with the packing (the reduced bed's base: du_f/dy of both signs up to
   // 0.04 1/s where du_p/dy is 0.006 1/s), but the contact network strains only with the particles.
-  const std::vector<double>& u_for_rate = fluid_ ? u_f : u_p;
-  std::vector<double> gamma_dot_p(n, kNaN);
+  std::vector<double> gamma_dot_p(n, kNaN), gamma_dot_f(n, kNaN);
   for (std::size_t j = 0; j < n; ++j) {
     const std::size_t a = j == 0 ? 0 : j - 1, b = j + 1 < n ? j + 1 : j;
-    gamma_dot[j] = b > a ? (u_for_rate[b] - u_for_rate[a]) / (y_[b] - y_[a]) : kNaN;
-    gamma_dot_p[j] = b > a ? (u_p[b] - u_p[a]) / (y_[b] - y_[a]) : kNaN;
+    if (b == a) continue;
+    gamma_dot_p[j] = (u_p[b] - u_p[a]) / (y_[b] - y_[a]);
+    if (fluid_) gamma_dot_f[j] = (u_f[b] - u_f[a]) / (y_[b] - y_[a]);
   }
+  gamma_dot = fluid_ && options_.rate == AnalysisOptions::Rate::fluid ? gamma_dot_f : gamma_dot_p;
   const bool dipoles = fluid_ && with_dipoles_ == count_ && count_ > 0;
   std::vector<double> dipole(n, 0.0);
   if (dipoles)
@@ -520,6 +521,7 @@ rheology::Profile WindowAverage::full_profile() const {
   out.set_column("u_p_m_s", u_p);
   out.set_column("u_f_m_s", u_f);
   out.set_column("gamma_dot_1_s", gamma_dot);
+  if (fluid_) out.set_column("gamma_dot_f_1_s", gamma_dot_f, "1/s");
   out.set_column("gamma_dot_p_1_s", gamma_dot_p, "1/s");
   out.set_column("tau_pa", tau);
   out.set_column("p_p_pa", p_p);
@@ -564,6 +566,8 @@ rheology::Profile WindowAverage::full_profile() const {
   s["dy_m"] = n > 1 ? y_[1] - y_[0] : length_;
   s["y_ref_m"] = y_ref;
   s["interface_phi"] = options_.interface_phi;
+  // 1 when gamma_dot_1_s (and J, eta_s, eta_n) is the particles' rate, 0 the fluid's (AnalysisOptions::rate).
+  s["rate_particles"] = fluid_ && options_.rate == AnalysisOptions::Rate::fluid ? 0.0 : 1.0;
   s["body_force_x_n_m3"] = f_x;
   s["fluid_viscosity_pa_s"] = eta;
   s["fluid_density_kg_m3"] = rho_f;

@@ -114,6 +114,15 @@ struct AnalysisOptions {
   // |gamma_dot_p| (t1 - t0) with gamma_dot_p = du_p/dy (column gamma_dot_p_1_s),
   // stays below this (column static_bed = 1, scalar h_s_m its top; see static_base_top). 0: no column.
   double static_strain = 0.01;
+  // The rate of the rheology columns (gamma_dot_1_s, and J, eta_s, eta_n from it): the fluid's
+  // d<u_f>/dy (the paper's, §4: "gamma_dot = d<u_f>/dy") or the particles' du_p/dy. The Profile carries
+  // both beside it (gamma_dot_f_1_s with a fluid, gamma_dot_p_1_s). Why a choice: the immersed boundary
+  // leaks, and in a bed slower than its leak the pore fluid's rate is the leak's, not the bed's (the
+  // reduced bed's static base: pore fluid 0.32 mm/s, 26 times Darcy's, over spheres at 0.008 mm/s;
+  // docs/closed-loop.md "The pore flow"). The image method measures only the particles' rate. A dry run
+  // has the particles' rate either way.
+  enum class Rate { fluid, particles };
+  Rate rate = Rate::fluid;
 };
 
 // The top of the static base: the highest y of the contiguous rows from the bottom whose accumulated shear
