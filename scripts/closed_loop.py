@@ -10,7 +10,8 @@ static bed, and rows where either side is not finite are left out. Writes, in OU
   rows.csv        one line per compared row: run, y_m, J_dns, and each quantity from both sides
   bias_vs_J.csv   per decade of the DNS's J (1e-6 ... 1): rows, and the median and the 16-84 % range of
                   the image method's relative bias X_img/X_dns - 1 for tau, p_p, mu, J, gamma_dot, u_p, and of
-                  the difference phi_img - phi_dns
+                  the difference phi_img - phi_dns; gamma_dot_p compares the image's rate (du_p/dy) with the
+                  DNS particles' (gamma_dot_p_1_s), where the DNS's gamma_dot and J are its fluid's
   bias_vs_J.md    the same as a Markdown table (docs/closed-loop.md quotes it)
   bias_vs_J.png/.pdf  the relative biases against J_dns
 """
@@ -25,9 +26,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-RELATIVE = ["tau_pa", "p_p_pa", "mu", "J", "gamma_dot_1_s", "u_p_m_s"]
+RELATIVE = ["tau_pa", "p_p_pa", "mu", "J", "gamma_dot_1_s", "gamma_dot_p_1_s", "u_p_m_s"]
 LABELS = {"tau_pa": "tau", "p_p_pa": "p_p", "mu": "mu", "J": "J", "gamma_dot_1_s": "gamma_dot",
-          "u_p_m_s": "u_p", "phi": "phi"}
+          "gamma_dot_p_1_s": "gamma_dot_p", "u_p_m_s": "u_p", "phi": "phi"}
+# The image method measures the particles' rate only (gamma_dot = du_p/dy); the DNS's rheology columns use its
+# fluid's (the paper's choice), and it writes the particles' beside them. gamma_dot_p sets the image's rate
+# against the DNS particles': below the fluid's pore flow (IBM leakage, docs/closed-loop.md) the two DNS rates
+# part, and only this comparison measures the image method.
+IMAGE_COLUMN = {"gamma_dot_p_1_s": "gamma_dot_1_s"}
 
 
 def read(path):
@@ -43,6 +49,9 @@ def main(out, pairs):
         label, files = pair.split("=", 1)
         dns_path, img_path = files.split(",")
         dns, img = read(dns_path), read(img_path)
+        if "gamma_dot_p_1_s" not in dns:
+            sys.exit("closed_loop.py: %s: no column gamma_dot_p_1_s (a dns-profiles profile of 2026-12-24 or "
+                     "later)" % dns_path)
         y = img["y_m"]
         keep = (y >= dns["y_m"].min()) & (y <= dns["y_m"].max())
         if "static_bed" in img:
@@ -53,7 +62,7 @@ def main(out, pairs):
             r = {"run": label, "y_m": y[j], "J_dns": img["dns_J"][j]}
             ok = np.isfinite(r["J_dns"]) and r["J_dns"] > 0
             for k in RELATIVE + ["phi"]:
-                r[k + "_dns"], r[k + "_img"] = img["dns_" + k][j], img[k][j]
+                r[k + "_dns"], r[k + "_img"] = img["dns_" + k][j], img[IMAGE_COLUMN.get(k, k)][j]
                 ok = ok and np.isfinite(r[k + "_dns"]) and np.isfinite(r[k + "_img"])
             if ok:
                 rows.append(r)

@@ -54,7 +54,17 @@ for spec in "${runs[@]}"; do
   # The variant with the fluid measured: the DNS's own <u_f>(y) above h_p (its profile's u_f_m_s, smoothed by
   # the coarse-graining kernel) instead of the Couette-Poiseuille reconstruction from Q_f, which separates
   # the reconstruction's bias (through the pore flux, i.e. phi) from the rest.
-  sed 's|^\[fluid\]$|[fluid]\nvelocity_profile = "../dns_with_fluid.csv"|' "$out/$label/frames/experiment.toml" \
+  # The measured profile is the DNS's rows at least a kernel half width above its h_p and below the top wall
+  # (closure_y_max_m): nearer, the kernel reaches into the bed or is cut by the wall, and the parabola's
+  # curvature fitted through those rows gave G 9.5 % under F on the reduced bed (675.4 against 675 N/m^3
+  # without them).
+  awk -F, '/^# scalar h_p_m=/ { split($0, a, "="); hp = a[2] }
+    /^# scalar kernel_half_width_m=/ { split($0, a, "="); w = a[2] }
+    /^# scalar closure_y_max_m=/ { split($0, a, "="); top = a[2] }
+    /^#/ { print; next }
+    !header { print; header = 1; next }
+    $1 >= hp + w && $1 <= top { print }' "$out/$label/dns_with_fluid.csv" >"$out/$label/measured_fluid.csv"
+  sed 's|^\[fluid\]$|[fluid]\nvelocity_profile = "../measured_fluid.csv"|' "$out/$label/frames/experiment.toml" \
     >"$out/$label/frames/experiment_measured_fluid.toml"
   "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" \
     --meta "$out/$label/frames/experiment_measured_fluid.toml" --out "$out/$label/image_measured_fluid.h5" \

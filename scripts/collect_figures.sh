@@ -6,6 +6,7 @@
 #   eta_s_hydro_contact  eta_s split into its hydrodynamic and contact parts (the DNS: only it has the split)
 #   bed_momx_fluid_RUN, bed_momy_particle_RUN, bed_flow_RUN   the DNS stress balances and profiles of each run
 #   closed_loop_bias_vs_J   the image method's bias on frames rendered from the DNS (the project's own)
+#   closed_loop_static_base_bias_vs_J   the same on the reduced bed, whose base is static
 # OUT/figures/figures.txt lists each figure's source and data.
 #   scripts/collect_figures.sh OUT
 set -euo pipefail
@@ -35,4 +36,5 @@ for run in Re17 Re33 Re8; do
   take "bed_flow_$run" "$out/dns/paper/${run}_balances" fig_bed_flow depth_profiles.csv
 done
 take closed_loop_bias_vs_J "$out/closed_loop" bias_vs_J rows.csv bias_vs_J.csv bias_vs_J.md
+take closed_loop_static_base_bias_vs_J "$out/closed_loop_static_base" bias_vs_J rows.csv bias_vs_J.csv bias_vs_J.md
 echo "collect_figures.sh: $(wc -l <"$list") figures in $fig"

@@ -72,6 +72,13 @@ OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe
 # four time blocks) through fit-rheology as replicates of one run, beside the image method's fit of (2).
 "$bin/fits/fit-rheology" datasets/dns/sheared_bed_reduced/profile.block_*.h5 --scheme replicates \
   --out "$out/fits/dns_sheared_bed_reduced.json" --plots "$out/fits/dns_sheared_bed_reduced"
+# The same window with the particles' rate du_p/dy in J instead of the fluid's (dns-profiles --rate particles,
+# from the bundled reduced run): in this bed's slow layers the pore fluid's rate is the immersed boundary's
+# leak (docs/closed-loop.md "The pore flow").
+"$bin/dns/analysis/dns-profiles" datasets/dns/sheared_bed_reduced/reduced --from 0 --to 1e9 --rate particles \
+  --blocks 4 --out "$out/dns/sheared_bed_reduced_particle_rate.h5" >/dev/null
+"$bin/fits/fit-rheology" "$out"/dns/sheared_bed_reduced_particle_rate.block_*.h5 --scheme replicates \
+  --out "$out/fits/dns_sheared_bed_reduced_particle_rate.json"
 # (8) the paper's run chain on the narrowed bed (datasets/dns/paper_narrow, docs/reference-runs.md): dns-profiles
 # on the bundled reduced runs of Re17, Re33 and Re8 (their averaging windows; the fluid as plane averages), with
 # the stress-balance figures; fit-rheology on the three DNS profiles and the two image profiles together, with
@@ -93,12 +100,17 @@ done
 /usr/bin/python3 scripts/compare_fits.py "$out/fits/dns_vs_image.csv" \
   "DNS Re17 Re33 Re8 (narrowed bed, d_p/lambda 8)=$out/fits/dns_paper.json" \
   "DNS Re8 to 140 t_base (deeper bed, d_p/lambda 8)=$out/fits/dns_paper_deep_re8.json" \
+  "DNS reduced bed (static base), the fluid's rate=$out/fits/dns_sheared_bed_reduced.json" \
+  "DNS reduced bed (static base), the particles' rate=$out/fits/dns_sheared_bed_reduced_particle_rate.json" \
   "image method, bundled frames=$out/fits/experiments.json" \
   "DNS and images together=$out/fits/expsim.json"
 # (9) the closed loop (docs/closed-loop.md): frames rendered from the bundled DNS snapshots, reconstruct-images
 # on them, against the DNS's own profile of the same snapshots: the image method's bias against J.
 scripts/closed_loop.sh "$out/closed_loop" --bursts 8 Re17="$paper/Re17/reduced" Re33="$paper/Re33/reduced" \
   Re8="$paper/Re8/reduced"
+# ... and on the reduced sheared bed, whose base is static (datasets/dns/sheared_bed_reduced/reduced): the
+# image method where its A_c is measured where the method assumes it, down to J ~ 1e-5.
+scripts/closed_loop.sh "$out/closed_loop_static_base" --bursts 8 reduced=datasets/dns/sheared_bed_reduced/reduced
 # The paper's figures under the paper's names, with the data behind them (out/figures/figures.txt).
 scripts/collect_figures.sh "$out"
 echo "demo: results in $out/ (correlations/, experiments/, fits/, dns/); certified values in $data/truth.json," \

@@ -44,6 +44,9 @@ rheobed_warnings(test_dns_analysis)
 rheobed_discover(test_dns_analysis unit)
 add_test(NAME dns_profiles_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dns_profiles_cli_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(dns_profiles_cli PROPERTIES LABELS unit TIMEOUT 600)
+# The closed loop DNS -> frames -> reconstruct-images on the bundled static-base bed (issue 16; ~15 s).
+add_test(NAME closed_loop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(closed_loop PROPERTIES LABELS unit TIMEOUT 600)
 # The x-balance closure and p_p on the coupled sheared bed (issue 14): minutes, so label validation.
 add_test(NAME dns_profiles_validation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dns_profiles_validation.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${MPIEXEC_BIN})
 set_tests_properties(dns_profiles_validation PROPERTIES LABELS validation TIMEOUT 3600)

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The closed loop (scripts/closed_loop.sh; docs/closed-loop.md) on the bundled reduced sheared bed, whose base
+# is static: frames rendered from 8 of its 11 DNS snapshots (the demo's), reconstruct-images on them, against
+# the DNS's own coarse-grained profile of the same snapshots. The truth is the DNS's: its φ is the spheres' exact volume
+# under the kernel and its fluid the resolved field, neither of which the image method's grey levels, PIV or
+# Couette–Poiseuille reconstruction share.
+# usage: closed_loop_test.sh BUILD_DIR SOURCE_DIR
+set -u
+build=$1 src=$2
+source "$src/tests/cli_lib.sh"
+
+RHEOBED_BIN=$build run bash "$src/scripts/closed_loop.sh" "$tmp/cl" --bursts 8 \
+  reduced="$src/datasets/dns/sheared_bed_reduced/reduced"
+check "closed_loop.sh: exit 0" rc 0
+rc 0 || cat "$tmp/err"
+for f in rows.csv bias_vs_J.csv bias_vs_J.md bias_vs_J.png measured_fluid/bias_vs_J.csv fit_image_vs_dns.csv \
+         reduced/image.json reduced/measured_fluid.csv; do
+  check "closed_loop.sh: writes $f" test -s "$tmp/cl/$f"
+done
+/usr/bin/python3 - "$tmp/cl" <<'PY' >"$tmp/py.out" 2>&1
+import csv, json, sys
+d = sys.argv[1]
+rows = list(csv.DictReader(open(d + "/rows.csv")))
+J = [float(r["J_dns"]) for r in rows]
+# The static base reaches the quasi-static limit: rows from below 1e-4 to above 1e-1 (the narrowed bed's
+# runs, which creep to the floor, reach 1.6e-3 only).
+assert min(J) < 1e-4 and max(J) > 1e-1, (min(J), max(J))
+# With a static base, A_c is the grey level where phi = phi_c holds, and phi is right in the dense rows
+# (J < 1e-2; measured medians -0.025, +0.036, +0.005). Above, phi falls from 0.6 to 0 over 1.5 d_p and the
+# DNS's kernel (1.5 d_p half width) against the image's 0.5 d_p bins differ by +-0.1 row by row: not checked.
+# Mutation tried: phi_c in the rendered experiment.toml raised by 15 % (closed_loop.sh): this fails.
+for r in csv.DictReader(open(d + "/bias_vs_J.csv")):
+    if float(r["J_to"]) <= 1e-2:
+        assert abs(float(r["phi_median"])) < 0.06, ("phi", r["J_from"], r["phi_median"])
+# Given the DNS's fluid as the measured fluid, the mixture stress is the DNS's within 1 % in every decade
+# (measured: +0.1 %). Mutation tried: the measured profile with the rows within a kernel half width of h_p
+# and of the top wall kept (closed_loop.sh given dns_with_fluid.csv): -9.2 %, this fails.
+for r in csv.DictReader(open(d + "/measured_fluid/bias_vs_J.csv")):
+    assert abs(float(r["tau_median"])) < 0.01, ("tau, measured fluid", r["J_from"], r["tau_median"])
+# ... and G is the run's driving force (F = 675 N/m^3).
+g = json.load(open(d + "/reduced/image_measured_fluid.json"))["dpdx_pa_m"]
+assert abs(g + 675) < 0.01 * 675, g
+# Without it, the Couette-Poiseuille fluid from Q_f with u_f(h_p) = u_p,in (the top beads' velocity, slower
+# than the fluid at h_p) over-predicts tau: the method's known bias, measured +26 ... +29 %.
+for r in csv.DictReader(open(d + "/bias_vs_J.csv")):
+    assert 0.1 < float(r["tau_median"]) < 0.5, ("tau", r["J_from"], r["tau_median"])
+# The particles' rate is compared (the image method measures only it).
+assert "gamma_dot_p_1_s_dns" in rows[0] and "gamma_dot_p_median" in open(d + "/bias_vs_J.csv").readline()
+print("ok")
+PY
+check "closed loop: static-base bed (python checks)" grep -q '^ok$' "$tmp/py.out"
+grep -q '^ok$' "$tmp/py.out" || cat "$tmp/py.out"
+finish closed_loop
