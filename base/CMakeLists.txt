@@ -14,7 +14,8 @@ add_library(rheobed_base
   src/config.cpp
   src/xdmf.cpp
   src/time_series.cpp
-  src/particle_snapshot.cpp)
+  src/particle_snapshot.cpp
+  src/text_file.cpp)
 add_library(rheobed::base ALIAS rheobed_base)
 target_include_directories(rheobed_base PUBLIC include PRIVATE ${RHEOBED_VERSION_DIR})
 target_include_directories(rheobed_base SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})

@@ -16,15 +16,14 @@
 
 #include <csignal>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "rheobed/base/config.hpp"
 #include "rheobed/base/error.hpp"
 #include "rheobed/base/paths.hpp"
 #include "rheobed/base/program.hpp"
 #include "rheobed/base/reporter.hpp"
+#include "rheobed/base/text_file.hpp"
 #include "rheobed/dns/scene.hpp"
 #include "rheobed/dns/simulation.hpp"
 
@@ -54,14 +53,7 @@ extern "C" void on_signal(int signal) {
 }
 
 std::string read_scene_text(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    throw base::InputError(path.string(), "", "expected a scene file (TOML): no such file");
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  if (!in && !in.eof()) throw base::InputError(path.string(), "", "cannot be read");
-  return text.str();
+  return base::read_text_file(path, "a scene file (TOML)");
 }
 
 int finish(int code) {

@@ -1,9 +1,7 @@
 #include "rheobed/reconstruct/experiment.hpp"
 
-#include <fstream>
-#include <sstream>
-
 #include "rheobed/base/config.hpp"
+#include "rheobed/base/text_file.hpp"
 #include "rheobed/reconstruct/piv.hpp"
 
 namespace rheobed::reconstruct {
@@ -274,14 +272,7 @@ std::string experiment_reference() {
 }
 
 Experiment load_experiment(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw ExperimentError(path.string(), "", "expected a readable experiment.toml (no such file)");
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (!in && !in.eof()) throw ExperimentError(path.string(), "", "expected a readable experiment.toml");
-  Experiment e = parse_experiment(s.str(), path.string());
+  Experiment e = parse_experiment(base::read_text_file(path, "an experiment.toml"), path.string());
   const auto dir = path.parent_path();
   if (e.velocity_profile && e.velocity_profile->is_relative()) e.velocity_profile = dir / *e.velocity_profile;
   if (e.processing.mask_image && e.processing.mask_image->is_relative())

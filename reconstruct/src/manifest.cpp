@@ -2,12 +2,11 @@
 #include "rheobed/reconstruct/manifest.hpp"
 
 #include <cctype>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include "rheobed/base/config.hpp"
 #include "rheobed/base/error.hpp"
+#include "rheobed/base/text_file.hpp"
 
 namespace rheobed::reconstruct {
 
@@ -15,11 +14,8 @@ std::vector<ManifestRun> read_manifest(const std::filesystem::path& manifest) {
   namespace fs = std::filesystem;
   using base::InputError;
   const std::string source = manifest.string();
-  std::ifstream in(manifest, std::ios::binary);
-  if (!in) throw InputError(source, "", "a readable manifest (TOML with [[run]] tables)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  const toml::table doc = base::config::parse_toml(text.str(), source);
+  const toml::table doc = base::config::parse_toml(
+      base::read_text_file(manifest, "a manifest (TOML with [[run]] tables)"), source);
   for (const auto& [key, value] : doc)
     if (key.str() != "run")
       throw InputError(source, std::string(key.str()),

@@ -17,6 +17,7 @@
 #include "rheobed/base/least_squares.hpp"
 #include "rheobed/base/particle_snapshot.hpp"
 #include "rheobed/base/paths.hpp"
+#include "rheobed/base/text_file.hpp"
 #include "rheobed/base/time_series.hpp"
 #include "rheobed/base/xdmf.hpp"
 
@@ -136,6 +137,33 @@ TEST(AtomicFile, StaleTemporariesOfDeadProcessesAreRemoved) {
   EXPECT_FALSE(fs::exists(dead));
   EXPECT_TRUE(fs::exists(alive));
   EXPECT_TRUE(fs::exists(s.dir / "snap.h5"));
+}
+
+// read_text_file returns the bytes as written (a NUL, CR LF, no final newline) and names the file and its
+// role in every failure. (Unreadable by permission is not tested: the tests run as root, who reads anyway.)
+TEST(TextFile, ReadsTheBytesAndNamesEveryFailure) {
+  Scratch s;
+  const std::string bytes = std::string("a = 1\r\nb = \"x\"") + '\0' + "tail";
+  {
+    std::ofstream out(s.dir / "f.toml", std::ios::binary);
+    out << bytes;
+  }
+  EXPECT_EQ(base::read_text_file(s.dir / "f.toml", "a scene"), bytes);
+  { std::ofstream out(s.dir / "empty.toml"); }
+  EXPECT_EQ(base::read_text_file(s.dir / "empty.toml", "a scene"), "");
+  auto message = [&](const fs::path& p) {
+    try {
+      base::read_text_file(p, "a scene file (TOML)");
+    } catch (const base::InputError& e) {
+      EXPECT_EQ(e.file(), p.string());
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // Mutation tried: the directory test left out: a directory opens and reads as empty, and this fails.
+  EXPECT_EQ(message(s.dir / "missing.toml"),
+            (s.dir / "missing.toml").string() + ": expected a scene file (TOML) (no such file)");
+  EXPECT_EQ(message(s.dir), s.dir.string() + ": expected a scene file (TOML) (not a regular file)");
 }
 
 TEST(Paths, OutputsThatWouldDestroyInputsAreRefused) {

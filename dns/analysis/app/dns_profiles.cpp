@@ -29,7 +29,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -40,6 +39,7 @@
 #include "rheobed/base/program.hpp"
 #include "rheobed/base/provenance.hpp"
 #include "rheobed/base/reporter.hpp"
+#include "rheobed/base/text_file.hpp"
 #include "rheobed/dns/analysis/depth_profiles.hpp"
 #include "rheobed/rheology/profile_io.hpp"
 
@@ -182,10 +182,9 @@ int main(int argc, char** argv) {
       if (!reduced.empty()) {
         if (i == 0) {
           rheobed::base::create_output_directory(reduced / "snapshots");
-          std::ifstream in(dir / "scene.toml");
-          std::stringstream text;
-          text << in.rdbuf();
-          rheobed::base::write_text_atomically(reduced / "scene.toml", text.str());
+          rheobed::base::write_text_atomically(
+              reduced / "scene.toml",
+              rheobed::base::read_text_file(dir / "scene.toml", "a run's scene.toml"));
         }
         da::write_reduced_snapshot(reduced / "snapshots" / window[i].path.filename(), s);
       }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <sstream>
 #include <tuple>
@@ -12,6 +11,7 @@
 #include "rheobed/base/constants.hpp"
 #include "rheobed/base/error.hpp"
 #include "rheobed/base/h5.hpp"
+#include "rheobed/base/text_file.hpp"
 #include "rheobed/rheology/quantities.hpp"
 
 namespace rheobed::dns::analysis {
@@ -646,11 +646,8 @@ void flag_static_base(rheology::Profile& profile, double h_s, double strain) {
 }
 
 double scene_reference_height(const fs::path& scene_toml) {
-  std::ifstream in(scene_toml);
-  if (!in) throw base::InputError(scene_toml.string(), "file", "expected a readable scene.toml");
-  std::stringstream text;
-  text << in.rdbuf();
-  const toml::table t = base::config::parse_toml(text.str(), scene_toml.string());
+  const toml::table t =
+      base::config::parse_toml(base::read_text_file(scene_toml, "a run's scene.toml"), scene_toml.string());
   const auto key = t["paper_run"]["reference_height_m"];
   if (!key) return 0.0;
   // run-dns validates the scenes it writes; a hand-edited one gets the same bound here.
