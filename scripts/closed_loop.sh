@@ -26,7 +26,7 @@ while (($#)); do
 done
 ((${#runs[@]})) || { echo "closed_loop.sh: give at least one LABEL=RUN_DIR" >&2; exit 2; }
 mkdir -p "$out"
-pairs=() pairs_mf=() dns_profiles=() image_profiles=() image_mf_profiles=()
+pairs=() pairs_mf=() dns_profiles=() dns_p_profiles=() image_profiles=() image_mf_profiles=()
 for spec in "${runs[@]}"; do
   label=${spec%%=*} dir=${spec#*=}
   mapfile -t all < <(ls "$dir"/snapshots/snap_*.h5 | sort)
@@ -42,6 +42,9 @@ for spec in "${runs[@]}"; do
   for s in "${pick[@]}"; do ln -s "$(cd "$(dirname "$s")" && pwd)/$(basename "$s")" "$sel/snapshots/"; done
   "$bin/dns/analysis/dns-profiles" "$sel" --from 0 --to 1e9 --out "$out/$label/dns.h5" \
     --csv "$out/$label/dns.csv" >"$out/$label/dns-profiles.log"
+  # ... and with the particles' rate in J (the image method's only rate; docs/closed-loop.md "The pore flow").
+  "$bin/dns/analysis/dns-profiles" "$sel" --from 0 --to 1e9 --rate particles --out "$out/$label/dns_particle_rate.h5" \
+    >>"$out/$label/dns-profiles.log"
   # ... and with the clear fluid above h_p: the measured fluid profile of the variant below.
   "$bin/dns/analysis/dns-profiles" "$sel" --from 0 --to 1e9 --keep-above-interface \
     --out "$out/$label/dns_with_fluid.h5" --csv "$out/$label/dns_with_fluid.csv" >>"$out/$label/dns-profiles.log"
@@ -73,6 +76,7 @@ for spec in "${runs[@]}"; do
   pairs+=("$label=$out/$label/dns.h5,$out/$label/image.h5")
   pairs_mf+=("$label=$out/$label/dns.h5,$out/$label/image_measured_fluid.h5")
   dns_profiles+=("$out/$label/dns.h5") image_profiles+=("$out/$label/image.h5")
+  dns_p_profiles+=("$out/$label/dns_particle_rate.h5")
   image_mf_profiles+=("$out/$label/image_measured_fluid.h5")
   # The frames are a few MB each run: kept only as their truth and experiment.
   find "$out/$label/frames" -name 'frame_*' -delete
@@ -80,9 +84,12 @@ done
 /usr/bin/python3 "$src/scripts/closed_loop.py" "$out" "${pairs[@]}"
 /usr/bin/python3 "$src/scripts/closed_loop.py" "$out/measured_fluid" "${pairs_mf[@]}"
 "$bin/fits/fit-rheology" "${dns_profiles[@]}" --j-max "$jmax" --out "$out/fit_dns.json" >/dev/null
+"$bin/fits/fit-rheology" "${dns_p_profiles[@]}" --j-max "$jmax" --out "$out/fit_dns_particle_rate.json" >/dev/null
 "$bin/fits/fit-rheology" "${image_profiles[@]}" --j-max "$jmax" --out "$out/fit_image.json" >/dev/null
 "$bin/fits/fit-rheology" "${image_mf_profiles[@]}" --j-max "$jmax" --out "$out/fit_image_measured_fluid.json" \
   >/dev/null
 /usr/bin/python3 "$src/scripts/compare_fits.py" "$out/fit_image_vs_dns.csv" \
-  "DNS coarse grained (same snapshots)=$out/fit_dns.json" "image method on the rendered frames=$out/fit_image.json" \
+  "DNS coarse grained (same snapshots)=$out/fit_dns.json" \
+  "DNS coarse grained, the particles' rate in J=$out/fit_dns_particle_rate.json" \
+  "image method on the rendered frames=$out/fit_image.json" \
   "image method, the DNS's u_f as the measured fluid=$out/fit_image_measured_fluid.json"

@@ -14,6 +14,7 @@ RHEOBED_BIN=$build run bash "$src/scripts/closed_loop.sh" "$tmp/cl" --bursts 8 \
 check "closed_loop.sh: exit 0" rc 0
 rc 0 || cat "$tmp/err"
 for f in rows.csv bias_vs_J.csv bias_vs_J.md bias_vs_J.png measured_fluid/bias_vs_J.csv fit_image_vs_dns.csv \
+         fit_dns_particle_rate.json \
          reduced/image.json reduced/measured_fluid.csv; do
   check "closed_loop.sh: writes $f" test -s "$tmp/cl/$f"
 done
