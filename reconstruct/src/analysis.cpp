@@ -530,9 +530,13 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   // A_c: mean of A over [h_s - a_c_depth d_p, h_s] (the static bed), or below h_c when none is in view.
   const double a_c_top = a.h_s_found ? a.h_s : a.h_c;
   std::vector<double> ac;
+  a.a_c_bottom = kNaN, a.a_c_top = kNaN;
   for (std::size_t r = 0; r < a.A_row.size(); ++r)
-    if (a.grey.y[r] >= a_c_top - p.a_c_depth_d_p * d && a.grey.y[r] <= a_c_top && std::isfinite(a.A_row[r]))
+    if (a.grey.y[r] >= a_c_top - p.a_c_depth_d_p * d && a.grey.y[r] <= a_c_top && std::isfinite(a.A_row[r])) {
       ac.push_back(a.A_row[r]);
+      a.a_c_bottom = std::isnan(a.a_c_bottom) ? a.grey.y[r] : std::min(a.a_c_bottom, a.grey.y[r]);
+      a.a_c_top = std::isnan(a.a_c_top) ? a.grey.y[r] : std::max(a.a_c_top, a.grey.y[r]);
+    }
   const double rows_expected = p.a_c_depth_d_p * e.d_p_px();
   if (static_cast<double>(ac.size()) < 0.25 * rows_expected)
     throw ExperimentError(
@@ -879,6 +883,8 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["h_c_reached"] = a.h_c_reached ? 1.0 : 0.0;
   s["h_s_m"] = a.h_s;
   s["a_c_static_bed"] = a.h_s_found ? 1.0 : 0.0;
+  s["a_c_bottom_m"] = a.a_c_bottom;
+  s["a_c_top_m"] = a.a_c_top;
   s["tilt_deg"] = a.tilt_deg;
   s["tilt_stderr_deg"] = a.tilt_stderr_deg;
   s["tilt_estimated"] = a.tilt_estimated ? 1.0 : 0.0;

@@ -58,6 +58,11 @@ Accuracy run_and_compare(rc::RenderPreset p, const char* name) {
     const auto still = profile.column("static_bed"), y = profile.column("y_m");
     for (std::size_t k = 0; k < y.size(); ++k)
       EXPECT_EQ(still[k], y[k] <= a.h_s ? 1.0 : 0.0) << name << " " << y[k];
+    // A_c's rows span the window below h_s, a_c_depth_d_p (2) diameters, to within a grey-level row
+    // (mutation tried: the span left at its defaults, 0: fails).
+    const double row = e.pixel_m() * 1.01;
+    EXPECT_NEAR(a.a_c_top, a.h_s, row) << name;
+    EXPECT_NEAR(a.a_c_bottom, a.h_s - e.processing.a_c_depth_d_p * e.particle_diameter_m, row) << name;
   }
   const auto& c = acc.estimated;
   std::printf(

@@ -41,8 +41,14 @@ struct ImageAnalysis {
   double h_p_definition = 0;  // [m] |onset - kink|: how far the interface's two marks lie apart (0 if given)
   bool u_p_in_extrapolated = false;  // the bin on h_p had no valid PIV estimate: u_p,in extrapolated
   bool h_c_reached = true;           // false: u_p never fell below the fraction; h_c = the lowest bin
-  double h_s = 0;                    // the top of the static bed [m] (processing.static_u_px)
-  bool h_s_found = false;            // false: no static bin in view; A_c then comes from below h_c
+  // h_s: the top of the static bed [m] (processing.static_u_px), the lowest bin when none is found;
+  // h_s_found false: no static bin in view, and A_c comes from below h_c.
+  double h_s = 0;
+  bool h_s_found = false;
+  // The rows A_c was averaged over [m]: [h_s - a_c_depth_d_p d_p, h_s] (or below h_c) as far as the frames
+  // have usable rows there. A bottom above the window's (the channel's floor, a mask) says the static bed in
+  // view is thinner than the window: A_c then leans on the layer at the wall (docs/closed-loop.md).
+  double a_c_bottom = 0, a_c_top = 0;
   // The camera's roll [degrees] (tilt.hpp; processing.tilt_deg or estimated), its standard error (0 when
   // given), whether it was estimated from the top wall's edge (else the interface's), and whether the
   // frames were rotated back by it before everything else.
