@@ -528,15 +528,32 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
     }
   }
   // A_c: mean of A over [h_s - a_c_depth d_p, h_s] (the static bed), or below h_c when none is in view.
-  const double a_c_top = a.h_s_found ? a.h_s : a.h_c;
-  std::vector<double> ac;
-  a.a_c_bottom = kNaN, a.a_c_top = kNaN;
-  for (std::size_t r = 0; r < a.A_row.size(); ++r)
-    if (a.grey.y[r] >= a_c_top - p.a_c_depth_d_p * d && a.grey.y[r] <= a_c_top && std::isfinite(a.A_row[r])) {
-      ac.push_back(a.A_row[r]);
-      a.a_c_bottom = std::isnan(a.a_c_bottom) ? a.grey.y[r] : std::min(a.a_c_bottom, a.grey.y[r]);
-      a.a_c_top = std::isnan(a.a_c_top) ? a.grey.y[r] : std::max(a.a_c_top, a.grey.y[r]);
-    }
+  // A static bed whose window the frames cut by more than a quarter of its depth (h_s within 1.5 d_p of the
+  // floor, or a mask) is mostly the layer at the wall, whose coverage is not the bed's at phi_c: A_c then
+  // comes from below h_c too (a_c_static_bed = 0). Measured on frames rendered from DNS beds
+  // (docs/closed-loop.md): the reduced bed with 4 bursts read its floor's bin static, the window was cut to
+  // 0.10-0.74 mm and A_c = 0.81 against 0.53 in the bed (phi 0.9 too high); the narrowed bed's windows were
+  // cut to 0.19-1.2 mm (A_c 0.74-0.76 against 0.52-0.57 below h_c; phi +0.54 at J < 0.01, +0.02 now).
+  const double depth = p.a_c_depth_d_p * d;
+  auto window = [&](double top_y) {
+    std::vector<double> in_window;
+    a.a_c_bottom = kNaN, a.a_c_top = kNaN;
+    for (std::size_t r = 0; r < a.A_row.size(); ++r)
+      if (a.grey.y[r] >= top_y - depth && a.grey.y[r] <= top_y && std::isfinite(a.A_row[r])) {
+        in_window.push_back(a.A_row[r]);
+        a.a_c_bottom = std::isnan(a.a_c_bottom) ? a.grey.y[r] : std::min(a.a_c_bottom, a.grey.y[r]);
+        a.a_c_top = std::isnan(a.a_c_top) ? a.grey.y[r] : std::max(a.a_c_top, a.grey.y[r]);
+      }
+    return in_window;
+  };
+  double a_c_top = a.h_s_found ? a.h_s : a.h_c;
+  std::vector<double> ac = window(a_c_top);
+  a.a_c_static = a.h_s_found;
+  if (a.h_s_found && !(a.a_c_bottom <= a_c_top - 0.75 * depth)) {
+    a_c_top = a.h_c;
+    ac = window(a_c_top);
+    a.a_c_static = false;
+  }
   const double rows_expected = p.a_c_depth_d_p * e.d_p_px();
   if (static_cast<double>(ac.size()) < 0.25 * rows_expected)
     throw ExperimentError(
@@ -551,7 +568,7 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
     for (const auto& A : A_burst) {
       std::vector<double> rows;
       for (std::size_t r = 0; r < A.size(); ++r)
-        if (a.grey.y[r] >= a_c_top - p.a_c_depth_d_p * d && a.grey.y[r] <= a_c_top && std::isfinite(A[r]))
+        if (a.grey.y[r] >= a_c_top - depth && a.grey.y[r] <= a_c_top && std::isfinite(A[r]))
           rows.push_back(A[r]);
       if (!rows.empty()) per_burst.push_back(mean_of(rows));
     }
@@ -882,7 +899,7 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["measured_fluid_profile"] = measured_fluid ? 1.0 : 0.0;
   s["h_c_reached"] = a.h_c_reached ? 1.0 : 0.0;
   s["h_s_m"] = a.h_s;
-  s["a_c_static_bed"] = a.h_s_found ? 1.0 : 0.0;
+  s["a_c_static_bed"] = a.a_c_static ? 1.0 : 0.0;
   s["a_c_bottom_m"] = a.a_c_bottom;
   s["a_c_top_m"] = a.a_c_top;
   s["tilt_deg"] = a.tilt_deg;

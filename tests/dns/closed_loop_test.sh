@@ -51,4 +51,23 @@ print("ok")
 PY
 check "closed loop: static-base bed (python checks)" grep -q '^ok$' "$tmp/py.out"
 grep -q '^ok$' "$tmp/py.out" || cat "$tmp/py.out"
+# With 4 bursts the floor's bin reads static and A_c's window below it is cut by the floor: the rule of
+# reconstruct's analysis.cpp takes A_c from below h_c instead, and phi stays right. Mutation tried: the rule
+# removed (A_c from the cut window, 0.81): phi is 0.86-0.97 high, fit-rheology finds no point below
+# J = 0.01 and closed_loop.sh exits 2: this fails.
+RHEOBED_BIN=$build run bash "$src/scripts/closed_loop.sh" "$tmp/cl4" --bursts 4 \
+  reduced="$src/datasets/dns/sheared_bed_reduced/reduced"
+check "closed_loop.sh, 4 bursts: exit 0" rc 0
+/usr/bin/python3 - "$tmp/cl4" <<'PY' >"$tmp/py4.out" 2>&1
+import csv, json, sys
+d = sys.argv[1]
+s = json.load(open(d + "/reduced/image.json"))
+assert s["a_c_static_bed"] == 0 and s["a_c_bottom_m"] > 2e-3, (s["a_c_static_bed"], s["a_c_bottom_m"])
+for r in csv.DictReader(open(d + "/bias_vs_J.csv")):
+    if float(r["J_to"]) <= 1e-2:
+        assert abs(float(r["phi_median"])) < 0.06, ("phi", r["J_from"], r["phi_median"])
+print("ok")
+PY
+check "closed loop, 4 bursts: A_c from below h_c, phi right" grep -q '^ok$' "$tmp/py4.out"
+grep -q '^ok$' "$tmp/py4.out" || cat "$tmp/py4.out"
 finish closed_loop

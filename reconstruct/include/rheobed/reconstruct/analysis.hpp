@@ -49,6 +49,7 @@ struct ImageAnalysis {
   // have usable rows there. A bottom above the window's (the channel's floor, a mask) says the static bed in
   // view is thinner than the window: A_c then leans on the layer at the wall (docs/closed-loop.md).
   double a_c_bottom = 0, a_c_top = 0;
+  bool a_c_static = false;  // A_c from the static bed (false: from below h_c; see analysis.cpp)
   // The camera's roll [degrees] (tilt.hpp; processing.tilt_deg or estimated), its standard error (0 when
   // given), whether it was estimated from the top wall's edge (else the interface's), and whether the
   // frames were rotated back by it before everything else.
