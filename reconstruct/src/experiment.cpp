@@ -213,7 +213,9 @@ Table<Processing> processing_table() {
       "tilt_correct_above_deg", "degrees", "frames are rotated back by a roll at least this large",
       [](Processing& p) -> double& { return p.tilt_correct_above_deg; }, Range::closed(0, 5));
   t.number(
-      "a_c_depth_d_p", "d_p", "A_c: mean of A over [h_s - depth, h_s] (h_s: top of the static bed; else h_c)",
+      "a_c_depth_d_p", "d_p",
+      "A_c: mean of A over [h_s - depth, h_s] (h_s: top of the static bed; else, or when the frames cut that "
+      "window by more than a quarter, h_c)",
       [](Processing& p) -> double& { return p.a_c_depth_d_p; }, Range::left_open(0, 1000));
   t.boolean("side_wall_correction", "divide the clear-fluid flux by the duct factor (off, as in the paper)",
             [](Processing& p) -> bool& { return p.side_wall_correction; });
