@@ -436,6 +436,14 @@ TEST(DepthProfiles, TheStaticBaseIsTheRowsStrainedLessThanTheThresholdOverTheWin
   one.add(s0);
   EXPECT_FALSE(one.full_profile().has_column("static_bed"));
   EXPECT_FALSE(one.full_profile().scalars.contains("h_s_m"));
+  // Two snapshots at one time: a window of zero length strains nothing either (mutation tried: the guard on
+  // the snapshot count instead of the span: every row's strain is 0, the whole bed is flagged static and
+  // this fails).
+  WindowAverage twice(s0, o);
+  twice.add(s0);
+  twice.add(s0);
+  EXPECT_FALSE(twice.full_profile().has_column("static_bed"));
+  EXPECT_FALSE(twice.full_profile().scalars.contains("h_s_m"));
 }
 
 // The rheology columns' rate: the fluid's by default (the paper's), the particles' with Rate::particles; both
