@@ -535,16 +535,20 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   // 0.10-0.74 mm and A_c = 0.81 against 0.53 in the bed (phi 0.9 too high); the narrowed bed's windows were
   // cut to 0.19-1.2 mm (A_c 0.74-0.76 against 0.52-0.57 below h_c; phi +0.54 at J < 0.01, +0.02 now).
   const double depth = p.a_c_depth_d_p * d;
+  auto in_window = [&](std::size_t r, double top_y) {
+    return a.grey.y[r] >= top_y - depth && a.grey.y[r] <= top_y;
+  };
+  // The window's usable rows' A, and their span in a.a_c_bottom, a.a_c_top (fmin/fmax skip the NaN start).
   auto window = [&](double top_y) {
-    std::vector<double> in_window;
+    std::vector<double> rows;
     a.a_c_bottom = kNaN, a.a_c_top = kNaN;
     for (std::size_t r = 0; r < a.A_row.size(); ++r)
-      if (a.grey.y[r] >= top_y - depth && a.grey.y[r] <= top_y && std::isfinite(a.A_row[r])) {
-        in_window.push_back(a.A_row[r]);
-        a.a_c_bottom = std::isnan(a.a_c_bottom) ? a.grey.y[r] : std::min(a.a_c_bottom, a.grey.y[r]);
-        a.a_c_top = std::isnan(a.a_c_top) ? a.grey.y[r] : std::max(a.a_c_top, a.grey.y[r]);
+      if (in_window(r, top_y) && std::isfinite(a.A_row[r])) {
+        rows.push_back(a.A_row[r]);
+        a.a_c_bottom = std::fmin(a.a_c_bottom, a.grey.y[r]);
+        a.a_c_top = std::fmax(a.a_c_top, a.grey.y[r]);
       }
-    return in_window;
+    return rows;
   };
   double a_c_top = a.h_s_found ? a.h_s : a.h_c;
   std::vector<double> ac = window(a_c_top);
@@ -568,8 +572,7 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
     for (const auto& A : A_burst) {
       std::vector<double> rows;
       for (std::size_t r = 0; r < A.size(); ++r)
-        if (a.grey.y[r] >= a_c_top - depth && a.grey.y[r] <= a_c_top && std::isfinite(A[r]))
-          rows.push_back(A[r]);
+        if (in_window(r, a_c_top) && std::isfinite(A[r])) rows.push_back(A[r]);
       if (!rows.empty()) per_burst.push_back(mean_of(rows));
     }
     a.A_c_stderr = per_burst.size() >= 2 ? stderr_of(per_burst) : 0.0;

@@ -469,7 +469,8 @@ TEST(DepthProfiles, TheRheologyRateIsTheFluidsOrTheParticlesAsAsked) {
   const auto y = fluid.column("y_m");
   int base = 0, flowing = 0;
   for (std::size_t j = 0; j < y.size(); ++j) {
-    const bool in_base = y[j] > w + R && y[j]<y_s - w - R, in_flow = y[j]> y_s + w + R && y[j] < top - w - R;
+    const bool in_base = (y[j] > w + R) && (y[j] < y_s - w - R);
+    const bool in_flow = (y[j] > y_s + w + R) && (y[j] < top - w - R);
     if (!in_base && !in_flow) continue;
     base += in_base, flowing += in_flow;
     // Mutation tried: options.rate ignored (the fluid's rate always): the particles' base rows read a and

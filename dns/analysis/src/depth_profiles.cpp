@@ -495,7 +495,8 @@ rheology::Profile WindowAverage::full_profile() const {
     gamma_dot_p[j] = (u_p[b] - u_p[a]) / (y_[b] - y_[a]);
     if (fluid_) gamma_dot_f[j] = (u_f[b] - u_f[a]) / (y_[b] - y_[a]);
   }
-  gamma_dot = fluid_ && options_.rate == AnalysisOptions::Rate::fluid ? gamma_dot_f : gamma_dot_p;
+  const bool fluid_rate = fluid_ && options_.rate == AnalysisOptions::Rate::fluid;
+  gamma_dot = fluid_rate ? gamma_dot_f : gamma_dot_p;
   const bool dipoles = fluid_ && with_dipoles_ == count_ && count_ > 0;
   std::vector<double> dipole(n, 0.0);
   if (dipoles)
@@ -567,7 +568,7 @@ rheology::Profile WindowAverage::full_profile() const {
   s["y_ref_m"] = y_ref;
   s["interface_phi"] = options_.interface_phi;
   // 1 when gamma_dot_1_s (and J, eta_s, eta_n) is the particles' rate, 0 the fluid's (AnalysisOptions::rate).
-  s["rate_particles"] = fluid_ && options_.rate == AnalysisOptions::Rate::fluid ? 0.0 : 1.0;
+  s["rate_particles"] = fluid_rate ? 0.0 : 1.0;
   s["body_force_x_n_m3"] = f_x;
   s["fluid_viscosity_pa_s"] = eta;
   s["fluid_density_kg_m3"] = rho_f;
