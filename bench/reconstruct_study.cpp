@@ -31,7 +31,7 @@ namespace {
 struct Row {
   std::string knob, value;
   double h = 0, phi = 0, u = 0, G = 0, seconds = 0;
-  double u_in_model = 0, G_model = 0;  // signed errors against the bed flow [%]
+  double u_in_model = 0, G_model = 0, u_f_model = 0;  // signed errors against the bed flow [%]
   int failed = 0;
 };
 
@@ -61,6 +61,7 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
       row.h += std::abs(c.h_p_error_d_p), row.phi += c.phi_rms, row.u += 100 * c.u_p_rms_rel;
       row.G += 100 * std::abs(c.G_rel_error);
       row.u_in_model += 100 * c.u_p_in_model_rel_error, row.G_model += 100 * c.G_model_rel_error;
+      row.u_f_model += 100 * c.u_f_in_model_rel_error;
       ++ok;
     } catch (const std::exception&) {
       ++row.failed;
@@ -68,7 +69,7 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
   }
   if (ok) {
     row.h /= ok, row.phi /= ok, row.u /= ok, row.G /= ok, row.seconds /= ok;
-    row.u_in_model /= ok, row.G_model /= ok;
+    row.u_in_model /= ok, row.G_model /= ok, row.u_f_model /= ok;
   }
   return row;
 }
@@ -134,19 +135,33 @@ int main(int argc, char** argv) {
     std::snprintf(v, sizeof v, "%g", p.options.read_noise);
     rows.push_back(evaluate("read noise [levels]", v, p, seeds));
   }
+  // The fluid model (processing.fluid_model) and the drag-coupled solver's grid, its accuracy knob.
+  for (const char* model : {"couette-poiseuille", "drag-coupled"}) {
+    rc::RenderPreset p = base;
+    if (std::string(model) == "drag-coupled")
+      p.experiment.processing.fluid_model = rc::FluidModel::kDragCoupled;
+    rows.push_back(evaluate("fluid model", model, p, seeds));
+  }
+  for (int cells : {5, 10, 20, 40, 80, 160}) {
+    rc::RenderPreset p = base;
+    p.experiment.processing.fluid_model = rc::FluidModel::kDragCoupled;
+    p.experiment.processing.drag_cells_per_d_p = cells;
+    rows.push_back(evaluate("drag cells per d_p", std::to_string(cells), p, seeds));
+  }
   if (markdown) {
     std::printf(
         "| knob | value | \\|h_p error\\| [d_p] | phi RMS | u_p RMS [%% u_p,in] | \\|G error\\| [%%] | "
-        "u_p,in vs bed flow [%%] | G vs bed flow [%%] | analysis [s] | failed |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+        "u_p,in vs bed flow [%%] | G vs bed flow [%%] | u_f(h_p) vs bed flow [%%] | analysis [s] | failed "
+        "|\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
-    std::printf("%-22s %6s %10s %8s %8s %8s %10s %10s %10s %6s\n", "knob", "value", "h_p[d_p]", "phi_rms",
-                "u_p[%]", "G[%]", "u_in_bed[%]", "G_bed[%]", "seconds", "failed");
+    std::printf("%-22s %6s %10s %8s %8s %8s %10s %10s %10s %10s %6s\n", "knob", "value", "h_p[d_p]",
+                "phi_rms", "u_p[%]", "G[%]", "u_in_bed[%]", "G_bed[%]", "u_f_bed[%]", "seconds", "failed");
   }
   for (const auto& r : rows)
-    std::printf(markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %+.1f | %+.1f | %.3f | %d |\n"
-                         : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %10.1f %10.1f %10.3f %6d\n",
-                r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.u_in_model, r.G_model, r.seconds,
-                r.failed);
+    std::printf(markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %+.1f | %+.1f | %+.1f | %.3f | %d |\n"
+                         : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %10.1f %10.1f %10.1f %10.3f %6d\n",
+                r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.u_in_model, r.G_model, r.u_f_model,
+                r.seconds, r.failed);
   return 0;
 }

@@ -4,6 +4,7 @@ add_library(rheobed_rheology
   src/quantities.cpp
   src/interpolation.cpp
   src/two_phase.cpp
+  src/drag_coupled.cpp
   src/bed_flow.cpp
   src/profile.cpp
   src/profile_io.cpp)

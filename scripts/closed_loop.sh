@@ -5,8 +5,8 @@
 # dns: the run's own experiment, the camera of run12, the beads moved by their DNS velocities within a
 # burst); reconstruct-images turns them into a rheology profile, dns-profiles turns the same N snapshots into
 # the DNS's own, and closed_loop.py compares them row by row against J (OUT/bias_vs_J.*; OUT/measured_fluid/
-# the same with the DNS's u_f given to the image method as a measured fluid profile); fit-rheology fits every
-# side.
+# the same with the DNS's u_f given to the image method as a measured fluid profile; OUT/drag_coupled/ with
+# the drag-coupled fluid reconstruction); fit-rheology fits every side.
 #
 #   scripts/closed_loop.sh OUT_DIR [--bursts N] [--j-max J] LABEL=RUN_DIR [LABEL=RUN_DIR ...]
 set -euo pipefail
@@ -26,7 +26,7 @@ while (($#)); do
 done
 ((${#runs[@]})) || { echo "closed_loop.sh: give at least one LABEL=RUN_DIR" >&2; exit 2; }
 mkdir -p "$out"
-pairs=() pairs_mf=() dns_profiles=() dns_p_profiles=() image_profiles=() image_mf_profiles=()
+pairs=() pairs_mf=() pairs_dc=() image_dc_profiles=() dns_profiles=() dns_p_profiles=() image_profiles=() image_mf_profiles=()
 for spec in "${runs[@]}"; do
   label=${spec%%=*} dir=${spec#*=}
   mapfile -t all < <(ls "$dir"/snapshots/snap_*.h5 | sort)
@@ -73,6 +73,27 @@ for spec in "${runs[@]}"; do
     --meta "$out/$label/frames/experiment_measured_fluid.toml" --out "$out/$label/image_measured_fluid.h5" \
     --csv "$out/$label/image_measured_fluid.csv" --summary "$out/$label/image_measured_fluid.json" \
     >"$out/$label/reconstruct_measured_fluid.log" 2>&1
+  # The variant with the drag-coupled fluid (processing.fluid_model; rheology/drag_coupled.hpp): the same
+  # frames, the fluid reconstructed from Q_f by Brinkman's equation with a published drag instead of
+  # u_f(h_p) = u_p,in.
+  /usr/bin/python3 - "$out/$label/frames/experiment.toml" "$out/$label/frames/experiment_drag_coupled.toml" <<'PY'
+import re, sys
+text = open(sys.argv[1]).read()
+key = 'fluid_model = "drag-coupled"\n'
+if re.search(r"^fluid_model = .*$", text, flags=re.M):
+    text = re.sub(r"^fluid_model = .*\n", key, text, count=1, flags=re.M)
+elif re.search(r"^\[processing\]$", text, flags=re.M):
+    text = re.sub(r"^\[processing\]\n", "[processing]\n" + key, text, count=1, flags=re.M)
+else:
+    text = text.rstrip("\n") + "\n\n[processing]\n" + key
+open(sys.argv[2], "w").write(text)
+PY
+  "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" \
+    --meta "$out/$label/frames/experiment_drag_coupled.toml" --out "$out/$label/image_drag_coupled.h5" \
+    --csv "$out/$label/image_drag_coupled.csv" --summary "$out/$label/image_drag_coupled.json" \
+    >"$out/$label/reconstruct_drag_coupled.log" 2>&1
+  pairs_dc+=("$label=$out/$label/dns.h5,$out/$label/image_drag_coupled.h5")
+  image_dc_profiles+=("$out/$label/image_drag_coupled.h5")
   pairs+=("$label=$out/$label/dns.h5,$out/$label/image.h5")
   pairs_mf+=("$label=$out/$label/dns.h5,$out/$label/image_measured_fluid.h5")
   dns_profiles+=("$out/$label/dns.h5") image_profiles+=("$out/$label/image.h5")
@@ -83,13 +104,17 @@ for spec in "${runs[@]}"; do
 done
 /usr/bin/python3 "$src/scripts/closed_loop.py" "$out" "${pairs[@]}"
 /usr/bin/python3 "$src/scripts/closed_loop.py" "$out/measured_fluid" "${pairs_mf[@]}"
+/usr/bin/python3 "$src/scripts/closed_loop.py" "$out/drag_coupled" "${pairs_dc[@]}"
 "$bin/fits/fit-rheology" "${dns_profiles[@]}" --j-max "$jmax" --out "$out/fit_dns.json" >/dev/null
 "$bin/fits/fit-rheology" "${dns_p_profiles[@]}" --j-max "$jmax" --out "$out/fit_dns_particle_rate.json" >/dev/null
 "$bin/fits/fit-rheology" "${image_profiles[@]}" --j-max "$jmax" --out "$out/fit_image.json" >/dev/null
 "$bin/fits/fit-rheology" "${image_mf_profiles[@]}" --j-max "$jmax" --out "$out/fit_image_measured_fluid.json" \
   >/dev/null
+"$bin/fits/fit-rheology" "${image_dc_profiles[@]}" --j-max "$jmax" --out "$out/fit_image_drag_coupled.json" \
+  >/dev/null
 /usr/bin/python3 "$src/scripts/compare_fits.py" "$out/fit_image_vs_dns.csv" \
   "DNS coarse grained (same snapshots)=$out/fit_dns.json" \
   "DNS coarse grained, the particles' rate in J=$out/fit_dns_particle_rate.json" \
   "image method on the rendered frames=$out/fit_image.json" \
-  "image method, the DNS's u_f as the measured fluid=$out/fit_image_measured_fluid.json"
+  "image method, the DNS's u_f as the measured fluid=$out/fit_image_measured_fluid.json" \
+  "image method, the drag-coupled fluid=$out/fit_image_drag_coupled.json"

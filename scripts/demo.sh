@@ -40,8 +40,19 @@ done
 # on the exact profiles of those beds is what the image method should find; the difference is its bias.
 "$bin/fits/fit-rheology" datasets/frames/run1/exact_profile.csv datasets/frames/run12/exact_profile.csv \
   --out "$out/fits/experiments_exact.json" --plots "$out/fits/experiments_exact"
+# The same frames with the drag-coupled fluid (processing.fluid_model; docs/reconstruct.md "The drag-coupled
+# fluid"): the fluid streams through the top layer instead of moving with the top beads.
+for run in run1 run12; do
+  sed 's|^fluid_model = .*|fluid_model = "drag-coupled"|' "datasets/frames/$run/experiment.toml" \
+    >"$out/experiments/${run}_drag_coupled.toml"
+  "$bin/reconstruct/reconstruct-images" --frames "datasets/frames/$run" --meta "$out/experiments/${run}_drag_coupled.toml" \
+    --out "$out/experiments/${run}_drag_coupled.h5" --summary "$out/experiments/${run}_drag_coupled.json"
+done
+"$bin/fits/fit-rheology" "$out/experiments/run1_drag_coupled.h5" "$out/experiments/run12_drag_coupled.h5" \
+  --out "$out/fits/experiments_drag_coupled.json"
 /usr/bin/python3 scripts/compare_fits.py "$out/fits/image_vs_exact.csv" \
   "image method, bundled frames=$out/fits/experiments.json" \
+  "image method, bundled frames, drag-coupled fluid=$out/fits/experiments_drag_coupled.json" \
   "exact profiles of the rendered beds=$out/fits/experiments_exact.json"
 
 data=datasets/rheology

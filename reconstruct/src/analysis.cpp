@@ -18,6 +18,7 @@
 #include "rheobed/base/stats.hpp"
 #include "rheobed/reconstruct/piv.hpp"
 #include "rheobed/reconstruct/tilt.hpp"
+#include "rheobed/rheology/drag_coupled.hpp"
 #include "rheobed/rheology/profile_io.hpp"
 #include "rheobed/rheology/quantities.hpp"
 #include "rheobed/rheology/two_phase.hpp"
@@ -665,12 +666,27 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   // the measured values and 1; the error propagation below perturbs them), with the side-wall correction
   // when asked: the duct carries side_wall_flux_factor of the 2-D flux at the same G, so the 2-D-equivalent
   // clear-fluid flux is q_f / factor (DESIGN.md §4). G_2d_out: G before that correction.
-  auto reconstruct_at = [&](double h, double u_in, double phi_scale, double* G_2d_out = nullptr) {
+  // With the drag-coupled fluid the same steps solve Brinkman's equation instead (drag_out: its solution);
+  // the side-wall correction then scales its clear-fluid flux the same way, at its u_f(h_p).
+  const bool drag_coupled = p.fluid_model == FluidModel::kDragCoupled;
+  auto reconstruct_at = [&](double h, double u_in, double phi_scale, double* G_2d_out = nullptr,
+                            rh::DragCoupledFluid* drag_out = nullptr) {
     std::vector<double> u = u_bed, f = phi_bed;
     u[top] = u_in;
     for (double& v : f) v *= phi_scale;
-    rh::FluidReconstruction r =
-        rh::reconstruct_fluid(y_bed, f, u, {h, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s});
+    const rh::ChannelFlow channel{h, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s};
+    rh::FluidReconstruction r;
+    if (drag_coupled) {
+      // The drag needs 0 <= phi < 1: an image's phi can stray below 0 by noise in the top bin, and a
+      // random packing never exceeds 0.74, so the solve sees phi clamped to [0, 0.74].
+      for (double& v : f) v = std::clamp(v, 0.0, 0.74);
+      rh::DragCoupledFluid dc = rh::reconstruct_fluid_drag_coupled(
+          y_bed, f, u, channel, {e.particle_diameter_m, p.drag_cells_per_d_p});
+      r = dc.reconstruction;
+      if (drag_out) *drag_out = std::move(dc);
+    } else {
+      r = rh::reconstruct_fluid(y_bed, f, u, channel);
+    }
     if (G_2d_out) *G_2d_out = r.flow.pressure_gradient;
     if (p.side_wall_correction) {
       r.flow = rh::CouettePoiseuille::from_flux(
@@ -681,7 +697,8 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
     return r;
   };
   double G_2d = 0;
-  const rh::FluidReconstruction rec = reconstruct_at(a.h_p, a.u_p_in, 1.0, &G_2d);
+  rh::DragCoupledFluid drag_fluid;
+  const rh::FluidReconstruction rec = reconstruct_at(a.h_p, a.u_p_in, 1.0, &G_2d, &drag_fluid);
   const double h_f = e.channel_height_m - a.h_p;
   const double side_factor = p.side_wall_correction ? rh::side_wall_flux_factor(h_f, e.channel_width_m) : 1.0;
   double G = rec.flow.pressure_gradient, tau_f = rec.interface_stress;
@@ -738,7 +755,8 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
     const double y = a.bins.y[k];
     if (k <= top) {
       u_p_col[k] = a.u_p[k];
-      u_f[k] = u_bed[k];  // the fluid moves with the particles inside the bed (paper §2)
+      // The fluid moves with the particles inside the bed (paper §2), or the drag-coupled solution.
+      u_f[k] = drag_coupled && !measured_fluid ? drag_fluid.velocity(y) : u_bed[k];
       gdot[k] = gdot_bed[k];
       pp[k] = pp_bed[k];
     } else if (measured_fluid) {
@@ -877,7 +895,11 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   auto& s = prof.scalars;
   s["h_p_m"] = a.h_p;
   s["h_c_m"] = a.h_c;
-  s["u_p_in_m_s"] = rec.interface_velocity;
+  s["u_p_in_m_s"] = drag_coupled ? a.u_p_in : rec.interface_velocity;  // the particles' at h_p
+  // The fluid's velocity at h_p: the reconstructed flow's, or the measured parabola's.
+  s["u_f_in_m_s"] = measured_fluid ? parabola[0] + parabola[1] * a.h_p + parabola[2] * a.h_p * a.h_p
+                                   : rec.flow.interface_velocity;
+  s["fluid_drag_coupled"] = drag_coupled ? 1.0 : 0.0;
   s["phi_in"] = rec.interface_phi;
   s["q_f_m2_s"] = rec.clear_fluid_flux;
   s["dpdx_pa_m"] = G;

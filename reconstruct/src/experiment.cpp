@@ -219,6 +219,14 @@ Table<Processing> processing_table() {
       [](Processing& p) -> double& { return p.a_c_depth_d_p; }, Range::left_open(0, 1000));
   t.boolean("side_wall_correction", "divide the clear-fluid flux by the duct factor (off, as in the paper)",
             [](Processing& p) -> bool& { return p.side_wall_correction; });
+  t.choice<FluidModel>(
+      "fluid_model",
+      "the fluid's reconstruction: the paper's (u_f(h_p) = u_p,in), or coupled to the bed by drag (Brinkman)",
+      [](Processing& p) -> FluidModel& { return p.fluid_model; },
+      {{"couette-poiseuille", FluidModel::kCouettePoiseuille}, {"drag-coupled", FluidModel::kDragCoupled}});
+  t.integer<int>(
+      "drag_cells_per_d_p", "fluid_model = drag-coupled: the solver's grid cells per particle diameter",
+      [](Processing& p) -> int& { return p.drag_cells_per_d_p; }, base::config::IntRange{2, 10000});
   t.number(
       "gravity_m_s2", "m/s^2", "|g|", [](Processing& p) -> double& { return p.gravity_m_s2; },
       Range::left_open(0, 1000));

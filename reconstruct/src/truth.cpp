@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "rheobed/base/constants.hpp"
+#include "rheobed/rheology/drag_coupled.hpp"
 #include "rheobed/rheology/profile_io.hpp"
 #include "rheobed/rheology/two_phase.hpp"
 
@@ -99,10 +100,14 @@ TruthComparison compare_with_truth(const Experiment& e, const ImageAnalysis& a,
   std::vector<double> u(tt.u_p.begin(), tt.u_p.begin() + static_cast<std::ptrdiff_t>(top + 1));
   for (double& v : u)
     if (!std::isfinite(v)) v = 0;  // bins without beads in view (none inside a bed)
+  const rh::ChannelFlow channel{t.h_p_m, e.channel_height_m, e.flow_rate_m3_s / e.channel_width_m,
+                                e.fluid_viscosity_pa_s};
   const rh::FluidReconstruction rec =
-      rh::reconstruct_fluid(y, phi, u,
-                            rh::ChannelFlow{t.h_p_m, e.channel_height_m, e.flow_rate_m3_s / e.channel_width_m,
-                                            e.fluid_viscosity_pa_s});
+      e.processing.fluid_model == FluidModel::kDragCoupled
+          ? rh::reconstruct_fluid_drag_coupled(y, phi, u, channel,
+                                               {e.particle_diameter_m, e.processing.drag_cells_per_d_p})
+                .reconstruction
+          : rh::reconstruct_fluid(y, phi, u, channel);
   c.G_truth = rec.flow.pressure_gradient;
   c.G = profile.scalars.at("dpdx_pa_m");
   c.G_rel_error = (c.G - c.G_truth) / std::abs(c.G_truth);
@@ -112,6 +117,8 @@ TruthComparison compare_with_truth(const Experiment& e, const ImageAnalysis& a,
   c.u_p_in_model = std::isfinite(t.G_model) ? t.u_p_in_m_s : kNaN;
   c.G_model_rel_error = (c.G - c.G_model) / std::abs(c.G_model);
   c.u_p_in_model_rel_error = (c.u_p_in - c.u_p_in_model) / c.u_p_in_model;
+  c.u_f_in = profile.scalars.at("u_f_in_m_s");
+  c.u_f_in_model_rel_error = (c.u_f_in - c.u_p_in_model) / c.u_p_in_model;
   return c;
 }
 

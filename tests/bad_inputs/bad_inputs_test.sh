@@ -403,6 +403,10 @@ new_row; exp_mut 's/^frames_per_average = .*/frames_per_average = 0/'
 row $F "zero value" "processing.frames_per_average = 0" "exp.toml|processing.frames_per_average" -- recx
 new_row; exp_mut 's/^piv_mode = .*/piv_mode = "turbo"/'
 row $F "unknown value" "processing.piv_mode = \"turbo\"" "exp.toml|processing.piv_mode" -- recx
+new_row; exp_mut 's/^fluid_model = .*/fluid_model = "brinkman"/'
+row $F "unknown value" "processing.fluid_model = \"brinkman\"" "exp.toml|processing.fluid_model|drag-coupled" -- recx
+new_row; exp_mut 's/^fluid_model = .*/fluid_model = "drag-coupled"/; s/^drag_cells_per_d_p = .*/drag_cells_per_d_p = 1/'
+row $F "out of range" "processing.drag_cells_per_d_p = 1" "exp.toml|processing.drag_cells_per_d_p" -- recx
 new_row; exp_mut 's/^piv_deform = .*/piv_deform = true/'
 row $F "conflicting keys" "processing.piv_deform = true with piv_mode = \"ensemble\"" "exp.toml|processing.piv_deform" -- recx
 new_row; exp_mut 's/^piv_max_lag = .*/piv_max_lag = 9/; s/^piv_mode = .*/piv_mode = "instantaneous"/'

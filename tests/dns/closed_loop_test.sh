@@ -14,7 +14,7 @@ RHEOBED_BIN=$build run bash "$src/scripts/closed_loop.sh" "$tmp/cl" --bursts 8 \
 check "closed_loop.sh: exit 0" rc 0
 rc 0 || cat "$tmp/err"
 for f in rows.csv bias_vs_J.csv bias_vs_J.md bias_vs_J.png measured_fluid/bias_vs_J.csv fit_image_vs_dns.csv \
-         fit_dns_particle_rate.json \
+         fit_dns_particle_rate.json fit_image_drag_coupled.json drag_coupled/bias_vs_J.csv \
          reduced/image.json reduced/measured_fluid.csv; do
   check "closed_loop.sh: writes $f" test -s "$tmp/cl/$f"
 done
@@ -45,6 +45,17 @@ assert abs(g + 675) < 0.01 * 675, g
 # than the fluid at h_p) over-predicts tau: the method's known bias, measured +26 ... +29 %.
 for r in csv.DictReader(open(d + "/bias_vs_J.csv")):
     assert 0.1 < float(r["tau_median"]) < 0.5, ("tau", r["J_from"], r["tau_median"])
+# The drag-coupled fluid (processing.fluid_model = "drag-coupled"; rheology/drag_coupled.hpp) from the same
+# frames and Q_f, without the DNS's fluid: Brinkman's equation with van der Hoef et al.'s published drag of the
+# image's phi and u_p lets the fluid stream through the top layer, and tau is the DNS's within 2 % in every
+# decade (measured -0.2 ... +0.0 %), G within 2 % of F (measured -676.8), u_f(h_p) within 20 % of the DNS
+# fluid's there (10.5 against 11.5 mm/s). Mutation tried: fluid_model left at the paper's (closed_loop.sh
+# without the variant's key): tau +26 %, this fails.
+for r in csv.DictReader(open(d + "/drag_coupled/bias_vs_J.csv")):
+    assert abs(float(r["tau_median"])) < 0.02, ("tau, drag-coupled", r["J_from"], r["tau_median"])
+s = json.load(open(d + "/reduced/image_drag_coupled.json"))
+assert s["fluid_drag_coupled"] == 1 and abs(s["dpdx_pa_m"] + 675) < 0.02 * 675, s["dpdx_pa_m"]
+assert 9.2e-3 < s["u_f_in_m_s"] < 13.8e-3 and s["u_p_in_m_s"] < 2e-3, (s["u_f_in_m_s"], s["u_p_in_m_s"])
 # The particles' rate is compared (the image method measures only it).
 assert "gamma_dot_p_1_s_dns" in rows[0] and "gamma_dot_p_median" in open(d + "/bias_vs_J.csv").readline()
 print("ok")

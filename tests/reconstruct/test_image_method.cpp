@@ -1004,3 +1004,41 @@ TEST(ImageMethod, FlatFieldEvensAnUnevenSheet) {
     EXPECT_EQ(e.field(), "processing.flat_field_image") << e.what();
   }
 }
+
+// The drag-coupled fluid (processing.fluid_model; rheology/drag_coupled.hpp) against the bed flow the frames
+// were rendered from. The truth's assumptions differ from the model's: the bed flow is a continuum whose
+// fluid moves with the particles (infinite drag) and whose u_p rises to the fluid's at h_p; the image sees
+// rigid beads whose tops stay below h_p and move slower. The paper's reconstruction takes the top beads'
+// velocity for the fluid's (u_p,in -70 %) and puts the flux on G (|G| 10-16 % too large); the drag-coupled
+// fluid streams through the dilute top layer the image measures. Measured (seed 101 run-1-like, 102
+// run-12-like, 4 bursts; 2026-12-24): u_f(h_p) +7.3 %, +1.4 %; |G| 5.4 %, 4.9 % too small; the paper's fluid
+// -69.5 %, -73.2 % and 15.9 %, 10.5 % too large.
+TEST(ImageMethod, DragCoupledFluidFindsTheFluidAtTheInterfaceAndG) {
+  for (const char* name : {"run1", "run12"}) {
+    rc::RenderPreset p = rc::render_preset(name);
+    p.options.seed = std::string(name) == "run1" ? 101 : 102;
+    p.options.bursts = 4;
+    if (std::string(name) == "run12") p.options.width_px = 640;
+    const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+    const auto frames = as_float(run.frames);
+    rc::Experiment e = p.experiment;
+    e.processing.frames_per_average = p.options.frames_per_burst;
+    const rc::TruthComparison paper = analyse_rendered(e, run, frames, name);
+    e.processing.fluid_model = rc::FluidModel::kDragCoupled;
+    const rc::TruthComparison drag = analyse_rendered(e, run, frames, name);
+    std::printf(
+        "%s-like: against the bed flow, Couette-Poiseuille u_f(h_p) %+.1f %%, G %+.1f %%; drag-coupled "
+        "u_f(h_p) "
+        "%+.1f %%, G %+.1f %% (against its own reconstruction of the truth profile %+.2f %%)\n",
+        name, 100 * paper.u_f_in_model_rel_error, 100 * paper.G_model_rel_error,
+        100 * drag.u_f_in_model_rel_error, 100 * drag.G_model_rel_error, 100 * drag.G_rel_error);
+    // Mutation tried: fluid_model ignored by build_profile (the paper's fluid): u_f(h_p) -70 %, G 11-16 %
+    // off: this fails.
+    EXPECT_LT(std::abs(drag.u_f_in_model_rel_error), 0.10) << name;
+    EXPECT_LT(std::abs(drag.G_model_rel_error), 0.08) << name;
+    EXPECT_LT(std::abs(drag.G_model_rel_error), 0.7 * std::abs(paper.G_model_rel_error)) << name;
+    EXPECT_LT(std::abs(drag.G_rel_error), 0.05) << name;
+    // The particles' u_p,in is reported unchanged.
+    EXPECT_EQ(drag.u_p_in, paper.u_p_in) << name;
+  }
+}

@@ -26,6 +26,8 @@ namespace rheobed::reconstruct {
 using ExperimentError = base::InputError;
 
 enum class PivMode { kEnsemble, kInstantaneous };
+// The fluid the stresses are reconstructed from (rheology/two_phase.hpp, rheology/drag_coupled.hpp).
+enum class FluidModel { kCouettePoiseuille, kDragCoupled };
 
 struct Processing {
   // Frames per burst; PIV pairs are taken within a burst only (>= 2).
@@ -106,6 +108,13 @@ struct Processing {
   double a_c_depth_d_p = 2.0;
   // Side-wall correction of the clear-fluid flux (DESIGN.md §4; off, as in the paper).
   bool side_wall_correction = false;
+  // The fluid: the paper's Couette-Poiseuille reconstruction (u_f(h_p) = u_p,in, the fluid moving with the
+  // particles inside the bed), or the drag-coupled fluid (rheology/drag_coupled.hpp: Brinkman's equation
+  // with the van der Hoef et al. drag of the measured phi, u_p), which lets the fluid stream through the
+  // dilute top layer faster than the top beads. The default stays the paper's; docs/reconstruct.md
+  // measures both against frames whose fluid is known.
+  FluidModel fluid_model = FluidModel::kCouettePoiseuille;
+  int drag_cells_per_d_p = 40;  // the drag-coupled solver's grid (its accuracy knob)
   double gravity_m_s2 = 9.81;
 };
 
