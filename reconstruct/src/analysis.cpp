@@ -923,7 +923,7 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["dpdx_2d_pa_m"] = G_2d;
   s["measured_fluid_profile"] = measured_fluid ? 1.0 : 0.0;
   s["h_c_reached"] = a.h_c_reached ? 1.0 : 0.0;
-  s["h_s_m"] = a.h_s;
+  s["h_s_m"] = a.h_s_found ? a.h_s : kNaN;  // NaN (null in the JSON summary) when no static bin is in view
   s["a_c_static_bed"] = a.a_c_static ? 1.0 : 0.0;
   s["a_c_bottom_m"] = a.a_c_bottom;
   s["a_c_top_m"] = a.a_c_top;

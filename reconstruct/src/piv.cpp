@@ -103,8 +103,8 @@ struct Piv::Impl {
   Impl(int w_, int h_) : w(w_), h(h_), nc(w_ / 2 + 1) {
     std::lock_guard<std::mutex> lock(planner_mutex());
     Workspace ws(w, h, nc);
-    forward = fftwf_plan_dft_r2c_2d(h, w, ws.real, ws.spec_a, FFTW_MEASURE);
-    inverse = fftwf_plan_dft_c2r_2d(h, w, ws.prod, ws.real, FFTW_MEASURE);
+    forward = fftwf_plan_dft_r2c_2d(h, w, ws.real, ws.spec_a, FFTW_ESTIMATE);
+    inverse = fftwf_plan_dft_c2r_2d(h, w, ws.prod, ws.real, FFTW_ESTIMATE);
     if (!forward || !inverse)
       throw std::runtime_error("PIV: FFTW could not plan a " + std::to_string(w) + "x" + std::to_string(h) +
                                " window");

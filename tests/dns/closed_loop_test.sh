@@ -56,6 +56,10 @@ for r in csv.DictReader(open(d + "/drag_coupled/bias_vs_J.csv")):
 s = json.load(open(d + "/reduced/image_drag_coupled.json"))
 assert s["fluid_drag_coupled"] == 1 and abs(s["dpdx_pa_m"] + 675) < 0.02 * 675, s["dpdx_pa_m"]
 assert 9.2e-3 < s["u_f_in_m_s"] < 13.8e-3 and s["u_p_in_m_s"] < 2e-3, (s["u_f_in_m_s"], s["u_p_in_m_s"])
+# The image method finds no static bin in the creeping base with 8 bursts: h_s_m is null, not a bin's
+# height (mutation tried: the lowest bin reported, as before 2026-12-24: this fails).
+s = json.load(open(d + "/reduced/image.json"))
+assert s["a_c_static_bed"] == 0 and s["h_s_m"] is None, (s["a_c_static_bed"], s["h_s_m"])
 # The particles' rate is compared (the image method measures only it).
 assert "gamma_dot_p_1_s_dns" in rows[0] and "gamma_dot_p_median" in open(d + "/bias_vs_J.csv").readline()
 print("ok")

@@ -35,6 +35,11 @@ check "csv has the profile columns" grep -q '^y_m,phi,u_p_m_s,u_f_m_s,gamma_dot_
 check "h_p within 0.3 d_p of the truth" /usr/bin/python3 -c "
 import json,sys; s=json.load(open('$tmp/r1.json')); t=json.load(open('$d/truth.json'))
 sys.exit(0 if abs(s['h_p_m']-t['h_p_m']) < 0.3*t['d_p_m'] else 1)"
+# The same run again gives the same profile to the last digit (PIV's FFTW plans are FFTW_ESTIMATE: with
+# FFTW_MEASURE the timed choice of algorithm changed u_p in the 7th digit from run to run). Mutation tried:
+# FFTW_MEASURE plans: the CSVs differed in 3 of 3 pairs of runs, this fails.
+run "$rec" --frames "$d" --meta "$d/experiment.toml" --out "$tmp/r1b.h5" --csv "$tmp/r1b.csv"
+check "a second run gives the same profile" cmp -s <(grep -v '^#' "$tmp/r1.csv") <(grep -v '^#' "$tmp/r1b.csv")
 # The profile feeds fit-rheology.
 run "$build/fits/fit-rheology" "$tmp/r1.h5" --out "$tmp/fit.json" --bootstrap 50
 check "fit-rheology reads the profile" rc 0

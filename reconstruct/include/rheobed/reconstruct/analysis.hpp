@@ -41,8 +41,8 @@ struct ImageAnalysis {
   double h_p_definition = 0;  // [m] |onset - kink|: how far the interface's two marks lie apart (0 if given)
   bool u_p_in_extrapolated = false;  // the bin on h_p had no valid PIV estimate: u_p,in extrapolated
   bool h_c_reached = true;           // false: u_p never fell below the fraction; h_c = the lowest bin
-  // h_s: the top of the static bed [m] (processing.static_u_px), the lowest bin when none is found;
-  // h_s_found false: no static bin in view, and A_c comes from below h_c.
+  // h_s: the top of the static bed [m] (processing.static_u_px), the lowest bin when none is found (the
+  // summary's h_s_m is then NaN); h_s_found false: no static bin in view, and A_c comes from below h_c.
   double h_s = 0;
   bool h_s_found = false;
   // The rows A_c was averaged over [m]: [h_s - a_c_depth_d_p d_p, h_s] (or below h_c) as far as the frames
