@@ -1124,7 +1124,15 @@ RenderPreset dns_preset(const std::vector<fs::path>& snapshots, const std::strin
     } else if (h.domain_m[1] != e.channel_height_m || h.domain_m[2] != e.channel_width_m) {
       throw std::invalid_argument(file.string() + ": expected the first snapshot's domain (another run?)");
     }
-    q_sum += *q;
+    // The cells' <u> counts the spheres' interiors, whose immersed-boundary fluid moves with them: *q is
+    // the mixture's flux. The experiment's Q_f is the fluid's (the paper's eq. qf: the pump's), so the
+    // spheres' volume flux sum V_i u_i/(L_x L_z) comes off (the rigid motion's mean over a sphere is u_i).
+    // Before 2026-12-24 it did not: on the narrowed bed, whose particles carry 15 % of the flow, the image
+    // method was given a Q_f 15-18 % too large (docs/closed-loop.md).
+    double particle_flux = 0;
+    for (std::size_t i = 0; i < r.size(); ++i)
+      if (!r.fixed[i]) particle_flux += 4.0 / 3.0 * std::numbers::pi * std::pow(r.radius[i], 3) * r.u[i][0];
+    q_sum += *q - particle_flux / (h.domain_m[0] * h.domain_m[2]);
     double top = 0;
     for (std::size_t i = 0; i < r.size(); ++i) {
       top = std::max(top, r.x[i][1] + r.radius[i]);

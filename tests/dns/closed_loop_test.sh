@@ -48,7 +48,7 @@ for r in csv.DictReader(open(d + "/bias_vs_J.csv")):
 # The drag-coupled fluid (processing.fluid_model = "drag-coupled"; rheology/drag_coupled.hpp) from the same
 # frames and Q_f, without the DNS's fluid: Brinkman's equation with van der Hoef et al.'s published drag of the
 # image's phi and u_p lets the fluid stream through the top layer, and tau is the DNS's within 2 % in every
-# decade (measured -0.2 ... +0.0 %), G within 2 % of F (measured -676.8), u_f(h_p) within 20 % of the DNS
+# decade (measured -0.3 ... -0.1 %), G within 2 % of F (measured -675.8), u_f(h_p) within 20 % of the DNS
 # fluid's there (10.5 against 11.5 mm/s). Mutation tried: fluid_model left at the paper's (closed_loop.sh
 # without the variant's key): tau +26 %, this fails.
 for r in csv.DictReader(open(d + "/drag_coupled/bias_vs_J.csv")):
@@ -85,4 +85,24 @@ print("ok")
 PY
 check "closed loop, 4 bursts: A_c from below h_c, phi right" grep -q '^ok$' "$tmp/py4.out"
 grep -q '^ok$' "$tmp/py4.out" || cat "$tmp/py4.out"
+# The narrowed bed's Re8 (bundled reduced run; its particles carry ~15 % of the flow): the rendered
+# experiment's Q_f is the fluid's flux (render-frames --preset dns takes the spheres' volume flux off the
+# cells' mean u), so the drag-coupled fluid finds G within 3 % of F = 1494 N/m^3 (measured -1500.1) and
+# the Couette-Poiseuille one stays 10-25 % above (measured -1735). Mutation tried: the mixture's flux as
+# Q_f (render.cpp as before 2026-12-24): drag-coupled G -1848 (+24 %), this fails.
+RHEOBED_BIN=$build run bash "$src/scripts/closed_loop.sh" "$tmp/re8" --bursts 8 \
+  Re8="$src/datasets/dns/paper_narrow/match_re/Re8/reduced"
+check "closed_loop.sh, narrowed Re8: exit 0" rc 0
+/usr/bin/python3 - "$tmp/re8" <<'PY' >"$tmp/py8.out" 2>&1
+import json, sys
+d = sys.argv[1]
+F = 1494.2751742050002
+g = json.load(open(d + "/Re8/image_drag_coupled.json"))["dpdx_pa_m"]
+assert abs(-g / F - 1) < 0.03, ("drag-coupled G", g)
+g = json.load(open(d + "/Re8/image.json"))["dpdx_pa_m"]
+assert 0.10 < -g / F - 1 < 0.25, ("Couette-Poiseuille G", g)
+print("ok")
+PY
+check "closed loop, narrowed Re8: Q_f is the fluid's, drag-coupled G within 3 % of F" grep -q '^ok$' "$tmp/py8.out"
+grep -q '^ok$' "$tmp/py8.out" || cat "$tmp/py8.out"
 finish closed_loop

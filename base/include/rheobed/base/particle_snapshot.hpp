@@ -118,7 +118,9 @@ std::optional<ContactRecords> read_contact_records(hid_t file, const std::string
 ParticleSnapshot read_particle_snapshot(const std::filesystem::path& path);
 // The flow rate per unit width q = integral_0^L_y <u> dy [m^2/s] of a snapshot with its fluid (/fluid/u, or a
 // reduced snapshot's /fluid_planes/u: dns-profiles --reduced-run); empty without either. Its own read, so
-// that the particle readers above do not load the fluid.
+// that the particle readers above do not load the fluid. <u> averages every cell, the spheres' interiors
+// included (their immersed-boundary fluid moves with them): q is the mixture's flux, the fluid's plus the
+// spheres' volume flux.
 std::optional<double> read_flow_rate_per_width(const std::filesystem::path& path);
 
 }  // namespace rheobed::base
