@@ -551,11 +551,17 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
       }
     return rows;
   };
-  double a_c_top = a.h_s_found ? a.h_s : a.h_c;
+  // Below h_c the window stays clear of the bottom wall's layer (y < 1.5 d_p above y = 0, the wall: the
+  // fixed spheres and the wall's ordering, whose coverage is not the bed's): shifted up to start there.
+  // Measured on the narrowed DNS bed's Re33 (docs/closed-loop.md), which creeps to the floor with h_c at
+  // 2.3 mm: the window [0.3, 2.3] mm gave phi 0.09-0.13 too high above J = 0.01.
+  const double wall_layer = 1.5 * d;
+  auto below_h_c = [&] { return std::max(a.h_c, wall_layer + depth); };
+  double a_c_top = a.h_s_found ? a.h_s : below_h_c();
   std::vector<double> ac = window(a_c_top);
   a.a_c_static = a.h_s_found;
   if (a.h_s_found && !(a.a_c_bottom <= a_c_top - 0.75 * depth)) {
-    a_c_top = a.h_c;
+    a_c_top = below_h_c();
     ac = window(a_c_top);
     a.a_c_static = false;
   }

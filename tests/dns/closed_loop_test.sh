@@ -87,22 +87,38 @@ check "closed loop, 4 bursts: A_c from below h_c, phi right" grep -q '^ok$' "$tm
 grep -q '^ok$' "$tmp/py4.out" || cat "$tmp/py4.out"
 # The narrowed bed's Re8 (bundled reduced run; its particles carry ~15 % of the flow): the rendered
 # experiment's Q_f is the fluid's flux (render-frames --preset dns takes the spheres' volume flux off the
-# cells' mean u), so the drag-coupled fluid finds G within 3 % of F = 1494 N/m^3 (measured -1500.1) and
-# the Couette-Poiseuille one stays 10-25 % above (measured -1735). Mutation tried: the mixture's flux as
+# cells' mean u), so the drag-coupled fluid finds G within 3 % of F = 1494 N/m^3 (measured -1510.1) and
+# the Couette-Poiseuille one stays 10-25 % above (measured -1744). Mutation tried: the mixture's flux as
 # Q_f (render.cpp as before 2026-12-24): drag-coupled G -1848 (+24 %), this fails.
 RHEOBED_BIN=$build run bash "$src/scripts/closed_loop.sh" "$tmp/re8" --bursts 8 \
-  Re8="$src/datasets/dns/paper_narrow/match_re/Re8/reduced"
-check "closed_loop.sh, narrowed Re8: exit 0" rc 0
+  Re8="$src/datasets/dns/paper_narrow/match_re/Re8/reduced" Re33="$src/datasets/dns/paper_narrow/match_re/Re33/reduced"
+check "closed_loop.sh, narrowed Re8 and Re33: exit 0" rc 0
 /usr/bin/python3 - "$tmp/re8" <<'PY' >"$tmp/py8.out" 2>&1
 import json, sys
 d = sys.argv[1]
-F = 1494.2751742050002
+def body_force(run):  # the DNS's driving force F [N/m^3], from its profile
+    for line in open(d + "/" + run + "/dns.csv"):
+        if line.startswith("# scalar body_force_x_n_m3="):
+            return float(line.split("=")[1])
+F = body_force("Re8")
 g = json.load(open(d + "/Re8/image_drag_coupled.json"))["dpdx_pa_m"]
 assert abs(-g / F - 1) < 0.03, ("drag-coupled G", g)
 g = json.load(open(d + "/Re8/image.json"))["dpdx_pa_m"]
 assert 0.10 < -g / F - 1 < 0.25, ("Couette-Poiseuille G", g)
+# Re33 creeps to the floor with h_c at 2.3 mm: A_c's window below h_c starts 1.5 d_p above the wall (its
+# layer of fixed spheres is not the bed), and phi is right above J = 0.01 (median of Re33's rows there,
+# measured +0.01; G drag-coupled -5843 against F = 5977). Mutation tried: the window left at [h_c - 2 d_p,
+# h_c] = [0.3, 2.3] mm: phi +0.13, G -6621 (+11 %): this fails.
+import csv, statistics
+s33 = json.load(open(d + "/Re33/image.json"))
+assert s33["a_c_bottom_m"] >= 1.5e-3 - 1e-4, s33["a_c_bottom_m"]
+dphi = [float(r["phi_img"]) - float(r["phi_dns"]) for r in csv.DictReader(open(d + "/rows.csv"))
+        if r["run"] == "Re33" and 1e-2 <= float(r["J_dns"]) < 1e-1]
+assert len(dphi) >= 3 and abs(statistics.median(dphi)) < 0.05, dphi
+g = json.load(open(d + "/Re33/image_drag_coupled.json"))["dpdx_pa_m"]
+assert abs(-g / body_force("Re33") - 1) < 0.06, ("Re33 drag-coupled G", g)
 print("ok")
 PY
-check "closed loop, narrowed Re8: Q_f is the fluid's, drag-coupled G within 3 % of F" grep -q '^ok$' "$tmp/py8.out"
+check "closed loop, narrowed Re8, Re33: Q_f the fluid's, G within 3 and 6 % of F, A_c clear of the wall" grep -q '^ok$' "$tmp/py8.out"
 grep -q '^ok$' "$tmp/py8.out" || cat "$tmp/py8.out"
 finish closed_loop
