@@ -12,6 +12,7 @@
 #include <numeric>
 #include <span>
 #include <sstream>
+#include <stdexcept>
 
 #include "rheobed/base/constants.hpp"
 #include "rheobed/base/least_squares.hpp"
@@ -686,8 +687,15 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
       // The drag needs 0 <= phi < 1: an image's phi can stray below 0 by noise in the top bin, and a
       // random packing never exceeds 0.74, so the solve sees phi clamped to [0, 0.74].
       for (double& v : f) v = std::clamp(v, 0.0, 0.74);
-      rh::DragCoupledFluid dc = rh::reconstruct_fluid_drag_coupled(
-          y_bed, f, u, channel, {e.particle_diameter_m, p.drag_cells_per_d_p});
+      rh::DragCoupledFluid dc;
+      try {
+        dc = rh::reconstruct_fluid_drag_coupled(y_bed, f, u, channel,
+                                                {e.particle_diameter_m, p.drag_cells_per_d_p});
+      } catch (const std::invalid_argument& ex) {  // frames whose deepest bin shows no bed, say
+        throw ExperimentError("frames", "processing.fluid_model",
+                              std::string("a profile the drag-coupled fluid can be solved on (") + ex.what() +
+                                  "); or fluid_model = \"couette-poiseuille\"");
+      }
       r = dc.reconstruction;
       if (drag_out) *drag_out = std::move(dc);
     } else {
@@ -905,7 +913,7 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   // The fluid's velocity at h_p: the reconstructed flow's, or the measured parabola's.
   s["u_f_in_m_s"] = measured_fluid ? parabola[0] + parabola[1] * a.h_p + parabola[2] * a.h_p * a.h_p
                                    : rec.flow.interface_velocity;
-  s["fluid_drag_coupled"] = drag_coupled ? 1.0 : 0.0;
+  s["fluid_drag_coupled"] = drag_coupled && !measured_fluid ? 1.0 : 0.0;  // a measured fluid comes first
   s["phi_in"] = rec.interface_phi;
   s["q_f_m2_s"] = rec.clear_fluid_flux;
   s["dpdx_pa_m"] = G;

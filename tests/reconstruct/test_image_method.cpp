@@ -1040,5 +1040,19 @@ TEST(ImageMethod, DragCoupledFluidFindsTheFluidAtTheInterfaceAndG) {
     EXPECT_LT(std::abs(drag.G_rel_error), 0.05) << name;
     // The particles' u_p,in is reported unchanged.
     EXPECT_EQ(drag.u_p_in, paper.u_p_in) << name;
+    if (std::string(name) != "run1") continue;
+    // A profile the drag cannot be solved on (no bed in the deepest bin: its Darcy condition needs phi > 0)
+    // is an input error naming the key, not an internal one. Mutation tried: the catch removed (the
+    // rheology library's std::invalid_argument escapes): this fails.
+    rc::FrameSet set;
+    set.frames_per_burst = run.options.frames_per_burst;
+    rc::ImageAnalysis a = rc::analyse_frames(e, frames, set, name);
+    a.phi[0] = 0;
+    try {
+      rc::build_profile(e, a);
+      ADD_FAILURE() << "no error for a bed-less deepest bin";
+    } catch (const rc::ExperimentError& ex) {
+      EXPECT_NE(std::string(ex.what()).find("processing.fluid_model"), std::string::npos) << ex.what();
+    }
   }
 }
