@@ -20,11 +20,10 @@ for ((s = 1; s <= n; s++)); do
     width=() && [ "$run" = run12 ] && width=(--width 480)
     "$build/reconstruct/render-frames" --preset "$run" "${width[@]}" --bursts 4 --seed "$((1000 * s + ${#run}))" \
       --out "$d/frames" >/dev/null
-    sed 's|^fluid_model = .*|fluid_model = "drag-coupled"|' "$d/frames/experiment.toml" >"$d/drag_coupled.toml"
     "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/frames/experiment.toml" \
       --out "$d/cp.h5" >/dev/null 2>&1
-    "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/drag_coupled.toml" \
-      --out "$d/dc.h5" >/dev/null 2>&1
+    "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/frames/experiment.toml" \
+      --set 'processing.fluid_model="drag-coupled"' --out "$d/dc.h5" >/dev/null 2>&1
     rm -rf "$d/frames"
   done
   for m in cp dc; do

@@ -76,20 +76,8 @@ for spec in "${runs[@]}"; do
   # The variant with the drag-coupled fluid (processing.fluid_model; rheology/drag_coupled.hpp): the same
   # frames, the fluid reconstructed from Q_f by Brinkman's equation with a published drag instead of
   # u_f(h_p) = u_p,in.
-  /usr/bin/python3 - "$out/$label/frames/experiment.toml" "$out/$label/frames/experiment_drag_coupled.toml" <<'PY'
-import re, sys
-text = open(sys.argv[1]).read()
-key = 'fluid_model = "drag-coupled"\n'
-if re.search(r"^fluid_model = .*$", text, flags=re.M):
-    text = re.sub(r"^fluid_model = .*\n", key, text, count=1, flags=re.M)
-elif re.search(r"^\[processing\]$", text, flags=re.M):
-    text = re.sub(r"^\[processing\]\n", "[processing]\n" + key, text, count=1, flags=re.M)
-else:
-    text = text.rstrip("\n") + "\n\n[processing]\n" + key
-open(sys.argv[2], "w").write(text)
-PY
-  "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" \
-    --meta "$out/$label/frames/experiment_drag_coupled.toml" --out "$out/$label/image_drag_coupled.h5" \
+  "$bin/reconstruct/reconstruct-images" --frames "$out/$label/frames" --meta "$out/$label/frames/experiment.toml" \
+    --set 'processing.fluid_model="drag-coupled"' --out "$out/$label/image_drag_coupled.h5" \
     --csv "$out/$label/image_drag_coupled.csv" --summary "$out/$label/image_drag_coupled.json" \
     >"$out/$label/reconstruct_drag_coupled.log" 2>&1
   pairs_dc+=("$label=$out/$label/dns.h5,$out/$label/image_drag_coupled.h5")

@@ -43,9 +43,8 @@ done
 # The same frames with the drag-coupled fluid (processing.fluid_model; docs/reconstruct.md "The drag-coupled
 # fluid"): the fluid streams through the top layer instead of moving with the top beads.
 for run in run1 run12; do
-  sed 's|^fluid_model = .*|fluid_model = "drag-coupled"|' "datasets/frames/$run/experiment.toml" \
-    >"$out/experiments/${run}_drag_coupled.toml"
-  "$bin/reconstruct/reconstruct-images" --frames "datasets/frames/$run" --meta "$out/experiments/${run}_drag_coupled.toml" \
+  "$bin/reconstruct/reconstruct-images" --frames "datasets/frames/$run" --meta "datasets/frames/$run/experiment.toml" \
+    --set 'processing.fluid_model="drag-coupled"' \
     --out "$out/experiments/${run}_drag_coupled.h5" --summary "$out/experiments/${run}_drag_coupled.json"
 done
 "$bin/fits/fit-rheology" "$out/experiments/run1_drag_coupled.h5" "$out/experiments/run12_drag_coupled.h5" \

@@ -2,7 +2,7 @@
 // (the paper's §2; DESIGN.md §3-§4).
 //
 //   reconstruct-images --frames DIR --meta experiment.toml --out run.h5 [--csv run.csv]
-//                      [--summary run.json] [--series bursts.csv] [--plots DIR]
+//                      [--summary run.json] [--series bursts.csv] [--plots DIR] [--set table.key=value ...]
 //   reconstruct-images --manifest runs.toml --out-dir DIR   (every run; DIR/summary.csv; manifest.hpp)
 // Exit 0 on success, 2 on bad input or usage (one line on stderr naming the file, the field and what was
 // expected; nothing is written), 1 on an internal failure. Outputs are written atomically and only after
@@ -74,9 +74,10 @@ struct RunOutputs {
   fs::path out, csv, summary, series, plots;
 };
 
-rr::Profile analyse_run(const fs::path& frames, const fs::path& meta, const RunOutputs& o) {
+rr::Profile analyse_run(const fs::path& frames, const fs::path& meta, const RunOutputs& o,
+                        const std::vector<std::string>& sets) {
   const fs::path &out = o.out, &csv = o.csv, &summary = o.summary, &series = o.series, &plots = o.plots;
-  const rc::Experiment e = rc::load_experiment(meta);
+  const rc::Experiment e = rc::load_experiment(meta, sets);
   std::vector<fs::path> inputs{meta};
   const rc::FrameSet listed =
       rc::list_frames(frames, e.processing.frames_per_average, rc::reference_images(e));
@@ -134,7 +135,7 @@ rr::Profile analyse_run(const fs::path& frames, const fs::path& meta, const RunO
 
 // --manifest: every run of the manifest into DIR (NAME.h5, NAME.json, NAME_bursts.csv), then DIR/summary.csv
 // with one row per run, failed runs included (their error in the last column). Exit 2 when any failed.
-int run_manifest(const fs::path& manifest, const fs::path& dir) {
+int run_manifest(const fs::path& manifest, const fs::path& dir, const std::vector<std::string>& sets) {
   const std::vector<rc::ManifestRun> runs = rc::read_manifest(manifest);
   rheobed::base::create_output_directory(dir);
   static const char* kColumns[] = {"bursts",    "h_p_m",       "h_p_stderr_m", "h_c_m",
@@ -150,7 +151,7 @@ int run_manifest(const fs::path& manifest, const fs::path& dir) {
     try {
       const rr::Profile p = analyse_run(
           r.frames, r.meta,
-          {dir / (r.name + ".h5"), {}, dir / (r.name + ".json"), dir / (r.name + "_bursts.csv"), {}});
+          {dir / (r.name + ".h5"), {}, dir / (r.name + ".json"), dir / (r.name + "_bursts.csv"), {}}, sets);
       for (const char* c : kColumns) {
         const auto it = p.scalars.find(c);
         table << ',' << rr::format_double(it == p.scalars.end() ? rheobed::base::kNaN : it->second);
@@ -201,6 +202,11 @@ int main(int argc, char** argv) {
   app.add_option("--manifest", manifest,
                  "analyse every [[run]] of this TOML manifest into --out-dir, with one summary.csv");
   app.add_option("--out-dir", out_dir, "with --manifest: the directory of the runs' outputs");
+  std::vector<std::string> sets;
+  app.add_option("--set", sets,
+                 "override an experiment.toml key, table.key=value (repeatable; a TOML value, e.g. --set "
+                 "'processing.fluid_model=\"drag-coupled\"'; with --manifest, every run's); the profile's "
+                 "provenance records the resolved experiment");
   return rheobed::base::run_program("reconstruct-images", app, argc, argv, [&] {
     if (reference) {
       std::cout << rc::experiment_reference();
@@ -216,7 +222,7 @@ int main(int argc, char** argv) {
                                           {"--plots", plots}})
         if (!value.empty()) throw rheobed::base::UsageError(option, "is for one run: not with --manifest");
       if (out_dir.empty()) throw rheobed::base::UsageError("--out-dir", "is required with --manifest");
-      return run_manifest(manifest, out_dir);
+      return run_manifest(manifest, out_dir, sets);
     }
     if (!out_dir.empty()) throw rheobed::base::UsageError("--out-dir", "is for --manifest");
     for (const auto& [option, value] : {std::pair{"--frames", frames}, {"--meta", meta}, {"--out", out}})
@@ -224,7 +230,7 @@ int main(int argc, char** argv) {
     if (std::error_code ec; !fs::is_directory(frames, ec))
       throw rheobed::base::InputError(frames.string(), "--frames",
                                       "expected a directory of frames (*.png, *.tif, *.tiff)");
-    analyse_run(frames, meta, {out, csv, summary, series, plots});
+    analyse_run(frames, meta, {out, csv, summary, series, plots}, sets);
     return 0;
   });
 }

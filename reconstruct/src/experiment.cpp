@@ -281,8 +281,10 @@ std::string experiment_reference() {
          experiment_document().reference();
 }
 
-Experiment load_experiment(const std::filesystem::path& path) {
-  Experiment e = parse_experiment(base::read_text_file(path, "an experiment.toml"), path.string());
+Experiment load_experiment(const std::filesystem::path& path, const std::vector<std::string>& sets) {
+  std::string text = base::read_text_file(path, "an experiment.toml");
+  if (!sets.empty()) text = base::config::apply_overrides(text, sets, path.string());
+  Experiment e = parse_experiment(text, path.string());
   const auto dir = path.parent_path();
   if (e.velocity_profile && e.velocity_profile->is_relative()) e.velocity_profile = dir / *e.velocity_profile;
   if (e.processing.mask_image && e.processing.mask_image->is_relative())

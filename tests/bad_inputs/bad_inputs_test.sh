@@ -358,7 +358,7 @@ row $F "out-of-range values" "mu = 1e300 in every row" "huge.csv|mu" -- "$fit" "
 # ---------------------------------------------------------------------------------------------------------
 # reconstruct-images: experiment.toml
 F=reconstruct-images
-recx() { x "$rec" --frames "$fr" --meta "$R/exp.toml" --out "$R/o.h5" --csv "$R/o.csv" --summary "$R/o.json"; }
+recx() { x "$rec" --frames "$fr" --meta "$R/exp.toml" --out "$R/o.h5" --csv "$R/o.csv" --summary "$R/o.json" "$@"; }
 new_row; exp_mut '/^mm_per_pixel/d'
 row $F "missing key" "experiment.toml without camera.mm_per_pixel" "exp.toml|camera.mm_per_pixel" -- recx
 new_row; exp_mut '/^\[particles\]/,/^phi_c_stderr/d'
@@ -403,6 +403,8 @@ new_row; exp_mut 's/^frames_per_average = .*/frames_per_average = 0/'
 row $F "zero value" "processing.frames_per_average = 0" "exp.toml|processing.frames_per_average" -- recx
 new_row; exp_mut 's/^piv_mode = .*/piv_mode = "turbo"/'
 row $F "unknown value" "processing.piv_mode = \"turbo\"" "exp.toml|processing.piv_mode" -- recx
+new_row; exp_mut 's/^x//'
+row $F "malformed override" "--set processing.fluid_model (no value)" "--set|table.key=value" -- recx --set processing.fluid_model
 new_row; exp_mut 's/^fluid_model = .*/fluid_model = "brinkman"/'
 row $F "unknown value" "processing.fluid_model = \"brinkman\"" "exp.toml|processing.fluid_model|drag-coupled" -- recx
 new_row; exp_mut 's/^fluid_model = .*/fluid_model = "drag-coupled"/; s/^drag_cells_per_d_p = .*/drag_cells_per_d_p = 1/'

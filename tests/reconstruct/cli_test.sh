@@ -40,6 +40,18 @@ sys.exit(0 if abs(s['h_p_m']-t['h_p_m']) < 0.3*t['d_p_m'] else 1)"
 # FFTW_MEASURE plans: the CSVs differed in 3 of 3 pairs of runs, this fails.
 run "$rec" --frames "$d" --meta "$d/experiment.toml" --out "$tmp/r1b.h5" --csv "$tmp/r1b.csv"
 check "a second run gives the same profile" cmp -s <(grep -v '^#' "$tmp/r1.csv") <(grep -v '^#' "$tmp/r1b.csv")
+# --set overrides a key of experiment.toml (the drag-coupled fluid here) and the provenance records it; a
+# malformed or invalid override is a one-line error naming it, and nothing is written.
+run "$rec" --frames "$d" --meta "$d/experiment.toml" --out "$tmp/r1dc.h5" --summary "$tmp/r1dc.json" \
+  --set 'processing.fluid_model="drag-coupled"'
+check "--set: exits 0" rc 0
+check "--set: the summary says the drag-coupled fluid" grep -q '"fluid_drag_coupled": 1.0' "$tmp/r1dc.json"
+for bad in 'processing.fluid_model' 'processing.fluid_model="x"' 'processing.no_such_key=1'; do
+  run "$rec" --frames "$d" --meta "$d/experiment.toml" --out "$tmp/bad_set.h5" --set "$bad"
+  check "--set $bad: exit 2" rc 2
+  check "--set $bad: one line" one_line_err
+  check "--set $bad: nothing written" test ! -e "$tmp/bad_set.h5"
+done
 # The profile feeds fit-rheology.
 run "$build/fits/fit-rheology" "$tmp/r1.h5" --out "$tmp/fit.json" --bootstrap 50
 check "fit-rheology reads the profile" rc 0

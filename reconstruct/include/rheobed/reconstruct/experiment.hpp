@@ -18,6 +18,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "rheobed/base/error.hpp"
 
@@ -150,8 +151,9 @@ struct Experiment {
 
 // Parses and validates; `source` names the file in errors. Relative paths stay as written.
 Experiment parse_experiment(const std::string& text, const std::string& source);
-// Reads `path`; relative paths in it are resolved against its directory.
-Experiment load_experiment(const std::filesystem::path& path);
+// Reads `path`; relative paths in it are resolved against its directory. `sets`: "table.key=value"
+// overrides (reconstruct-images --set) applied to the text before it is parsed and validated.
+Experiment load_experiment(const std::filesystem::path& path, const std::vector<std::string>& sets = {});
 // TOML text that parse_experiment() reads back to the same values (every processing key written).
 std::string to_toml(const Experiment& experiment);
 // The bounds of every key and the rules across them, on an experiment however it was built.
