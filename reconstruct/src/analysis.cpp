@@ -521,12 +521,26 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   const double floor_m_s = p.static_u_px * e.pixel_m() / e.frame_interval_s;
   a.h_s = a.bins.y.front();
   a.h_s_found = false;
-  for (std::size_t k = top; k-- > 0;) {
-    if (a.bins.y[k] > a.h_c || !std::isfinite(a.u_p[k])) continue;
-    if (std::abs(a.u_p[k]) < floor_m_s) {
+  if (p.observation_s) {
+    // The strain over the observation, from the deepest bin up (processing.observation_s): a bin is static
+    // while |du_p/dy| T < static_strain, du_p/dy by the central difference of its neighbours (one-sided at
+    // the deepest bin); a bin without a valid u_p, or a neighbour without one, ends the static bed.
+    for (std::size_t k = 0; k + 1 < top && a.bins.y[k] <= a.h_c; ++k) {
+      const std::size_t below = k == 0 ? 0 : k - 1, above_k = k + 1;
+      if (!std::isfinite(a.u_p[below]) || !std::isfinite(a.u_p[above_k]) || !std::isfinite(a.u_p[k])) break;
+      const double rate = (a.u_p[above_k] - a.u_p[below]) / (a.bins.y[above_k] - a.bins.y[below]);
+      if (!(std::abs(rate) * *p.observation_s < p.static_strain)) break;
       a.h_s = a.bins.y[k];
       a.h_s_found = true;
-      break;
+    }
+  } else {
+    for (std::size_t k = top; k-- > 0;) {
+      if (a.bins.y[k] > a.h_c || !std::isfinite(a.u_p[k])) continue;
+      if (std::abs(a.u_p[k]) < floor_m_s) {
+        a.h_s = a.bins.y[k];
+        a.h_s_found = true;
+        break;
+      }
     }
   }
   // A_c: mean of A over [h_s - a_c_depth d_p, h_s] (the static bed), or below h_c when none is in view.

@@ -205,6 +205,13 @@ Table<Processing> processing_table() {
       "static_u_px", "px", "the static bed starts below h_c where |u_p| < this displacement per frame",
       [](Processing& p) -> double& { return p.static_u_px; }, Range::open(0, 100));
   t.number(
+      "observation_s", "s",
+      "the time the bursts span; with it the static bed is where |du_p/dy| observation_s < static_strain",
+      [](Processing& p) -> std::optional<double>& { return p.observation_s; }, Range::left_open(0, 1e9));
+  t.number(
+      "static_strain", "1", "with observation_s: the strain over it below which a bin is static",
+      [](Processing& p) -> double& { return p.static_strain; }, Range::open(0, 10));
+  t.number(
       "tilt_deg", "degrees",
       "the camera's roll against the channel (counterclockwise, y up); estimated from the mean image when "
       "absent",

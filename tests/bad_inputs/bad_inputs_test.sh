@@ -405,6 +405,8 @@ new_row; exp_mut 's/^piv_mode = .*/piv_mode = "turbo"/'
 row $F "unknown value" "processing.piv_mode = \"turbo\"" "exp.toml|processing.piv_mode" -- recx
 new_row; exp_mut 's/^x//'
 row $F "malformed override" "--set processing.fluid_model (no value)" "--set|table.key=value" -- recx --set processing.fluid_model
+new_row; exp_mut 's/^static_strain = .*/static_strain = 0.01\nobservation_s = -1.0/'
+row $F "negative value" "processing.observation_s = -1" "exp.toml|processing.observation_s" -- recx
 new_row; exp_mut 's/^fluid_model = .*/fluid_model = "brinkman"/'
 row $F "unknown value" "processing.fluid_model = \"brinkman\"" "exp.toml|processing.fluid_model|drag-coupled" -- recx
 new_row; exp_mut 's/^fluid_model = .*/fluid_model = "drag-coupled"/; s/^drag_cells_per_d_p = .*/drag_cells_per_d_p = 1/'

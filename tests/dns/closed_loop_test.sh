@@ -66,6 +66,23 @@ print("ok")
 PY
 check "closed loop: static-base bed (python checks)" grep -q '^ok$' "$tmp/py.out"
 grep -q '^ok$' "$tmp/py.out" || cat "$tmp/py.out"
+# The static criterion as a strain over the observation (processing.observation_s; dns-profiles' criterion):
+# the same 8 bursts' frames with the window's 0.45 s given find the static base that the displacement per
+# frame misses (the base creeps at 0.01-0.06 px per frame): h_s within 1 d_p of the DNS's (measured 5.37
+# against 5.95 mm), A_c from the static bed. Mutation tried: observation_s ignored by the analysis (the
+# displacement criterion): h_s null, this fails.
+run "$build/reconstruct/render-frames" --preset dns --snapshot "$tmp"/cl/reduced/selected/snapshots/snap_*.h5 \
+  --bursts 8 --out "$tmp/strain_frames"
+check "render-frames --preset dns (8 bursts): exit 0" rc 0
+run "$build/reconstruct/reconstruct-images" --frames "$tmp/strain_frames" \
+  --meta "$tmp/strain_frames/experiment.toml" --set processing.observation_s=0.45 \
+  --out "$tmp/strain.h5" --summary "$tmp/strain.json"
+check "reconstruct-images with processing.observation_s: exit 0" rc 0
+check "the strain criterion finds the static base within 1 d_p of the DNS's" /usr/bin/python3 -c "
+import json, sys
+s = json.load(open('$tmp/strain.json'))
+h = [float(l.split('=')[1]) for l in open('$tmp/cl/reduced/dns.csv') if l.startswith('# scalar h_s_m=')][0]
+sys.exit(0 if s['h_s_m'] is not None and abs(s['h_s_m'] - h) < 1e-3 and s['a_c_static_bed'] == 1 else 1)"
 # With 4 bursts the floor's bin reads static and A_c's window below it is cut by the floor: the rule of
 # reconstruct's analysis.cpp takes A_c from below h_c instead, and phi stays right. Mutation tried: the rule
 # removed (A_c from the cut window, 0.81): phi is 0.86-0.97 high, fit-rheology finds no point below

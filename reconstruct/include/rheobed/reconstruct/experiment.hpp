@@ -96,6 +96,12 @@ struct Processing {
   // below yield). Measured on the bundled frames: |u_p| of 1e-4 to 6e-4 px per frame in the static
   // bed, 4.5e-3 where the bed still creeps.
   double static_u_px = 0.001;
+  // The time the bursts span [s] (from the first burst's first frame to the last burst's last): with it, the
+  // static bed is instead where the particles strain less than static_strain over that time, |du_p/dy|
+  // observation_s < static_strain, from the deepest bin up and not above h_c (dns-profiles' criterion,
+  // --static-strain): a base that creeps 0.01 px a frame but strains < 1 % over a run is at rest.
+  std::optional<double> observation_s;
+  double static_strain = 0.01;
   // The camera's roll against the channel [degrees, counterclockwise with y up, as render-frames
   // --tilt-deg] (tilt.hpp): given, or estimated from the mean image around the interface when absent. The
   // frames are rotated back by it when |tilt| >= tilt_correct_above_deg and, for an estimate, >= 3 of its
