@@ -20,6 +20,7 @@
 #include "rheobed/reconstruct/piv.hpp"
 #include "rheobed/reconstruct/tilt.hpp"
 #include "rheobed/rheology/drag_coupled.hpp"
+#include "rheobed/rheology/interpolation.hpp"
 #include "rheobed/rheology/profile_io.hpp"
 #include "rheobed/rheology/quantities.hpp"
 #include "rheobed/rheology/two_phase.hpp"
@@ -523,13 +524,12 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   a.h_s_found = false;
   if (p.observation_s) {
     // The strain over the observation, from the deepest bin up (processing.observation_s): a bin is static
-    // while |du_p/dy| T < static_strain, du_p/dy by the central difference of its neighbours (one-sided at
-    // the deepest bin); a bin without a valid u_p, or a neighbour without one, ends the static bed.
+    // while |du_p/dy| T < static_strain, du_p/dy the profile's finite differences (rheology::shear_rate); a
+    // bin without a valid u_p, or a neighbour without one, has no rate and ends the static bed.
+    const std::vector<double> rate = rheology::shear_rate(std::span(a.bins.y).first(top + 1),
+                                                          std::span<const double>(a.u_p).first(top + 1));
     for (std::size_t k = 0; k + 1 < top && a.bins.y[k] <= a.h_c; ++k) {
-      const std::size_t below = k == 0 ? 0 : k - 1, above_k = k + 1;
-      if (!std::isfinite(a.u_p[below]) || !std::isfinite(a.u_p[above_k]) || !std::isfinite(a.u_p[k])) break;
-      const double rate = (a.u_p[above_k] - a.u_p[below]) / (a.bins.y[above_k] - a.bins.y[below]);
-      if (!(std::abs(rate) * *p.observation_s < p.static_strain)) break;
+      if (!std::isfinite(a.u_p[k]) || !(std::abs(rate[k]) * *p.observation_s < p.static_strain)) break;
       a.h_s = a.bins.y[k];
       a.h_s_found = true;
     }
@@ -656,6 +656,31 @@ std::array<double, 3> fit_parabola(const std::vector<double>& y, const std::vect
 
 }  // namespace
 
+rheology::FluidReconstruction reconstruct_fluid_of_model(const Experiment& e, std::span<const double> y,
+                                                         std::span<const double> phi,
+                                                         std::span<const double> u_p,
+                                                         const rheology::ChannelFlow& channel,
+                                                         rheology::DragCoupledFluid* drag_out) {
+  if (e.processing.fluid_model != FluidModel::kDragCoupled)
+    return rheology::reconstruct_fluid(y, phi, u_p, channel);
+  // The drag needs 0 <= phi < 1: an image's phi can stray below 0 by noise in the top bin, and a random
+  // packing never exceeds 0.74, so the solve sees phi clamped to [0, 0.74].
+  std::vector<double> f(phi.begin(), phi.end());
+  for (double& v : f) v = std::clamp(v, 0.0, 0.74);
+  rheology::DragCoupledFluid dc;
+  try {
+    dc = rheology::reconstruct_fluid_drag_coupled(y, f, u_p, channel,
+                                                  {e.particle_diameter_m, e.processing.drag_cells_per_d_p});
+  } catch (const std::invalid_argument& ex) {  // frames whose deepest bin shows no bed, say
+    throw ExperimentError("frames", "processing.fluid_model",
+                          std::string("a profile the drag-coupled fluid can be solved on (") + ex.what() +
+                              "); or fluid_model = \"couette-poiseuille\"");
+  }
+  rheology::FluidReconstruction r = dc.reconstruction;
+  if (drag_out) *drag_out = std::move(dc);
+  return r;
+}
+
 rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   namespace rh = rheobed::rheology;
   const Processing& p = e.processing;
@@ -695,26 +720,8 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
     std::vector<double> u = u_bed, f = phi_bed;
     u[top] = u_in;
     for (double& v : f) v *= phi_scale;
-    const rh::ChannelFlow channel{h, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s};
-    rh::FluidReconstruction r;
-    if (drag_coupled) {
-      // The drag needs 0 <= phi < 1: an image's phi can stray below 0 by noise in the top bin, and a
-      // random packing never exceeds 0.74, so the solve sees phi clamped to [0, 0.74].
-      for (double& v : f) v = std::clamp(v, 0.0, 0.74);
-      rh::DragCoupledFluid dc;
-      try {
-        dc = rh::reconstruct_fluid_drag_coupled(y_bed, f, u, channel,
-                                                {e.particle_diameter_m, p.drag_cells_per_d_p});
-      } catch (const std::invalid_argument& ex) {  // frames whose deepest bin shows no bed, say
-        throw ExperimentError("frames", "processing.fluid_model",
-                              std::string("a profile the drag-coupled fluid can be solved on (") + ex.what() +
-                                  "); or fluid_model = \"couette-poiseuille\"");
-      }
-      r = dc.reconstruction;
-      if (drag_out) *drag_out = std::move(dc);
-    } else {
-      r = rh::reconstruct_fluid(y_bed, f, u, channel);
-    }
+    rh::FluidReconstruction r = reconstruct_fluid_of_model(
+        e, y_bed, f, u, {h, e.channel_height_m, q_exp, e.fluid_viscosity_pa_s}, drag_out);
     if (G_2d_out) *G_2d_out = r.flow.pressure_gradient;
     if (p.side_wall_correction) {
       r.flow = rh::CouettePoiseuille::from_flux(
@@ -776,6 +783,8 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
                                        G_err_A_c * G_err_A_c + G_err_phi_c * G_err_phi_c);
 
   std::vector<double> u_f(n), gdot(n), pp(n, 0.0), u_p_col(n, kNaN), phi_col = a.phi;
+  std::optional<rh::LinearInterpolant> drag_u_f;  // the drag-coupled fluid in the bed, when it is the fluid
+  if (drag_coupled && !measured_fluid) drag_u_f.emplace(drag_fluid.y, drag_fluid.u_f);
   const std::vector<double> gdot_bed = rh::shear_rate(y_bed, u_bed);
   const std::vector<double> pp_bed = rh::particle_pressure(
       y_bed, phi_bed, e.particle_density_kg_m3 - e.fluid_density_kg_m3, p.gravity_m_s2, a.h_p);
@@ -784,7 +793,7 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
     if (k <= top) {
       u_p_col[k] = a.u_p[k];
       // The fluid moves with the particles inside the bed (paper §2), or the drag-coupled solution.
-      u_f[k] = drag_coupled && !measured_fluid ? drag_fluid.velocity(y) : u_bed[k];
+      u_f[k] = drag_u_f ? (*drag_u_f)(y) : u_bed[k];
       gdot[k] = gdot_bed[k];
       pp[k] = pp_bed[k];
     } else if (measured_fluid) {

@@ -1129,11 +1129,7 @@ RenderPreset dns_preset(const std::vector<fs::path>& snapshots, const std::strin
     // spheres' volume flux sum V_i u_i/(L_x L_z) comes off (the rigid motion's mean over a sphere is u_i).
     // Before 2026-12-24 it did not: on the narrowed bed, whose particles carry 15 % of the flow, the image
     // method was given a Q_f 15-18 % too large (docs/closed-loop.md).
-    double particle_flux = 0;
-    for (std::size_t i = 0; i < r.size(); ++i)
-      if (!r.fixed[i]) particle_flux += 4.0 / 3.0 * std::numbers::pi * std::pow(r.radius[i], 3) * r.u[i][0];
-    q_sum += *q - particle_flux / (h.domain_m[0] * h.domain_m[2]);
-    double top = 0;
+    double top = 0, particle_flux = 0;
     for (std::size_t i = 0; i < r.size(); ++i) {
       top = std::max(top, r.x[i][1] + r.radius[i]);
       if (r.fixed[i]) continue;
@@ -1142,7 +1138,9 @@ RenderPreset dns_preset(const std::vector<fs::path>& snapshots, const std::strin
         throw std::invalid_argument(file.string() +
                                     ": the dns preset needs mobile spheres of one size and density");
       speeds.push_back(std::abs(r.u[i][0]));
+      particle_flux += 4.0 / 3.0 * std::numbers::pi * std::pow(r.radius[i], 3) * r.u[i][0];
     }
+    q_sum += *q - particle_flux / (h.domain_m[0] * h.domain_m[2]);
     // phi over [2 d_p, top - 4 d_p]: the exact volume of the mobile spheres' slices in the slab.
     const double lo = 2 * d_p, hi = top - 4 * d_p;
     if (!(hi > lo))

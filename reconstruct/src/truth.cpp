@@ -8,7 +8,6 @@
 #include <sstream>
 
 #include "rheobed/base/constants.hpp"
-#include "rheobed/rheology/drag_coupled.hpp"
 #include "rheobed/rheology/profile_io.hpp"
 #include "rheobed/rheology/two_phase.hpp"
 
@@ -102,12 +101,7 @@ TruthComparison compare_with_truth(const Experiment& e, const ImageAnalysis& a,
     if (!std::isfinite(v)) v = 0;  // bins without beads in view (none inside a bed)
   const rh::ChannelFlow channel{t.h_p_m, e.channel_height_m, e.flow_rate_m3_s / e.channel_width_m,
                                 e.fluid_viscosity_pa_s};
-  const rh::FluidReconstruction rec =
-      e.processing.fluid_model == FluidModel::kDragCoupled
-          ? rh::reconstruct_fluid_drag_coupled(y, phi, u, channel,
-                                               {e.particle_diameter_m, e.processing.drag_cells_per_d_p})
-                .reconstruction
-          : rh::reconstruct_fluid(y, phi, u, channel);
+  const rh::FluidReconstruction rec = reconstruct_fluid_of_model(e, y, phi, u, channel);
   c.G_truth = rec.flow.pressure_gradient;
   c.G = profile.scalars.at("dpdx_pa_m");
   c.G_rel_error = (c.G - c.G_truth) / std::abs(c.G_truth);

@@ -57,16 +57,6 @@ double interphase_drag_coefficient(double phi, double fluid_viscosity, double pa
          (particle_diameter * particle_diameter);
 }
 
-double DragCoupledFluid::velocity(double at) const {
-  require(!y.empty() && at >= y.front() && at <= y.back(),
-          "drag-coupled fluid: y = " + std::to_string(at) + " m lies outside the solution's grid");
-  const auto it = std::upper_bound(y.begin(), y.end(), at);
-  if (it == y.end()) return u_f.back();
-  const std::size_t k = static_cast<std::size_t>(it - y.begin());
-  const double w = (at - y[k - 1]) / (y[k] - y[k - 1]);
-  return (1 - w) * u_f[k - 1] + w * u_f[k];
-}
-
 DragCoupledFluid reconstruct_fluid_drag_coupled(std::span<const double> y, std::span<const double> phi,
                                                 std::span<const double> u_p, const ChannelFlow& channel,
                                                 const DragCoupling& coupling) {

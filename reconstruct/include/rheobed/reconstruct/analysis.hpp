@@ -8,12 +8,14 @@
 #pragma once
 
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "rheobed/reconstruct/experiment.hpp"
 #include "rheobed/reconstruct/frames.hpp"
 #include "rheobed/reconstruct/grey_level.hpp"
+#include "rheobed/rheology/drag_coupled.hpp"
 #include "rheobed/rheology/profile.hpp"
 
 namespace rheobed::reconstruct {
@@ -81,5 +83,16 @@ ImageAnalysis analyse_frames(const Experiment& experiment, const std::vector<cv:
 // that scale error of phi, and so of p_p, J and mu (fully correlated across the bins: not in the _std
 // columns).
 rheology::Profile build_profile(const Experiment& experiment, const ImageAnalysis& analysis);
+
+// The clear fluid and G by the experiment's processing.fluid_model from a bed profile y, phi, u_p (bins up
+// to h_p): the paper's Couette-Poiseuille reconstruction, or the drag-coupled fluid (its solution in
+// *drag_out when given); ExperimentError naming processing.fluid_model for a profile it cannot solve on.
+// build_profile's and compare_with_truth's fluid.
+rheology::FluidReconstruction reconstruct_fluid_of_model(const Experiment& experiment,
+                                                         std::span<const double> y,
+                                                         std::span<const double> phi,
+                                                         std::span<const double> u_p,
+                                                         const rheology::ChannelFlow& channel,
+                                                         rheology::DragCoupledFluid* drag_out = nullptr);
 
 }  // namespace rheobed::reconstruct

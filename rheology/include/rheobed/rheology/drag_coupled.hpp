@@ -54,9 +54,7 @@ struct DragCoupledFluid {
   // G, the fluid's u_f(h_p) as interface_velocity, phi_in, the fluxes below and above h_p, the
   // Couette-Poiseuille flow above h_p that the solution is there (u_f(h_p), G), and tau_f(h_p) from it.
   FluidReconstruction reconstruction;
-  std::vector<double> y, u_f;  // the fluid on the solver's grid, y_0 .. L_y
-  // u_f at y (linear between grid nodes; y within [y_0, L_y]).
-  double velocity(double y) const;
+  std::vector<double> y, u_f;  // the fluid on the solver's grid, y_0 .. L_y (linear between nodes)
 };
 
 // y, phi, u_p: the particles' profile, strictly increasing y, h_p within (y_0, y_last] and phi(y_0) > 0;
