@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   double cells_per_diameter = 10, width = 10, release = 12, cfl = 0.4, retraction = 0.3;
   int substeps = 15;
   double collision_steps = 10, restitution = 0.97, lubrication_cells = 2, startup_gap = 0;
-  bool dry_collisions = false, subtract_range = false;
+  bool dry_collisions = false, subtract_range = false, wall_exclusion = false;
   CLI::App app{"Gondret's sphere-wall rebound by the coupled IBM-DEM engine (one rank)"};
   app.add_option("--case", name, "St27 or St152")->check(CLI::IsMember({"St27", "St152"}));
   app.add_option("--cells-per-diameter", cells_per_diameter, "d_p/lambda")->check(CLI::Range(4.0, 40.0));
@@ -104,6 +104,9 @@ int main(int argc, char** argv) {
   app.add_flag("--dry-collisions", dry_collisions,
                "no hydrodynamic force on the sphere while a contact that started above St_crit lasts "
                "(PARTIES' DRY_COLLISION)");
+  app.add_flag("--wall-exclusion", wall_exclusion,
+               "leave out the markers within 1.5 lambda of the wall once the gap is below 2 lambda (PARTIES' "
+               "LAG_MARKER_FLAG; [ibm] wall_exclusion)");
   app.add_option("--reference", reference, "directory holding the two reference CSVs");
   app.add_option("--out", out, "write t_s (from the first contact),gap_over_d,u_m_s here");
   const int code = rheobed::base::run_program("ibm-sphere-wall", app, argc, argv, [&] {
@@ -141,6 +144,7 @@ int main(int argc, char** argv) {
     CouplingOptions co;
     co.substeps = substeps;
     co.dry_collisions = dry_collisions;
+    co.wall_exclusion = wall_exclusion;
     ParticleCoupling coupling(fluid, ibm, dem, co);
     std::vector<std::pair<double, double>> exp_curve, sim_curve;
     double peak_exp = std::nan(""), peak_biegert = std::nan(""), rebound_time = 0.05;

@@ -67,7 +67,9 @@ std::vector<ImmersedBody> ParticleCoupling::views() const {
 
 void ParticleCoupling::place() {
   ibm_.clear_impulse();
-  ibm_.place(views(), dem_.close_pairs(options_.exclusion_gap_cells * fluid_.domain().spacing));
+  const double gap = options_.exclusion_gap_cells * fluid_.domain().spacing;
+  ibm_.place(views(), dem_.close_pairs(gap),
+             options_.wall_exclusion ? gap : -std::numeric_limits<double>::infinity());
 }
 
 void ParticleCoupling::end_of_stage(int stage, double alpha, double dt) {

@@ -81,7 +81,8 @@ const MarkerShell& ImmersedBoundary::shell(double radius) {
 }
 
 void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
-                             const std::vector<std::pair<std::uint32_t, std::uint32_t>>& close) {
+                             const std::vector<std::pair<std::uint32_t, std::uint32_t>>& close,
+                             double wall_gap) {
   bodies_ = bodies;
   excluded_ = 0;
   // The partners of each body (few: a sphere touches ~6 others in a bed).
@@ -145,8 +146,31 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
         const double cut = bodies[q].radius + reach + 1e-6 * l;
         near_.push_back({minimum_image(bodies[q].x - bodies[b].x), cut * cut, q});
       }
+    // The walls this body's surface is within wall_gap of: its markers within the reach of one are left
+    // out. Per axis, the lower (bit 0) and upper (bit 1) wall.
+    unsigned near_wall[3] = {0, 0, 0};
+    bool any_wall = false;
+    for (int a = 0; a < 3; ++a)
+      if (domain_.wall(a)) {
+        const double xa = a == 0 ? bodies[b].x.x : (a == 1 ? bodies[b].x.y : bodies[b].x.z);
+        near_wall[a] = (xa - bodies[b].radius < wall_gap ? 1u : 0u) |
+                       (domain_.length(a) - xa - bodies[b].radius < wall_gap ? 2u : 0u);
+        any_wall = any_wall || near_wall[a] != 0;
+      }
     for (const Vec3& d : sh.directions) {
       const Vec3 x = bodies[b].x + sh.radius * d;
+      if (any_wall) {
+        bool near = false;
+        for (int a = 0; a < 3; ++a) {
+          const double xa = a == 0 ? x.x : (a == 1 ? x.y : x.z);
+          near = near || ((near_wall[a] & 1u) && xa < reach) ||
+                 ((near_wall[a] & 2u) && domain_.length(a) - xa < reach);
+        }
+        if (near) {
+          ++excluded_;
+          continue;
+        }
+      }
       if (!partners.empty()) {
         bool near = false;
         for (const NearPartner& p : near_) {

@@ -461,6 +461,10 @@ Table<Scene::Ibm> ibm_table() {
             "true: no hydrodynamic force on a sphere while a contact that started above St_crit lasts "
             "(PARTIES' DRY_COLLISION; coupling.hpp)",
             [](Scene::Ibm& b) -> bool& { return b.coupling.dry_collisions; });
+  t.boolean("wall_exclusion",
+            "true: a sphere closer than exclusion_gap_cells to a wall leaves out its markers within 1.5 "
+            "lambda of it (PARTIES' LAG_MARKER_FLAG; coupling.hpp)",
+            [](Scene::Ibm& b) -> bool& { return b.coupling.wall_exclusion; });
   t.number(
       "collision_steps", "1", "N_c: the collision time T_c = N_c dt of the step taken",
       [](Scene::Ibm& b) -> double& { return b.collision_steps; }, Range::greater_than(0));

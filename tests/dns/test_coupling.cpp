@@ -216,6 +216,38 @@ TEST(Coupling, DryCollisionsLeaveTheContactToTheDem) {
   EXPECT_LT(ratio[1], 0.6);
 }
 
+// A sphere whose surface is closer than wall_gap to a wall drops exactly its markers within 1.5 lambda of
+// that wall (the count from the shell's directions), at the lower and the upper wall alike; farther away, or
+// without a wall_gap, none. Mutations tried: the upper wall's test dropped (the top case keeps every marker);
+// the marker's distance taken from the body's centre instead of the marker (no marker is dropped).
+TEST(Coupling, MarkersNearAWallAreLeftOut) {
+  const Domain d = channel(32, 24, 24, 1.0);  // walls at y = 0 and y = 24 (lambda = 1)
+  const Slab slab = decompose(d, MPI_COMM_SELF);
+  const double radius = 5, l = d.spacing;
+  const MarkerShell shell = sphere_markers(radius, l);
+  for (bool upper : {false, true})
+    for (double gap : {1.0, 3.0}) {
+      const double y = upper ? d.length(1) - radius - gap : radius + gap;
+      std::size_t within = 0;  // the shell's markers within 1.5 lambda of the wall
+      for (const Vec3& dir : shell.directions) {
+        const double ym = y + shell.radius * dir.y;
+        within += (upper ? d.length(1) - ym : ym) < 1.5 * l ? 1 : 0;
+      }
+      ImmersedBoundary ibm(d, slab, {});
+      ibm.place({{{16, y, 12}, {}, {}, radius}}, {}, 2 * l);
+      if (gap < 2) {
+        EXPECT_GT(within, 0u);
+        EXPECT_EQ(ibm.excluded(), within) << upper;
+      } else {
+        EXPECT_EQ(ibm.excluded(), 0u) << upper;
+      }
+      EXPECT_EQ(ibm.markers() + ibm.excluded(), shell.directions.size());
+      ImmersedBoundary keep(d, slab, {});
+      keep.place({{{16, y, 12}, {}, {}, radius}});
+      EXPECT_EQ(keep.excluded(), 0u);
+    }
+}
+
 // Two spheres whose surfaces are closer than the resolved gap drop the markers within 1.5 lambda of the
 // other's surface (ibm.hpp), and only those; the DEM names the pair only below the gap. Mutation tried:
 // the partner's radius left out of the distance (no marker is dropped).

@@ -47,6 +47,15 @@ struct CouplingOptions {
   // mass the DEM keeps its added inertia during the collision (the lag term is part of F_h and is dropped).
   // Off by default (the paper's method as DESIGN.md states it).
   bool dry_collisions = false;
+  // The same exclusion for the walls (ImmersedBoundary::place's wall_gap): a sphere whose surface is closer
+  // than exclusion_gap_cells lambda to a wall leaves out its markers within 1.5 lambda of it, as PARTIES'
+  // LAG_MARKER_FLAG does. Why: there the stencils reach the wall's no-slip values and would squeeze the gap
+  // a second time on top of the lubrication force (docs/ibm.md, Gondret: St27's rebound 0.2345 -> 0.2722 D,
+  // St152's 2.647 -> 2.774 D at d_p/lambda = 8). Off by default: a light sphere (rho_p/rho_f = 0.5,
+  // C_v = 0.5) resting under a wall then rattles at 10 times its Stokes velocity instead of 1.6 times
+  // (Coupling.SpheresComeToRestOnTheWallsCarriedByTheContact; the open contact/virtual-mass limit of
+  // docs/ibm.md), and the paper's method as DESIGN.md states it names particle partners only.
+  bool wall_exclusion = false;
 };
 
 // The sub-steps of each stage of a step dt: round(N 2 alpha_k), at least 1, and at least 2 alpha_k dt over

@@ -32,6 +32,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -77,8 +78,13 @@ class ImmersedBoundary {
   // unknowns and would force them towards two different rigid motions; the gap's flow is the lubrication
   // force's. A design choice (DESIGN.md §5 names the rule, not the distance): the smallest distance at
   // which no stencil of one shell reaches a point the other's reaches on the line of centres.
+  // `wall_gap` [m]: a body whose surface is closer than this to a wall leaves out, by the same rule, its
+  // markers within 1.5 lambda of that wall, where their stencils reach the wall's fixed values (PARTIES'
+  // LAG_MARKER_FLAG does the same; docs/ibm.md "Gondret's sphere-wall rebound"). -inf (the default): no
+  // body leaves out markers for a wall.
   void place(const std::vector<ImmersedBody>& bodies,
-             const std::vector<std::pair<std::uint32_t, std::uint32_t>>& close = {});
+             const std::vector<std::pair<std::uint32_t, std::uint32_t>>& close = {},
+             double wall_gap = -std::numeric_limits<double>::infinity());
 
   // Interpolates component c of `v` at every marker (values at the unknowns; see above for the rest).
   void interpolate(const Field& v, int c, std::vector<double>& out) const;
