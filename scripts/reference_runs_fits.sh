@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The fits behind docs/reference-runs.md "What the runs give", from the bundles datasets/dns/paper_narrow and
-# datasets/dns/paper_deep (the deeper bed, whose Re8_140 continues Re8 to 140 t_base):
+# datasets/dns/paper_deep (the deeper bed, whose Re8_140 continues Re8 to 140 t_base) and datasets/dns/paper_full
+# (the paper's whole floor at d_p/lambda = 6):
 # fit-rheology on each chain's runs pooled and run by run, on the time blocks as replicates, and on the
 # second half of each averaging window (dns-profiles on the bundled reduced runs: the averaging-window
 # effect); then the report tables (reference_runs_report.py).
@@ -22,10 +23,11 @@ fit() {
 }
 chains=() fits=()
 for path in paper_narrow/match_re paper_narrow/match_sh paper_narrow/match_re_6 paper_deep/match_re paper_deep/match_re_6 \
-  paper_deep/match_re_6_loose; do
+  paper_deep/match_re_6_loose paper_full/match_re_6; do
   [[ -d $bundle/$path ]] || continue
   chain=${path#paper_narrow/}  # the narrowed bed's chains keep their names; the deeper bed's: deep_match_re
   chain=${chain/paper_deep\//deep_}
+  chain=${chain/paper_full\//full_}  # the paper's floor and depth at d_p/lambda = 6: full_match_re_6
   chains+=("$chain=$bundle/$path")
   runs=()
   for run in Re17 Re33 Re8 Re8_140; do
