@@ -13,7 +13,8 @@
 # transient of 0.03 s, not a steady state); (7) fit-rheology on the bundled DNS run's time blocks
 # (datasets/dns/); (8) the paper's run chain on the narrowed bed: dns-profiles on the bundled runs and
 # fit-rheology on DNS and image profiles together, with the paper's section 5 figures (out/figures/), and
-# fit-rheology on the deeper bed's Re8 continued to 140 t_base (datasets/dns/paper_deep);
+# fit-rheology on the deeper bed's and the whole floor's Re8 continued to 140 t_base (datasets/dns/paper_deep,
+# paper_full);
 # (9) the closed loop DNS -> frames -> reconstruct-images and the image method's bias against J.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -107,9 +108,14 @@ done
 # bed"): its four time blocks as replicates.
 "$bin/fits/fit-rheology" datasets/dns/paper_deep/match_re/Re8_140/profile.block_*.h5 --scheme replicates \
   --out "$out/fits/dns_paper_deep_re8.json" --plots "$out/fits/dns_paper_deep_re8"
+# The paper's whole floor at d_p/lambda = 6 (datasets/dns/paper_full; docs/reference-runs.md "The paper's
+# whole floor"): Re8 continued to 140 t_base, its blocks likewise.
+"$bin/fits/fit-rheology" datasets/dns/paper_full/match_re_6/Re8_140/profile.block_*.h5 --scheme replicates \
+  --out "$out/fits/dns_paper_full_re8.json" --plots "$out/fits/dns_paper_full_re8"
 /usr/bin/python3 scripts/compare_fits.py "$out/fits/dns_vs_image.csv" \
   "DNS Re17 Re33 Re8 (narrowed bed, d_p/lambda 8)=$out/fits/dns_paper.json" \
   "DNS Re8 to 140 t_base (deeper bed, d_p/lambda 8)=$out/fits/dns_paper_deep_re8.json" \
+  "DNS Re8 to 140 t_base (the paper's whole floor, d_p/lambda 6)=$out/fits/dns_paper_full_re8.json" \
   "DNS reduced bed (static base), the fluid's rate=$out/fits/dns_sheared_bed_reduced.json" \
   "DNS reduced bed (static base), the particles' rate=$out/fits/dns_sheared_bed_reduced_particle_rate.json" \
   "image method, bundled frames=$out/fits/experiments.json" \
