@@ -158,11 +158,10 @@ int main(int argc, char** argv) {
         if (g == peak_exp) rebound_time = 2 * t;  // the rebound lasts about twice its rise
     }
     std::vector<std::pair<double, double>> curve;  // (t, gap/D)
-    std::ostringstream csv;
-    csv << "t_s,gap_over_d,u_m_s\n";
     double t = 0, t_contact = std::nan(""), u_in = 0;
     const double t_max = 2 * (release * c.d) / (0.3 * u_impact);  // a sphere slower than 0.3 u: stop anyway
     std::vector<std::pair<double, double>> raw;
+    std::vector<double> raw_u;  // the sphere's vertical velocity at the end of each step [m/s]
     bool prescribed = startup_gap > 0;
     if (prescribed) dem.particles().u[0] = {0, -u_impact, 0};
     while (t < t_max) {
@@ -184,11 +183,17 @@ int main(int argc, char** argv) {
         u_in = -u_before;
       }
       raw.emplace_back(t, gap);
-      csv << t << ',' << gap << ',' << p.u[0].y << '\n';
+      raw_u.push_back(p.u[0].y);
       if (!std::isnan(t_contact) && t - t_contact > rebound_time) break;
     }
     for (const auto& [tt, g] : raw) curve.emplace_back(tt - (std::isnan(t_contact) ? 0 : t_contact), g);
-    if (!out.empty()) rheobed::base::write_text_atomically(out, csv.str());
+    if (!out.empty()) {  // t from the first contact, as the references' (from the release before 2026-12-24)
+      std::ostringstream csv;
+      csv << "t_s,gap_over_d,u_m_s\n";
+      for (std::size_t k = 0; k < curve.size(); ++k)
+        csv << curve[k].first << ',' << curve[k].second << ',' << raw_u[k] << '\n';
+      rheobed::base::write_text_atomically(out, csv.str());
+    }
     const double peak = std::isnan(t_contact) ? std::nan("") : first_rebound_peak(curve);
     const double st = c.rho_p * u_in * c.d / (9 * c.mu);
     std::printf(
