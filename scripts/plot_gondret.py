@@ -11,14 +11,16 @@ gap/D against t, the first rebound's peaks in the legend. The scales are the ref
 PARTIES' plot.p): D = 6 mm, t_ref = 0.024731 s for St27; D = 3 mm, t_ref = 0.017487424 s for St152.
 """
 import csv
+import io
 import os
 import sys
-import tempfile
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+from plot_experiment import write_atomically  # noqa: E402  (this directory's; temporary file, then rename)
 
 SCALES = {"St27": (6e-3, 0.024731), "St152": (3e-3, 0.017487424)}
 
@@ -91,20 +93,14 @@ def main():
         ax.legend(fontsize=8)
     fig.tight_layout()
     stem = out[:-4] if out.endswith(".png") else out
-    for ext in ("png", "pdf"):  # written beside, then renamed: nothing half-written
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(stem)), suffix="." + ext)
-        os.close(fd)
-        fig.savefig(tmp, dpi=150)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, f"{stem}.{ext}")
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(stem)), suffix=".csv")
-    with os.fdopen(fd, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["source", "case", "t_s", "gap_over_d"])
-        w.writerows(table)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, f"{stem}.csv")
-
+    directory, name = os.path.split(os.path.abspath(stem))
+    for ext in ("png", "pdf"):
+        write_atomically(directory, f"{name}.{ext}", lambda f, ext=ext: fig.savefig(f, format=ext, dpi=150))
+    text = io.StringIO()
+    w = csv.writer(text)
+    w.writerow(["source", "case", "t_s", "gap_over_d"])
+    w.writerows(table)
+    write_atomically(directory, f"{name}.csv", lambda f: f.write(text.getvalue().encode()))
 
 if __name__ == "__main__":
     main()

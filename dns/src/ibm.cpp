@@ -152,7 +152,7 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
     bool any_wall = false;
     for (int a = 0; a < 3; ++a)
       if (domain_.wall(a)) {
-        const double xa = a == 0 ? bodies[b].x.x : (a == 1 ? bodies[b].x.y : bodies[b].x.z);
+        const double xa = bodies[b].x[a];
         near_wall[a] = (xa - bodies[b].radius < wall_gap ? 1u : 0u) |
                        (domain_.length(a) - xa - bodies[b].radius < wall_gap ? 2u : 0u);
         any_wall = any_wall || near_wall[a] != 0;
@@ -161,11 +161,9 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
       const Vec3 x = bodies[b].x + sh.radius * d;
       if (any_wall) {
         bool near = false;
-        for (int a = 0; a < 3; ++a) {
-          const double xa = a == 0 ? x.x : (a == 1 ? x.y : x.z);
-          near = near || ((near_wall[a] & 1u) && xa < reach) ||
-                 ((near_wall[a] & 2u) && domain_.length(a) - xa < reach);
-        }
+        for (int a = 0; a < 3; ++a)
+          near = near || ((near_wall[a] & 1u) && x[a] < reach) ||
+                 ((near_wall[a] & 2u) && domain_.length(a) - x[a] < reach);
         if (near) {
           ++excluded_;
           continue;
