@@ -1,7 +1,10 @@
 // Google Benchmark micro-benchmarks of the immersed-boundary kernels (issue 13 §6): interpolation, spreading
 // and one direct forcing of one velocity component, per marker, for spheres of d_p/lambda = 8, 16 and 25.6
-// (the paper's) in a periodic box. Memory: the IBM holds ~710 bytes per marker (3 stencils of 28 numbers,
-// position, volume, body), i.e. ~1.5 MB for a d_p/lambda = 25.6 sphere's 2060 markers.
+// (the paper's) in a periodic box, and at a bed's scale (BM_*Bed: 90 k markers, beyond the caches). Memory:
+// the IBM holds ~380 bytes per marker (3 stencils of 112 bytes, position, volume, body, owner lists), i.e.
+// ~0.8 MB for a d_p/lambda = 25.6 sphere's 2060 markers (~710 bytes before the stencils were compact).
+// Compact stencils (2026-12-24, medians of three alternating runs): BM_InterpolateBed 10.6 -> 19.1 M
+// markers/s, BM_SpreadBed 7.9 -> 20.2 M/s; one sphere's (in cache) unchanged.
 //   bench-ibm-kernels [--benchmark_filter=...]
 // Measured (2026-12-18, 1 core, median of Google Benchmark's repetitions): interpolation 141 M markers/s,
 // spreading 65 M/s, one forcing 39 M/s, independent of the sphere's size; before the stencils were resolved
@@ -95,6 +98,58 @@ void BM_InnerIntegrals(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(bodies.size()));
 }
 
+// Interpolation and spreading at a bed's scale: the reduced bed's grid (80 x 128 x 40, periodic here) and
+// 445 spheres of d_p/lambda = 8 at scattered places (~90 k markers: the scene of bench-coupled-step), so
+// that the stencils (~30 MB) and the field do not sit in cache as one sphere's do. Interpolation and
+// spreading stream the stencils 27 times a coupled step; this is what their size costs.
+struct BedSetup {
+  Domain domain;
+  Slab slab;
+  Field field;
+  std::unique_ptr<ImmersedBoundary> ibm;
+  BedSetup() {
+    domain.cells = {80, 128, 40};
+    domain.spacing = 1.0;
+    domain.boundary = {Boundary::kPeriodic, Boundary::kPeriodic, Boundary::kPeriodic};
+    slab.nz = 40;
+    field = Field(80, 128, 40);
+    for (std::size_t i = 0; i < field.storage().size(); ++i)
+      field.storage()[i] = 1e-3 * static_cast<double>(i % 97);
+    ibm = std::make_unique<ImmersedBoundary>(domain, slab, IbmOptions{});
+    std::vector<ImmersedBody> bodies;
+    for (int b = 0; b < 445; ++b)  // a low-discrepancy sequence over the box
+      bodies.push_back({{80 * std::fmod(0.618034 * b, 1.0), 128 * std::fmod(0.754878 * b, 1.0),
+                         40 * std::fmod(0.569840 * b, 1.0)},
+                        {},
+                        {},
+                        4.0});
+    ibm->place(bodies);
+  }
+};
+
+void BM_InterpolateBed(benchmark::State& state) {
+  BedSetup s;
+  std::vector<double> out;
+  for (auto _ : state)
+    for (int c = 0; c < 3; ++c) {
+      s.ibm->interpolate(s.field, c, out);
+      benchmark::DoNotOptimize(out.data());
+    }
+  state.SetItemsProcessed(3 * state.iterations() * static_cast<std::int64_t>(s.ibm->markers()));
+  state.counters["markers"] = static_cast<double>(s.ibm->markers());
+}
+
+void BM_SpreadBed(benchmark::State& state) {
+  BedSetup s;
+  std::vector<double> values(s.ibm->markers(), 1e-3);
+  for (auto _ : state)
+    for (int c = 0; c < 3; ++c) {
+      s.ibm->spread(values, c, 1e-6, s.field);
+      benchmark::ClobberMemory();
+    }
+  state.SetItemsProcessed(3 * state.iterations() * static_cast<std::int64_t>(s.ibm->markers()));
+}
+
 // Placing one sphere's markers with their three stencils.
 void BM_Place(benchmark::State& state) {
   Setup s(static_cast<double>(state.range(0)) / 10.0);
@@ -111,6 +166,8 @@ void BM_Place(benchmark::State& state) {
 BENCHMARK(BM_Interpolate)->Arg(80)->Arg(160)->Arg(256);
 BENCHMARK(BM_Spread)->Arg(80)->Arg(160)->Arg(256);
 BENCHMARK(BM_Force)->Arg(80)->Arg(160)->Arg(256);
+BENCHMARK(BM_InterpolateBed);
+BENCHMARK(BM_SpreadBed);
 BENCHMARK(BM_InnerIntegrals)->Arg(80)->Arg(160)->Arg(256);
 BENCHMARK(BM_Place)->Arg(80)->Arg(160)->Arg(256);
 

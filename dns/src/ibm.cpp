@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -71,6 +73,11 @@ ImmersedBoundary::ImmersedBoundary(const Domain& domain, const Slab& slab, const
   for (int a = 0; a < 3; ++a)
     if (domain.cells[a] < 4)
       throw base::InputError("immersed boundaries", "domain.cells", "at least 4 cells per axis");
+  // The stencils hold 32-bit storage offsets: a rank's field (ghosts included) must index within them.
+  if (static_cast<double>(domain.cells[0] + 2) * (domain.cells[1] + 2) * (slab.nz + 2) >
+      static_cast<double>(std::numeric_limits<std::int32_t>::max()))
+    throw base::InputError("immersed boundaries", "domain.cells",
+                           "at most 2^31 values per rank's field (more ranks along z)");
 }
 
 const MarkerShell& ImmersedBoundary::shell(double radius) {
@@ -106,6 +113,7 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
   marker_volume_.clear();
   marker_body_.clear();
   stencils_.clear();
+  rules_.clear();
   for (auto& o : owned_) o.clear();
   const int nz_global = domain_.cells[2];
   impulse_.resize(bodies.size());
@@ -212,6 +220,8 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
         }
       for (int c = 0; c < 3; ++c) {
         Stencil s{};
+        WallRule rule{};
+        bool plain = true;  // every point an unknown read as it is (sign 1, no wall value)
         if (owns[c]) owned_[c].push_back(marker);
         double weight_sum[3] = {0, 0, 0}, wall_value = 0;
         for (int a = 0; a < 3; ++a) {
@@ -221,15 +231,23 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
             // Across slabs z is periodic: the local planes centre - 1 .. centre + 1, ghosts included.
             const Mapped m = split_ && a == 2 ? Mapped{centre_local[c] - 1 + n, 1.0, 0.0, true}
                                               : map_index(domain_, base + n, a, c);
-            s.offset[a][n] = (m.index + 1) * stride[a];
-            s.interpolation[a][n] = w * m.sign;
-            s.spreading[a][n] = m.unknown ? w : 0.0;
+            s.offset[a][n] = static_cast<std::int32_t>((m.index + 1) * stride[a]);
+            s.weight[a][n] = w;
+            rule.interpolation[a][n] = w * m.sign;
+            rule.spreading[a][n] = m.unknown ? w : 0.0;
+            plain = plain && m.unknown && m.sign == 1.0 && m.offset == 0.0;
             weight_sum[a] += w;
             if (a == 1) wall_value += w * m.offset;
           }
         }
-        // The y rule's value 2 U_w, weighted over the whole stencil: (sum w_x)(sum w_z) sum w_y offset_y.
-        s.constant = weight_sum[0] * weight_sum[2] * wall_value;
+        if (plain) {
+          s.rule = -1;
+        } else {
+          // The y rule's value 2 U_w, weighted over the whole stencil: (sum w_x)(sum w_z) sum w_y offset_y.
+          rule.constant = weight_sum[0] * weight_sum[2] * wall_value;
+          s.rule = static_cast<std::int32_t>(rules_.size());
+          rules_.push_back(rule);
+        }
         stencils_.push_back(s);
       }
     }
@@ -241,16 +259,17 @@ void ImmersedBoundary::interpolate(const Field& v, int c, std::vector<double>& o
   const double* data = v.data();
   for (const std::uint32_t m : owned_[c]) {
     const Stencil& s = stencil(m, c);
+    // A plain stencil's weights are its interpolation weights (the rule's sign is 1 there: w x 1 = w).
+    const auto& w = s.rule < 0 ? s.weight : rules_[static_cast<std::size_t>(s.rule)].interpolation;
     double sum = 0;
     for (int nk = 0; nk < 3; ++nk)
       for (int nj = 0; nj < 3; ++nj) {
         const double* row = data + s.offset[2][nk] + s.offset[1][nj];
-        const double wyz = s.interpolation[2][nk] * s.interpolation[1][nj];
-        sum +=
-            wyz * (s.interpolation[0][0] * row[s.offset[0][0]] + s.interpolation[0][1] * row[s.offset[0][1]] +
-                   s.interpolation[0][2] * row[s.offset[0][2]]);
+        const double wyz = w[2][nk] * w[1][nj];
+        sum += wyz * (w[0][0] * row[s.offset[0][0]] + w[0][1] * row[s.offset[0][1]] +
+                      w[0][2] * row[s.offset[0][2]]);
       }
-    out[m] = sum + s.constant;
+    out[m] = s.rule < 0 ? sum : sum + rules_[static_cast<std::size_t>(s.rule)].constant;
   }
 }
 
@@ -267,13 +286,15 @@ void ImmersedBoundary::spread(const std::vector<double>& values, int c, double s
   double* data = target.data();
   for (const std::uint32_t m : owned_[c]) {
     const Stencil& s = stencil(m, c);
+    // A plain stencil's weights are its spreading weights (every point an unknown).
+    const auto& w = s.rule < 0 ? s.weight : rules_[static_cast<std::size_t>(s.rule)].spreading;
     const double amount = scale * values[m] * marker_volume_[m] * inv_cell;
     for (int nk = 0; nk < 3; ++nk)
       for (int nj = 0; nj < 3; ++nj) {
-        const double wyz = amount * s.spreading[2][nk] * s.spreading[1][nj];
+        const double wyz = amount * w[2][nk] * w[1][nj];
         if (wyz == 0.0) continue;
         double* row = data + s.offset[2][nk] + s.offset[1][nj];
-        for (int ni = 0; ni < 3; ++ni) row[s.offset[0][ni]] += wyz * s.spreading[0][ni];
+        for (int ni = 0; ni < 3; ++ni) row[s.offset[0][ni]] += wyz * w[0][ni];
       }
   }
   if (split_) {

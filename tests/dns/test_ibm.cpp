@@ -92,7 +92,8 @@ TEST(Ibm, MarkerShellIsQuasiUniform) {
 // Interpolation is exact for fields linear within the stencil (zeroth and first moments): in the interior,
 // through the periodic wrap, and next to walls, where the tangential mirror about a moving wall's velocity
 // continues a Couette profile linearly. Mutation tried: a mirror
-// without the wall velocity (-u instead of 2U - u) misses the Couette profile by ~U/3 at the wall.
+// without the wall velocity (-u instead of 2U - u) misses the Couette profile by ~U/3 at the wall; every
+// stencil taken as plain (the compact stencils' wall rules ignored, 2026-12-24) fails it too.
 TEST(Ibm, InterpolationExactForLinearFields) {
   Domain d = box(Boundary::kWall);  // y walls only: a Couette profile in u, w is not zero on z walls
   d.lower_wall_velocity = {0.3, 0, -0.2};

@@ -121,10 +121,19 @@ class ImmersedBoundary {
 
  private:
   // Per marker and component, resolved once in place(): for each axis the 3 points' storage offsets (into
-  // a Field of the slab's shape, boundary rules applied), their interpolation weights (delta x the rule's
-  // sign) and spreading weights (delta, 0 off the unknowns), and the constant the moving walls add.
+  // a Field of the slab's shape, boundary rules applied) and their delta weights. Where every point is an
+  // unknown read as it is (periodic axes, interior points of wall axes: nearly every marker of a bed) the
+  // interpolation and spreading weights are both the delta and the constant is zero, so the stencil holds
+  // one set (112 bytes; interpolation and spreading stream the stencils of ~10^5 markers 27 times a step,
+  // and the two sets and 64-bit offsets were twice that). A stencil that reaches a wall or a mirror point
+  // names its entry in `rules_`: the interpolation weights (delta x the rule's sign), the spreading weights
+  // (delta, 0 off the unknowns) and the constant the moving walls add.
   struct Stencil {
-    std::ptrdiff_t offset[3][3];
+    std::int32_t offset[3][3];
+    std::int32_t rule;  // index into rules_, or -1: interpolation = spreading = weight, no constant
+    double weight[3][3];
+  };
+  struct WallRule {
     double interpolation[3][3], spreading[3][3];
     double constant;
   };
@@ -137,6 +146,7 @@ class ImmersedBoundary {
   std::vector<double> marker_volume_;  // dV_l [m^3]
   std::vector<std::uint32_t> marker_body_;
   std::vector<Stencil> stencils_;        // 3 per marker (components)
+  std::vector<WallRule> rules_;          // the stencils that reach a wall's or a mirror's values
   std::vector<std::uint32_t> owned_[3];  // per component: the markers whose stencil centre plane is here
   Slab slab_;
   bool split_ = false;                    // more than one rank: z planes across slabs
