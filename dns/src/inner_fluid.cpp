@@ -20,6 +20,7 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
   std::vector<int> face[3];
   std::vector<unsigned char> here_face[3];
   std::vector<double> arm[3];
+  std::vector<double> corner_offset[3];
   for (std::size_t b = 0; b < bodies.size(); ++b) {
     const ImmersedBody& body = bodies[b];
     const double R = body.radius;
@@ -44,18 +45,35 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
       const int n0 = hi[0] - lo[0] + 2, n1 = hi[1] - lo[1] + 2, n2 = hi[2] - lo[2] + 2;
       solid_part.resize(static_cast<std::size_t>(n0) * n1 * n2);
       magnitude.resize(solid_part.size());
-      for (int k = 0; k < n2; ++k)
-        for (int j = 0; j < n1; ++j)
+      // The corners' offsets from the centre along each axis. The unwrapped indices run around the
+      // centre: the offset is already the minimum image.
+      const int n_corner[3] = {n0, n1, n2};
+      for (int a = 0; a < 3; ++a) {
+        corner_offset[a].resize(static_cast<std::size_t>(n_corner[a]));
+        for (int m = 0; m < n_corner[a]; ++m)
+          corner_offset[a][static_cast<std::size_t>(m)] = (lo[a] + m + shift[a] - 0.5) * l - body.x[a];
+      }
+      // A branch-free row (the sum in norm()'s order, (x^2 + y^2) + z^2): vectorised, where the sign test
+      // of max(-phi, 0) was a branch mispredicted along every row that cuts the surface and the scalar
+      // square root waited on it. This file is compiled with -fno-math-errno (dns/CMakeLists.txt): the
+      // square root of a sum of squares needs no errno path, and with one the loop does not vectorise.
+      const double* ox = corner_offset[0].data();
+      for (int k = 0; k < n2; ++k) {
+        const double zz =
+            corner_offset[2][static_cast<std::size_t>(k)] * corner_offset[2][static_cast<std::size_t>(k)];
+        for (int j = 0; j < n1; ++j) {
+          const double yy =
+              corner_offset[1][static_cast<std::size_t>(j)] * corner_offset[1][static_cast<std::size_t>(j)];
+          const std::size_t row = (static_cast<std::size_t>(k) * n1 + j) * n0;
+          double* solid_row = solid_part.data() + row;
+          double* magnitude_row = magnitude.data() + row;
           for (int i = 0; i < n0; ++i) {
-            // The unwrapped indices run around the centre: the offset is already the minimum image.
-            const Vec3 corner{(lo[0] + i + shift[0] - 0.5) * l - body.x.x,
-                              (lo[1] + j + shift[1] - 0.5) * l - body.x.y,
-                              (lo[2] + k + shift[2] - 0.5) * l - body.x.z};
-            const double q = norm(corner) - R;
-            const std::size_t at = (static_cast<std::size_t>(k) * n1 + j) * n0 + i;
-            solid_part[at] = std::max(-q, 0.0);
-            magnitude[at] = std::abs(q);
+            const double q = std::sqrt(ox[i] * ox[i] + yy + zz) - R;
+            solid_row[i] = std::max(-q, 0.0);
+            magnitude_row[i] = std::abs(q);
           }
+        }
+      }
       // Per axis, once per body and component (not per face: the modulo and the wall and slab tests were
       // two integer divisions a face and axis): each index's face in this rank's field, whether there is
       // one, and the lever arm's component.
