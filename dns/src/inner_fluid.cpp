@@ -42,6 +42,50 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
         }
         if (!here) continue;
       }
+      // Per axis, once per body and component (not per face: the modulo and the wall and slab tests were
+      // two integer divisions a face and axis): each index's face in this rank's field, whether there is
+      // one, and the lever arm's component.
+      for (int a = 0; a < 3; ++a) {
+        const int n = d.cells[a], count = hi[a] - lo[a] + 1;
+        face[a].resize(static_cast<std::size_t>(count));
+        here_face[a].resize(static_cast<std::size_t>(count));
+        arm[a].resize(static_cast<std::size_t>(count));
+        for (int t = 0; t < count; ++t) {
+          const int idx = lo[a] + t;
+          int m = idx;
+          bool ok = true;
+          if (d.wall(a))
+            ok = idx >= fluid.first(c, a) && idx < n;
+          else
+            m = ((idx % n) + n) % n;
+          if (a == 2 && slab.ranks > 1) {  // faces of this rank's planes only (z periodic across slabs)
+            ok = ok && m >= slab.z_begin && m < slab.z_begin + slab.nz;
+            m -= slab.z_begin;
+          }
+          face[a][static_cast<std::size_t>(t)] = m;
+          here_face[a][static_cast<std::size_t>(t)] = ok ? 1 : 0;
+          arm[a][static_cast<std::size_t>(t)] = (idx + shift[a]) * l - body.x[a];
+        }
+      }
+      // The rows of faces the sphere covers are read after the lattice is built: ask for them now, so that
+      // their cache lines arrive while the lattice's square roots are computed (the loads of u were the
+      // function's largest stall in a bed, whose fields do not sit in cache). Three lines per row cover
+      // the sphere's chord at d_p/lambda <= 24; prefetching changes no value.
+      {
+        const int count0 = hi[0] - lo[0] + 1;
+        const double reach2 = (R + l) * (R + l);
+        for (int tk = 0; tk <= hi[2] - lo[2]; ++tk) {
+          if (!here_face[2][static_cast<std::size_t>(tk)]) continue;
+          for (int tj = 0; tj <= hi[1] - lo[1]; ++tj) {
+            const double ry = arm[1][static_cast<std::size_t>(tj)], rz = arm[2][static_cast<std::size_t>(tk)];
+            if (!here_face[1][static_cast<std::size_t>(tj)] || ry * ry + rz * rz > reach2) continue;
+            for (const int t : {count0 / 4, count0 / 2, (3 * count0) / 4})
+              __builtin_prefetch(u.data() + u.index(face[0][static_cast<std::size_t>(t)],
+                                                    face[1][static_cast<std::size_t>(tj)],
+                                                    face[2][static_cast<std::size_t>(tk)]));
+          }
+        }
+      }
       const int n0 = hi[0] - lo[0] + 2, n1 = hi[1] - lo[1] + 2, n2 = hi[2] - lo[2] + 2;
       solid_part.resize(static_cast<std::size_t>(n0) * n1 * n2);
       magnitude.resize(solid_part.size());
@@ -72,31 +116,6 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
             solid_row[i] = std::max(-q, 0.0);
             magnitude_row[i] = std::abs(q);
           }
-        }
-      }
-      // Per axis, once per body and component (not per face: the modulo and the wall and slab tests were
-      // two integer divisions a face and axis): each index's face in this rank's field, whether there is
-      // one, and the lever arm's component.
-      for (int a = 0; a < 3; ++a) {
-        const int n = d.cells[a], count = hi[a] - lo[a] + 1;
-        face[a].resize(static_cast<std::size_t>(count));
-        here_face[a].resize(static_cast<std::size_t>(count));
-        arm[a].resize(static_cast<std::size_t>(count));
-        for (int t = 0; t < count; ++t) {
-          const int idx = lo[a] + t;
-          int m = idx;
-          bool ok = true;
-          if (d.wall(a))
-            ok = idx >= fluid.first(c, a) && idx < n;
-          else
-            m = ((idx % n) + n) % n;
-          if (a == 2 && slab.ranks > 1) {  // faces of this rank's planes only (z periodic across slabs)
-            ok = ok && m >= slab.z_begin && m < slab.z_begin + slab.nz;
-            m -= slab.z_begin;
-          }
-          face[a][static_cast<std::size_t>(t)] = m;
-          here_face[a][static_cast<std::size_t>(t)] = ok ? 1 : 0;
-          arm[a][static_cast<std::size_t>(t)] = (idx + shift[a]) * l - body.x[a];
         }
       }
       for (int k = lo[2]; k <= hi[2]; ++k) {
