@@ -26,9 +26,10 @@ add_library(rheobed_dns
   src/particle_io.cpp
   src/model.cpp)
 add_library(rheobed::dns ALIAS rheobed_dns)
-# The inner-fluid integrals' corner lattice takes square roots of sums of squares: without errno the
-# loop vectorises (inner_fluid.cpp; bit for bit the same values, the square root being exact either way).
-set_source_files_properties(src/inner_fluid.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# The inner-fluid integrals' corner lattice and the markers' delta weights take square roots of
+# non-negative numbers: without errno they are one instruction each and the lattice's loop vectorises
+# (inner_fluid.cpp, ibm.cpp; bit for bit the same values, the square root being exact either way).
+set_source_files_properties(src/inner_fluid.cpp src/ibm.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 target_include_directories(rheobed_dns PUBLIC include PRIVATE src ${RHEOBED_VERSION_DIR})
 target_link_libraries(rheobed_dns PUBLIC rheobed::base MPI::MPI_C ${FFTW3_MPI_LIBRARY} PkgConfig::FFTW3)
 # The C API only: keep OpenMPI's deprecated C++ bindings out of every translation unit.

@@ -25,7 +25,10 @@ struct Mapped {
 
 Mapped map_index(const Domain& d, int i, int axis, int c) {
   const int n = d.cells[axis];
-  if (!d.wall(axis)) return {((i % n) + n) % n, 1.0, 0.0, true};
+  if (!d.wall(axis)) {  // wrapped; the two integer divisions only where a point is beyond a face (rare)
+    const int w = i >= 0 && i < n ? i : ((i % n) + n) % n;
+    return {w, 1.0, 0.0, true};
+  }
   if (axis == c) {  // normal component: faces 0 .. n, unknowns 1 .. n-1, odd about the walls
     if (i == 0 || i == n) return {0, 0.0, 0.0, false};
     if (i < 0) return {-i, -1.0, 0.0, false};
@@ -215,12 +218,11 @@ void ImmersedBoundary::place(const std::vector<ImmersedBody>& bodies,
       for (int a = 0; a < 3; ++a)
         for (int v = 0; v < 2; ++v) {
           const double q = pos[a] - (v == 0 ? 0.0 : 0.5);  // in the index space of the component
-          bases[a][v] = static_cast<int>(std::floor(q + 0.5)) - 1;
-          for (int n = 0; n < 3; ++n) weights[a][v][n] = roma_delta(q - (bases[a][v] + n));
+          bases[a][v] = base::roma_delta_triple(q, weights[a][v]);
         }
       for (int c = 0; c < 3; ++c) {
-        Stencil s{};
-        WallRule rule{};
+        Stencil s;          // every member is written below (a zeroing rep stos was 1/8 of placement)
+        WallRule rule;      // likewise; its constant only where it is kept
         bool plain = true;  // every point an unknown read as it is (sign 1, no wall value)
         if (owns[c]) owned_[c].push_back(marker);
         double weight_sum[3] = {0, 0, 0}, wall_value = 0;

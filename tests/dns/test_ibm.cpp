@@ -59,6 +59,37 @@ TEST(Ibm, RomaDeltaMoments) {
   EXPECT_NEAR(roma_delta(0.0), 2.0 / 3.0, 1e-15);
 }
 
+// The stencil's three weights with one shared square root (roma_delta_triple, what placement uses) are
+// roma_delta's bit for bit: at scattered positions, on the half-integers where the middle point's
+// neighbour switches branch, on the integers, below q = 2 (where it falls back to roma_delta) and far from
+// it. Mutation tried: the shared root from 1 - 3 (r_1 r_1) instead of 1 - (3 r_1) r_1 (one rounding
+// moved) differs in the last bit at 10 391 of the ~100 k positions' weights; dropping the r_0 = 1/2 branch
+// does not (both branches are exact there). Without the fallback below 2, five weights differ near q = 0.5
+// (q - k inexact; one weight -5.6e-17 where roma_delta gives 0).
+TEST(Ibm, RomaDeltaTripleIsRomaDeltaBitForBit) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> any(-3.0, 1000.0);
+  std::vector<double> qs;
+  for (int n = 0; n < 100000; ++n) qs.push_back(any(rng));
+  for (int k = -3; k <= 40; ++k) {
+    qs.push_back(k);
+    qs.push_back(k + 0.5);
+    qs.push_back(std::nextafter(k + 0.5, -10.0));
+    qs.push_back(std::nextafter(k + 0.5, 10.0));
+  }
+  int mismatches = 0;
+  for (const double q : qs) {
+    double w[3];
+    const int base = rheobed::base::roma_delta_triple(q, w);
+    EXPECT_EQ(base, static_cast<int>(std::floor(q + 0.5)) - 1);
+    for (int n = 0; n < 3; ++n)
+      if (w[n] != roma_delta(q - (base + n)) ||
+          std::signbit(w[n]) != std::signbit(roma_delta(q - (base + n))))
+        ++mismatches;
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
 // Uhlmann's shell: N_l = round(V_shell/lambda^3), dV_l N_l = V_shell; the Fibonacci lattice is quasi-uniform
 // (centroid at the centre, nearest-neighbour distances within a factor 1.6 of each other).
 TEST(Ibm, MarkerShellIsQuasiUniform) {

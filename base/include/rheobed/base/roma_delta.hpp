@@ -31,6 +31,30 @@ inline double roma_delta(double r) {
   return 0.0;
 }
 
+// The three weights of a stencil at once: the points base, base + 1, base + 2 around q (in cells), with
+// base = floor(q + 1/2) - 1, so that r_1 = q - (base + 1) lies in [-1/2, 1/2) and the outer points sit at
+// r_1 + 1 and r_1 - 1. The three share one square root: 1 - |r_0| = -r_1 and 1 - |r_2| = r_1 exactly
+// (the differences are exact in floating point: q - k for an integer k is, for 2 <= q < 2^52, where q's
+// last bit is coarser than that of any |q - k| <= 3/2, and 1 - |r| for |r| in [1/2, 3/2] by Sterbenz's
+// lemma; below q = 2 each weight takes its own square root, as roma_delta), so sqrt(1 - 3 r_1^2) is each one's square root bit for bit.
+// The weights equal roma_delta(q - (base + n)) bit for bit (tests/dns/test_ibm.cpp), at a third of the
+// square roots: the immersed boundaries place 18 weights per marker at every stage.
+inline int roma_delta_triple(double q, double weights[3]) {
+  const int base = static_cast<int>(std::floor(q + 0.5)) - 1;
+  if (!(q >= 2.0)) {  // below 2 the differences q - k need bits q lacks (the grid's first cells): one each
+    for (int n = 0; n < 3; ++n) weights[n] = roma_delta(q - (base + n));
+    return base;
+  }
+  const double r0 = q - base, r1 = q - (base + 1), r2 = -(q - (base + 2));  // r0, |r1| <= 1/2, r2 > 0
+  const double a1 = std::abs(r1);
+  const double root = std::sqrt(1.0 - 3.0 * a1 * a1);
+  // r0 = 1/2 exactly (r1 = -1/2) is roma_delta's inner branch; both branches give 1/2 there, exactly.
+  weights[0] = r0 <= 0.5 ? (1.0 + root) / 3.0 : (5.0 - 3.0 * r0 - root) / 6.0;
+  weights[1] = (1.0 + root) / 3.0;
+  weights[2] = (5.0 - 3.0 * r2 - root) / 6.0;
+  return base;
+}
+
 // d delta/dr: -r/sqrt(1 - 3 r^2) for |r| <= 1/2, sign(r) (-3 - 3 (1 - |r|)/sqrt(1 - 3 (1 - |r|)^2))/6 for
 // 1/2 < |r| <= 3/2 (continuous: -1 at |r| = 1/2 from both sides, 0 at 3/2), 0 beyond.
 inline double roma_delta_derivative(double r) {
