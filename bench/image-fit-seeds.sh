@@ -6,10 +6,15 @@
 # the table's rows are the seeds, then the mean and standard deviation, then the exact profiles' fit (the
 # beds' bed flow does not depend on the seed). Separates the method's bias (the mean against the exact fit)
 # from the spread of one rendering (the standard deviation): the bundled frames are seed 1 and 12.
-# usage: bench/image-fit-seeds.sh BUILD_DIR [N=8] [WORK=/tmp/image-fit-seeds]
+# BURSTS (default 4, the bundled frames') is the frames-averaged knob: each burst is a new packing of the
+# bed, so the per-bin phi noise that phi_c's extrapolation amplifies falls with it; seconds= is the
+# wall time of the whole study (render, two reconstructions and the fits, all seeds).
+# usage: bench/image-fit-seeds.sh BUILD_DIR [N=8] [WORK=/tmp/image-fit-seeds] [BURSTS=4]
 # Last line: image_fit_seeds seeds=N mu_c_cp=M±S phi_c_cp=... mu_c_dc=... phi_c_dc=... mu_c_exact=... phi_c_exact=...
+#            bursts=B seconds=T
 set -euo pipefail
-build=$1 n=${2:-8} work=${3:-/tmp/image-fit-seeds}
+build=$1 n=${2:-8} work=${3:-/tmp/image-fit-seeds} bursts=${4:-4}
+start=$(date +%s.%N)
 src=$(cd "$(dirname "$0")/.." && pwd)
 rm -rf "$work" && mkdir -p "$work"
 "$build/fits/fit-rheology" "$src/datasets/frames/run1/exact_profile.csv" "$src/datasets/frames/run12/exact_profile.csv" \
@@ -18,7 +23,7 @@ for ((s = 1; s <= n; s++)); do
   for run in run1 run12; do
     d=$work/$s/$run
     width=() && [ "$run" = run12 ] && width=(--width 480)
-    "$build/reconstruct/render-frames" --preset "$run" "${width[@]}" --bursts 4 --seed "$((1000 * s + ${#run}))" \
+    "$build/reconstruct/render-frames" --preset "$run" "${width[@]}" --bursts "$bursts" --seed "$((1000 * s + ${#run}))" \
       --out "$d/frames" >/dev/null
     "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/frames/experiment.toml" \
       --out "$d/cp.h5" >/dev/null 2>&1
@@ -31,9 +36,10 @@ for ((s = 1; s <= n; s++)); do
       >/dev/null 2>&1 || echo '{}' >"$work/$s/fit_$m.json"
   done
 done
-/usr/bin/python3 - "$work" "$n" <<'PY'
-import json, statistics, sys
-work, n = sys.argv[1], int(sys.argv[2])
+/usr/bin/python3 - "$work" "$n" "$bursts" "$start" <<'PY'
+import json, statistics, sys, time
+work, n, bursts = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+seconds = time.time() - float(sys.argv[4])
 def get(path, key):
     j = json.load(open(path))
     v = j.get(key, {})
@@ -54,5 +60,6 @@ print("| mean ± sd | " + " | ".join("%.3f ± %.3f" % (m, d) for m, d in zip(mea
 ex = [get(f"{work}/fit_exact.json", k) for k in ("mu_c", "phi_c")]
 print("| exact profiles | %.3f | %.3f | %.3f | %.3f |" % (ex[0], ex[1], ex[0], ex[1]))
 print("image_fit_seeds seeds=%d mu_c_cp=%.3f±%.3f phi_c_cp=%.3f±%.3f mu_c_dc=%.3f±%.3f phi_c_dc=%.3f±%.3f "
-      "mu_c_exact=%.3f phi_c_exact=%.3f" % (n, mean[0], sd[0], mean[1], sd[1], mean[2], sd[2], mean[3], sd[3], *ex))
+      "mu_c_exact=%.3f phi_c_exact=%.3f bursts=%d seconds=%.0f" % (n, mean[0], sd[0], mean[1], sd[1], mean[2], sd[2],
+                                                                mean[3], sd[3], *ex, bursts, seconds))
 PY

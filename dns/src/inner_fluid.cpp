@@ -101,8 +101,16 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
       // of max(-phi, 0) was a branch mispredicted along every row that cuts the surface and the scalar
       // square root waited on it. This file is compiled with -fno-math-errno (dns/CMakeLists.txt): the
       // square root of a sum of squares needs no errno path, and with one the loop does not vectorise.
+      // Across slabs only the planes of this rank's faces are read (a face's corners: its plane and the
+      // next): the lattice is cut to them (a sphere cut by the slab boundary had both ranks build all of it).
+      int k_first = n2, k_last = -1;
+      for (int t = 0; t <= hi[2] - lo[2]; ++t)
+        if (here_face[2][static_cast<std::size_t>(t)]) {
+          k_first = std::min(k_first, t);
+          k_last = t + 1;
+        }
       const double* ox = corner_offset[0].data();
-      for (int k = 0; k < n2; ++k) {
+      for (int k = k_first; k <= k_last; ++k) {
         const double zz =
             corner_offset[2][static_cast<std::size_t>(k)] * corner_offset[2][static_cast<std::size_t>(k)];
         for (int j = 0; j < n1; ++j) {
