@@ -203,6 +203,12 @@ TEST(H5, TypedDatasetsAndAttributesRoundTrip) {
     h5::write_attribute(f, "n", 42LL);
     h5::write_attribute(f, "v", std::vector<double>{0.5, 0.25});
     h5::write_attribute(f, "s", std::string("text"));
+    // Longer than the object header's 64 KB (the input hashes of ~700 frames): variable-length. Mutation
+    // tried: without the variable-length branch the write throws "cannot create attribute long".
+    std::string long_text;
+    for (int i = 0; i < 3000; ++i)
+      long_text += "frames/frame_" + std::to_string(i) + ".tif: sha256:0123456789;";
+    h5::write_attribute(f, "long", long_text);
   });
   h5::QuietErrors quiet;
   EXPECT_TRUE(h5::is_hdf5(path));
@@ -218,6 +224,9 @@ TEST(H5, TypedDatasetsAndAttributesRoundTrip) {
   EXPECT_EQ(h5::read_int_attribute(f, "n"), 42);
   EXPECT_EQ(h5::read_double_attributes(f, "v"), (std::vector<double>{0.5, 0.25}));
   EXPECT_EQ(h5::read_string_attribute(f, "s"), "text");
+  const std::string long_text = h5::read_string_attribute(f, "long");
+  EXPECT_GT(long_text.size(), 65536u);
+  EXPECT_EQ(long_text.substr(0, 37), "frames/frame_0.tif: sha256:0123456789");
   EXPECT_THROW(h5::read_int_attribute(f, "s"), h5::Error);
   EXPECT_THROW(h5::read_vector(f, "g/m"), h5::Error);  // 2-D
   EXPECT_THROW(h5::read_vector(f, "nothing"), h5::Error);

@@ -7,6 +7,7 @@
 
 #include <hdf5.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <stdexcept>
@@ -96,7 +97,10 @@ std::vector<T> read_dataset(hid_t parent, const std::string& name, std::vector<h
 // A 1-D numeric dataset as float64.
 std::vector<double> read_vector(hid_t parent, const std::string& name);
 
-// Attributes: scalars (double, int64, string) and 1-D arrays (double, int64).
+// Attributes: scalars (double, int64, string) and 1-D arrays (double, int64). Strings up to
+// kLongStringAttribute bytes are fixed-length, longer ones variable-length (the object header that holds
+// fixed-length attributes is capped at 64 KB).
+inline constexpr std::size_t kLongStringAttribute = 8192;
 void write_attribute(hid_t object, const std::string& name, double value);
 void write_attribute(hid_t object, const std::string& name, long long value);
 void write_attribute(hid_t object, const std::string& name, const std::string& value);
