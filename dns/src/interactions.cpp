@@ -254,6 +254,13 @@ void Interactions::pair_forces(ParticleSet& p, std::size_t owned, const Neighbou
       release(slot);
       continue;
     }
+    // With lubrication, a pair beyond the film's range has no force either (lubrication_force is zero
+    // for gap > range): the margin 1e-12 keeps the pairs whose rounded gap may still read <= range on
+    // the exact path, so the forces are the same bit for bit.
+    if (kLubrication && dist2 > (touch + lubrication.range) * (touch + lubrication.range) * (1.0 + 1e-12)) {
+      release(slot);
+      continue;
+    }
     const double dist = std::sqrt(dist2);
     if (!(dist > 0)) {  // reported on every rank at the next reduction (Dem::update() or its advance())
       note_coincident(p.id[a], p.id[b]);
