@@ -12,6 +12,10 @@
 // Placement (2026-12-23, same way): 5.9 M markers/s with two delta triples per axis serving the three
 // components, 4.3 M/s with a triple per component and axis. Inner-fluid integrals: 39 us per sphere of
 // d_p/lambda = 8 (25 k spheres/s), 200 us at 16, 670 us at 25.6.
+// 2026-12-24 (medians of three alternating runs on a loaded machine, against the day's starting binary):
+// placement 4.8 -> 9.4 M markers/s (one root per weight triple, the wrap without divisions, no zeroing);
+// inner-fluid integrals 56 -> 31 us per sphere at d_p/lambda = 8, 250 -> 150 at 16, 720 -> 500 at 25.6
+// (the lattice vectorised).
 #include <benchmark/benchmark.h>
 #include <mpi.h>
 
