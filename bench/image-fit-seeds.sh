@@ -25,10 +25,12 @@ for ((s = 1; s <= n; s++)); do
     width=() && [ "$run" = run12 ] && width=(--width 480)
     "$build/reconstruct/render-frames" --preset "$run" "${width[@]}" --bursts "$bursts" --seed "$((1000 * s + ${#run}))" \
       --out "$d/frames" >/dev/null
+    # A failed reconstruction stops the study with its message (it stopped silently before: set -e).
     "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/frames/experiment.toml" \
-      --out "$d/cp.h5" >/dev/null 2>&1
+      --out "$d/cp.h5" >/dev/null 2>"$d/cp.log" || { echo "image-fit-seeds: $d: $(tail -1 "$d/cp.log")" >&2; exit 1; }
     "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/frames/experiment.toml" \
-      --set 'processing.fluid_model="drag-coupled"' --out "$d/dc.h5" >/dev/null 2>&1
+      --set 'processing.fluid_model="drag-coupled"' --out "$d/dc.h5" >/dev/null 2>"$d/dc.log" ||
+      { echo "image-fit-seeds: $d: $(tail -1 "$d/dc.log")" >&2; exit 1; }
     rm -rf "$d/frames"
   done
   for m in cp dc; do
