@@ -2,7 +2,8 @@
 // particles (DEM sub-steps, immersed boundaries, inner-fluid integrals) against the same grid, fluid and
 // diffusion without them, at the scene's fixed step time.dt_s (or --dt). Runnable under mpirun.
 //
-//   bench-coupled-step SCENE.toml --steps N [--dt S]
+//   bench-coupled-step SCENE.toml --steps N [--dt S] [--set table.key=value ...]
+// (--set as run-dns's: e.g. the grid of another resolution, domain.cells and domain.spacing_m.)
 // Prints the split, then, as its last line,
 //   coupled_step cells=NX*NY*NZ particles=P markers=M ranks=R fluid_s_per_step=A coupled_s_per_step=B
 //   ratio=B/A
@@ -19,6 +20,7 @@
 #include <sstream>
 #include <vector>
 
+#include "rheobed/base/config.hpp"
 #include "rheobed/base/error.hpp"
 #include "rheobed/base/program.hpp"
 #include "rheobed/dns/ibm.hpp"
@@ -54,16 +56,20 @@ int main(int argc, char** argv) {
   std::string scene_path;
   int steps = 10;
   double dt_option = 0;
+  std::vector<std::string> sets;
   CLI::App app{"Time a coupled scene's step with and without its particles"};
   app.add_option("scene", scene_path, "a scene with [fluid] and [particles]")->required();
   app.add_option("--steps", steps, "timed steps (after one warm-up step)")->check(CLI::Range(1, 100000));
   app.add_option("--dt", dt_option, "the step [s] (default: the scene's time.dt_s)");
+  app.add_option("--set", sets, "override a scene key, table.key=value (repeatable), as run-dns --set");
   const int code = rheobed::base::run_program("bench-coupled-step", app, argc, argv, [&] {
     std::ifstream in(scene_path);
     if (!in) throw rheobed::base::InputError(scene_path, "", "expected a scene file (TOML)");
     std::stringstream text;
     text << in.rdbuf();
-    const Scene scene = parse_scene(text.str(), scene_path);
+    const std::string resolved =
+        sets.empty() ? text.str() : rheobed::base::config::apply_overrides(text.str(), sets, scene_path);
+    const Scene scene = parse_scene(resolved, scene_path);
     if (!scene.coupled())
       throw rheobed::base::InputError(scene_path, "particles",
                                       "expected a scene with [fluid] and [particles]");
