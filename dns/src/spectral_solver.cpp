@@ -1,6 +1,7 @@
 #include "rheobed/dns/spectral_solver.hpp"
 #include "rheobed/base/constants.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -167,33 +168,41 @@ void SpectralSolver::solve_channel(double c, bool poisson) {
     double* base = work_ + 2 * i * nz * m;
     const bool singular = poisson && neumann_y_ && kx == 0;
     const ptrdiff_t kz0 = singular ? 1 : 0;
-    for (ptrdiff_t j = 0; j < m; ++j) {
-      const double dj = -2.0 + (j == 0 ? g : 0.0) + (j == m - 1 ? g : 0.0);
-      double* swj = sw + j * nz;
-      const double* swp = sw + (j - 1) * nz;
-      for (ptrdiff_t kz = kz0; kz < nz; ++kz) {
-        const double sigma = lx + ez[static_cast<std::size_t>(kz)];
-        const double diag = (poisson ? sigma : 1.0 - c * sigma) + beta * dj * inv_l2_;
-        double* f = base + 2 * (kz * m + j);
-        if (j == 0) {
-          const double q = 1.0 / diag;
-          swj[kz] = off * q;
-          f[0] *= scale * q;
-          f[1] *= scale * q;
-        } else {
-          const double q = 1.0 / (diag - off * swp[kz]);
-          swj[kz] = off * q;
-          f[0] = (scale * f[0] - off * f[-2]) * q;
-          f[1] = (scale * f[1] - off * f[-1]) * q;
+    // The kz run in blocks: a kz's column of y is contiguous and the next kz's lies 2m doubles further,
+    // so with all kz at once every j touched nz lines one stride apart, and at m = 256 (a stride of 4 KB:
+    // one L1 set) they evicted each other. A block of kBlock recurrences keeps them apart in the cache
+    // and still interleaved (no latency chain); each recurrence's arithmetic is unchanged, bit for bit.
+    constexpr ptrdiff_t kBlock = 8;
+    for (ptrdiff_t kb = kz0; kb < nz; kb += kBlock) {
+      const ptrdiff_t ke = std::min(nz, kb + kBlock);
+      for (ptrdiff_t j = 0; j < m; ++j) {
+        const double dj = -2.0 + (j == 0 ? g : 0.0) + (j == m - 1 ? g : 0.0);
+        double* swj = sw + j * nz;
+        const double* swp = sw + (j - 1) * nz;
+        for (ptrdiff_t kz = kb; kz < ke; ++kz) {
+          const double sigma = lx + ez[static_cast<std::size_t>(kz)];
+          const double diag = (poisson ? sigma : 1.0 - c * sigma) + beta * dj * inv_l2_;
+          double* f = base + 2 * (kz * m + j);
+          if (j == 0) {
+            const double q = 1.0 / diag;
+            swj[kz] = off * q;
+            f[0] *= scale * q;
+            f[1] *= scale * q;
+          } else {
+            const double q = 1.0 / (diag - off * swp[kz]);
+            swj[kz] = off * q;
+            f[0] = (scale * f[0] - off * f[-2]) * q;
+            f[1] = (scale * f[1] - off * f[-1]) * q;
+          }
         }
       }
-    }
-    for (ptrdiff_t j = m - 2; j >= 0; --j) {
-      const double* swj = sw + j * nz;
-      for (ptrdiff_t kz = kz0; kz < nz; ++kz) {
-        double* f = base + 2 * (kz * m + j);
-        f[0] -= swj[kz] * f[2];
-        f[1] -= swj[kz] * f[3];
+      for (ptrdiff_t j = m - 2; j >= 0; --j) {
+        const double* swj = sw + j * nz;
+        for (ptrdiff_t kz = kb; kz < ke; ++kz) {
+          double* f = base + 2 * (kz * m + j);
+          f[0] -= swj[kz] * f[2];
+          f[1] -= swj[kz] * f[3];
+        }
       }
     }
     if (singular) {  // kz = 0: the DCT along y, the mean mode set to zero
