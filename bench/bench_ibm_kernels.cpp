@@ -30,27 +30,33 @@
 using namespace rheobed::dns;
 
 namespace {
+// A periodic box of nx x ny x nz unit cells, a field of varied values and the given spheres placed.
 struct Setup {
   Domain domain;
   Slab slab;
   Field field;
   std::unique_ptr<ImmersedBoundary> ibm;
-  explicit Setup(double cells_per_diameter) {
-    const int n = static_cast<int>(cells_per_diameter * 2 + 8);
-    domain.cells = {n, n, n};
+  Setup(int nx, int ny, int nz, const std::vector<ImmersedBody>& bodies) {
+    domain.cells = {nx, ny, nz};
     domain.spacing = 1.0;
     domain.boundary = {Boundary::kPeriodic, Boundary::kPeriodic, Boundary::kPeriodic};
-    slab.nz = n;
-    field = Field(n, n, n);
+    slab.nz = nz;
+    field = Field(nx, ny, nz);
     for (std::size_t i = 0; i < field.storage().size(); ++i)
       field.storage()[i] = 1e-3 * static_cast<double>(i % 97);
     ibm = std::make_unique<ImmersedBoundary>(domain, slab, IbmOptions{});
-    ibm->place({{{0.5 * n + 0.3, 0.5 * n + 0.1, 0.5 * n - 0.2}, {}, {}, 0.5 * cells_per_diameter}});
+    ibm->place(bodies);
   }
 };
 
+// One sphere of d_p/lambda = cells_per_diameter in a box 8 cells wider than it.
+Setup sphere_setup(double cells_per_diameter) {
+  const int n = static_cast<int>(cells_per_diameter * 2 + 8);
+  return Setup(n, n, n, {{{0.5 * n + 0.3, 0.5 * n + 0.1, 0.5 * n - 0.2}, {}, {}, 0.5 * cells_per_diameter}});
+}
+
 void BM_Interpolate(benchmark::State& state) {
-  Setup s(static_cast<double>(state.range(0)) / 10.0);
+  Setup s = sphere_setup(static_cast<double>(state.range(0)) / 10.0);
   std::vector<double> out;
   for (auto _ : state) {
     s.ibm->interpolate(s.field, 0, out);
@@ -61,7 +67,7 @@ void BM_Interpolate(benchmark::State& state) {
 }
 
 void BM_Spread(benchmark::State& state) {
-  Setup s(static_cast<double>(state.range(0)) / 10.0);
+  Setup s = sphere_setup(static_cast<double>(state.range(0)) / 10.0);
   std::vector<double> values(s.ibm->markers(), 1e-3);
   for (auto _ : state) {
     s.ibm->spread(values, 0, 1e-6, s.field);
@@ -71,7 +77,7 @@ void BM_Spread(benchmark::State& state) {
 }
 
 void BM_Force(benchmark::State& state) {
-  Setup s(static_cast<double>(state.range(0)) / 10.0);
+  Setup s = sphere_setup(static_cast<double>(state.range(0)) / 10.0);
   for (auto _ : state) {
     s.ibm->force(s.field, 1, 1e-3, s.field);
     benchmark::ClobberMemory();
@@ -83,7 +89,7 @@ void BM_Force(benchmark::State& state) {
 // predictor learn its cells: it ran 19 % faster here than in a bed).
 void BM_InnerIntegrals(benchmark::State& state) {
   const double dp = static_cast<double>(state.range(0)) / 10.0;
-  Setup s(dp);
+  Setup s = sphere_setup(dp);
   Fluid fluid(s.domain, s.slab, FluidOptions{});
   for (int c = 0; c < 3; ++c) fluid.u[c] = s.field;
   std::vector<ImmersedBody> bodies;
@@ -106,33 +112,19 @@ void BM_InnerIntegrals(benchmark::State& state) {
 // 445 spheres of d_p/lambda = 8 at scattered places (~90 k markers: the scene of bench-coupled-step), so
 // that the stencils (~30 MB) and the field do not sit in cache as one sphere's do. Interpolation and
 // spreading stream the stencils 27 times a coupled step; this is what their size costs.
-struct BedSetup {
-  Domain domain;
-  Slab slab;
-  Field field;
-  std::unique_ptr<ImmersedBoundary> ibm;
-  BedSetup() {
-    domain.cells = {80, 128, 40};
-    domain.spacing = 1.0;
-    domain.boundary = {Boundary::kPeriodic, Boundary::kPeriodic, Boundary::kPeriodic};
-    slab.nz = 40;
-    field = Field(80, 128, 40);
-    for (std::size_t i = 0; i < field.storage().size(); ++i)
-      field.storage()[i] = 1e-3 * static_cast<double>(i % 97);
-    ibm = std::make_unique<ImmersedBoundary>(domain, slab, IbmOptions{});
-    std::vector<ImmersedBody> bodies;
-    for (int b = 0; b < 445; ++b)  // a low-discrepancy sequence over the box
-      bodies.push_back({{80 * std::fmod(0.618034 * b, 1.0), 128 * std::fmod(0.754878 * b, 1.0),
-                         40 * std::fmod(0.569840 * b, 1.0)},
-                        {},
-                        {},
-                        4.0});
-    ibm->place(bodies);
-  }
-};
+Setup bed_setup() {
+  std::vector<ImmersedBody> bodies;
+  for (int b = 0; b < 445; ++b)  // a low-discrepancy sequence over the box
+    bodies.push_back({{80 * std::fmod(0.618034 * b, 1.0), 128 * std::fmod(0.754878 * b, 1.0),
+                       40 * std::fmod(0.569840 * b, 1.0)},
+                      {},
+                      {},
+                      4.0});
+  return Setup(80, 128, 40, bodies);
+}
 
 void BM_InterpolateBed(benchmark::State& state) {
-  BedSetup s;
+  Setup s = bed_setup();
   std::vector<double> out;
   for (auto _ : state)
     for (int c = 0; c < 3; ++c) {
@@ -144,7 +136,7 @@ void BM_InterpolateBed(benchmark::State& state) {
 }
 
 void BM_SpreadBed(benchmark::State& state) {
-  BedSetup s;
+  Setup s = bed_setup();
   std::vector<double> values(s.ibm->markers(), 1e-3);
   for (auto _ : state)
     for (int c = 0; c < 3; ++c) {
@@ -156,7 +148,7 @@ void BM_SpreadBed(benchmark::State& state) {
 
 // Placing one sphere's markers with their three stencils.
 void BM_Place(benchmark::State& state) {
-  Setup s(static_cast<double>(state.range(0)) / 10.0);
+  Setup s = sphere_setup(static_cast<double>(state.range(0)) / 10.0);
   const std::vector<ImmersedBody> bodies = s.ibm->bodies();
   for (auto _ : state) {
     s.ibm->place(bodies);
