@@ -192,28 +192,20 @@ void write_attribute(hid_t object, const std::string& name, const std::string& v
   // A fixed-length string lives in the object header, whose attributes the file format (the earliest,
   // atomic_file.cpp) caps at 64 KB: the input hashes of 640 frames (~100 bytes each) did not fit. A long
   // string is written variable-length, its text in the global heap (read_string_attribute reads both).
-  if (value.size() > kLongStringAttribute) {
-    Handle type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
-    check_status(H5Tset_size(type, H5T_VARIABLE), "string type");
-    H5Tset_cset(type, H5T_CSET_UTF8);
-    Handle space(check(H5Screate(H5S_SCALAR), "scalar space"), H5Sclose);
-    Handle attr(check(H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
-                      "cannot create attribute " + name),
-                H5Aclose);
-    const char* text = value.c_str();
-    check_status(H5Awrite(attr, type, &text), "cannot write attribute " + name);
-    return;
-  }
+  const bool variable = value.size() > kLongStringAttribute;
   Handle type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
-  H5Tset_size(type, value.empty() ? 1 : value.size());
-  H5Tset_strpad(type, H5T_STR_NULLPAD);
+  check_status(H5Tset_size(type, variable ? H5T_VARIABLE : (value.empty() ? 1 : value.size())),
+               "string type");
+  if (!variable) H5Tset_strpad(type, H5T_STR_NULLPAD);
   H5Tset_cset(type, H5T_CSET_UTF8);
   Handle space(check(H5Screate(H5S_SCALAR), "scalar space"), H5Sclose);
   Handle attr(check(H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
                     "cannot create attribute " + name),
               H5Aclose);
   const std::string padded = value.empty() ? std::string(1, '\0') : value;
-  check_status(H5Awrite(attr, type, padded.data()), "cannot write attribute " + name);
+  const char* text = padded.c_str();  // a variable-length string is written through a pointer to it
+  check_status(H5Awrite(attr, type, variable ? static_cast<const void*>(&text) : padded.data()),
+               "cannot write attribute " + name);
 }
 
 bool has_attribute(hid_t object, const std::string& name) {
