@@ -97,10 +97,6 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
         for (int m = 0; m < n_corner[a]; ++m)
           corner_offset[a][static_cast<std::size_t>(m)] = (lo[a] + m + shift[a] - 0.5) * l - body.x[a];
       }
-      // A branch-free row (the sum in norm()'s order, (x^2 + y^2) + z^2): vectorised, where the sign test
-      // of max(-phi, 0) was a branch mispredicted along every row that cuts the surface and the scalar
-      // square root waited on it. This file is compiled with -fno-math-errno (dns/CMakeLists.txt): the
-      // square root of a sum of squares needs no errno path, and with one the loop does not vectorise.
       // Across slabs only the planes of this rank's faces are read (a face's corners: its plane and the
       // next): the lattice is cut to them (a sphere cut by the slab boundary had both ranks build all of it).
       int k_first = n2, k_last = -1;
@@ -109,6 +105,10 @@ void inner_fluid_integrals(const Fluid& fluid, const std::vector<ImmersedBody>& 
           k_first = std::min(k_first, t);
           k_last = t + 1;
         }
+      // A branch-free row (the sum in norm()'s order, (x^2 + y^2) + z^2): vectorised, where the sign test
+      // of max(-phi, 0) was a branch mispredicted along every row that cuts the surface and the scalar
+      // square root waited on it. This file is compiled with -fno-math-errno (dns/CMakeLists.txt): the
+      // square root of a sum of squares needs no errno path, and with one the loop does not vectorise.
       const double* ox = corner_offset[0].data();
       for (int k = k_first; k <= k_last; ++k) {
         const double zz =

@@ -248,16 +248,12 @@ void Interactions::pair_forces(ParticleSet& p, std::size_t owned, const Neighbou
     const double ra = radius[a], rb = radius[b], touch = ra + rb;
     const double dist2 = dot(d, d);
     ContactHistory& slot = slots[q];
-    // Most listed pairs are apart (the list reaches a skin beyond contact): without lubrication they need
-    // no square root.
-    if (!kLubrication && dist2 >= touch * touch) {
-      release(slot);
-      continue;
-    }
-    // With lubrication, a pair beyond the film's range has no force either (lubrication_force is zero
-    // for gap > range): the margin 1e-12 keeps the pairs whose rounded gap may still read <= range on
-    // the exact path, so the forces are the same bit for bit.
-    if (kLubrication && dist2 > (touch + lubrication.range) * (touch + lubrication.range) * (1.0 + 1e-12)) {
+    // Most listed pairs are apart (the list reaches a skin beyond contact, and beyond the film's range):
+    // they have no force and need no square root. Without lubrication: not touching. With it: beyond the
+    // range, where lubrication_force is zero (gap > range); the margin 1e-12 keeps the pairs whose
+    // rounded gap may still read <= range on the exact path, so the forces are the same bit for bit.
+    const double reach = touch + lubrication.range;
+    if (kLubrication ? dist2 > reach * reach * (1.0 + 1e-12) : dist2 >= touch * touch) {
       release(slot);
       continue;
     }

@@ -33,12 +33,12 @@ inline double roma_delta(double r) {
 
 // The three weights of a stencil at once: the points base, base + 1, base + 2 around q (in cells), with
 // base = floor(q + 1/2) - 1, so that r_1 = q - (base + 1) lies in [-1/2, 1/2) and the outer points sit at
-// r_1 + 1 and r_1 - 1. The three share one square root: 1 - |r_0| = -r_1 and 1 - |r_2| = r_1 exactly
-// (the differences are exact in floating point: q - k for an integer k is, for 2 <= q < 2^52, where q's
-// last bit is coarser than that of any |q - k| <= 3/2, and 1 - |r| for |r| in [1/2, 3/2] by Sterbenz's
-// lemma; below q = 2 each weight takes its own square root, as roma_delta), so sqrt(1 - 3 r_1^2) is each one's square root bit for bit.
-// The weights equal roma_delta(q - (base + n)) bit for bit (tests/dns/test_ibm.cpp), at a third of the
-// square roots: the immersed boundaries place 18 weights per marker at every stage.
+// r_1 + 1 and r_1 - 1. The three share one square root, sqrt(1 - 3 r_1^2), bit for bit: 1 - |r_0| = -r_1
+// and 1 - |r_2| = r_1 exactly. (For 2 <= q < 2^52 the differences q - k, k an integer, are exact, q's last
+// bit being coarser than that of any |q - k| <= 3/2, and 1 - |r| is exact for |r| in [1/2, 3/2] by
+// Sterbenz's lemma; below q = 2 each weight takes its own square root, as roma_delta.) The weights equal
+// roma_delta(q - (base + n)) bit for bit (tests/dns/test_ibm.cpp) at a third of the square roots: the
+// immersed boundaries place 18 weights per marker at every stage.
 inline int roma_delta_triple(double q, double weights[3]) {
   const int base = static_cast<int>(std::floor(q + 0.5)) - 1;
   if (!(q >= 2.0)) {  // below 2 the differences q - k need bits q lacks (the grid's first cells): one each
