@@ -1,10 +1,12 @@
 // reconstruct-study: error of the image method against its accuracy knobs, with run times (the issue's
 // "error against run time" study). Renders run-1-like frames (render-frames' preset, new seeds) and
 // reports, per configuration, the mean over seeds of |h_p error| [d_p], phi RMS, u_p RMS [% of u_p,in],
-// |G error| [%] (estimated h_p) against the truth profile, the signed errors of u_p,in and G against the
+// |G error| [%] (estimated h_p) and the signed error of u_p,in against the truth profile (the top beads' as
+// an image sees them, area-weighted on h_p's bin), the signed errors of u_p,in and G against the
 // bed flow the frames were rendered from (its fluid velocity at h_p and its pressure gradient), and the
 // analysis time (frames in memory: decoding excluded).
-//   reconstruct-study [--preset run1|run12] [--seeds N] [--optics plain|all] [--markdown]
+//   reconstruct-study [--preset run1|run12] [--seeds N] [--optics plain|all] [--sheet-fwhm-d-p F] [--segment]
+//                     [--knob NAME] [--markdown]
 // Knobs: bursts (frames averaged, 10 frames a burst), PIV window width, PIV passes, PIV mode (ensemble,
 // instantaneous, instantaneous with image deformation), multi-lag pairs, read noise. --optics all renders
 // every optic the analysis does not assume (issue 15 §2; as ImageMethod.ThickSheetHaloAndEveryOptic...): a
@@ -30,13 +32,16 @@ namespace {
 
 struct Row {
   std::string knob, value;
-  double h = 0, phi = 0, u = 0, G = 0, seconds = 0;
-  double u_in_model = 0, G_model = 0, u_f_model = 0;  // signed errors against the bed flow [%]
+  double h = 0, phi = 0, u = 0, G = 0, u_in = 0, seconds = 0;  // u_in: signed u_p,in error [%]
+  double u_in_model = 0, G_model = 0, u_f_model = 0;           // signed errors against the bed flow [%]
   int failed = 0;
 };
 
+std::string g_only;  // --knob
+
 Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset p, int seeds) {
   Row row{knob, value};
+  if (!g_only.empty() && knob != g_only) return row;
   int ok = 0;
   for (int s = 0; s < seeds; ++s) {
     p.options.seed = 1000 + static_cast<std::uint64_t>(s);
@@ -59,7 +64,7 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
       row.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
       const auto c = rc::compare_with_truth(e, a, prof, run.truth);
       row.h += std::abs(c.h_p_error_d_p), row.phi += c.phi_rms, row.u += 100 * c.u_p_rms_rel;
-      row.G += 100 * std::abs(c.G_rel_error);
+      row.G += 100 * std::abs(c.G_rel_error), row.u_in += 100 * c.u_p_in_rel_error;
       row.u_in_model += 100 * c.u_p_in_model_rel_error, row.G_model += 100 * c.G_model_rel_error;
       row.u_f_model += 100 * c.u_f_in_model_rel_error;
       ++ok;
@@ -68,7 +73,7 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
     }
   }
   if (ok) {
-    row.h /= ok, row.phi /= ok, row.u /= ok, row.G /= ok, row.seconds /= ok;
+    row.h /= ok, row.phi /= ok, row.u /= ok, row.G /= ok, row.u_in /= ok, row.seconds /= ok;
     row.u_in_model /= ok, row.G_model /= ok, row.u_f_model /= ok;
   }
   return row;
@@ -87,6 +92,12 @@ int main(int argc, char** argv) {
   app.add_option("--optics", optics, "plain, or all: every optic the analysis does not assume")
       ->check(CLI::IsMember({"plain", "all"}));
   app.add_flag("--markdown", markdown, "print a Markdown table");
+  std::string only;
+  app.add_option("--knob", only, "only the rows of this knob (its name as printed)");
+  double sheet_d_p = -1;
+  app.add_option("--sheet-fwhm-d-p", sheet_d_p, "the sheet's thickness [d_p], over --optics's");
+  bool segment = false;
+  app.add_flag("--segment", segment, "PIV on the cut discs (processing.piv_segment) in every row");
   CLI11_PARSE(app, argc, argv);
   rc::RenderPreset base = rc::render_preset(preset);
   if (optics == "all") {
@@ -99,6 +110,9 @@ int main(int argc, char** argv) {
     base.experiment.processing.camera_gamma = o.gamma;
     base.experiment.processing.dark_level = o.dark_level;
   }
+  g_only = only;
+  base.experiment.processing.piv_segment = segment;
+  if (sheet_d_p >= 0) base.options.sheet_fwhm_m = sheet_d_p * base.experiment.particle_diameter_m;
   std::vector<Row> rows;
   for (int bursts : {1, 2, 4, 8}) {
     rc::RenderPreset p = base;
@@ -142,6 +156,15 @@ int main(int argc, char** argv) {
       p.experiment.processing.fluid_model = rc::FluidModel::kDragCoupled;
     rows.push_back(evaluate("fluid model", model, p, seeds));
   }
+  // PIV on the cut discs (processing.piv_segment) and its ramp's half-width (a fraction of the contrast).
+  for (double ramp : {0.0, 0.05, 0.15, 0.3}) {
+    rc::RenderPreset p = base;
+    p.experiment.processing.piv_segment = ramp > 0;
+    if (ramp > 0) p.experiment.processing.piv_segment_ramp = ramp;
+    char v[32];
+    std::snprintf(v, sizeof v, ramp > 0 ? "ramp %g" : "off", ramp);
+    rows.push_back(evaluate("PIV on the cut discs", v, p, seeds));
+  }
   for (int cells : {5, 10, 20, 40, 80, 160}) {
     rc::RenderPreset p = base;
     p.experiment.processing.fluid_model = rc::FluidModel::kDragCoupled;
@@ -151,17 +174,21 @@ int main(int argc, char** argv) {
   if (markdown) {
     std::printf(
         "| knob | value | \\|h_p error\\| [d_p] | phi RMS | u_p RMS [%% u_p,in] | \\|G error\\| [%%] | "
-        "u_p,in vs bed flow [%%] | G vs bed flow [%%] | u_f(h_p) vs bed flow [%%] | analysis [s] | failed "
+        "u_p,in [%%] | u_p,in vs bed flow [%%] | G vs bed flow [%%] | u_f(h_p) vs bed flow [%%] | analysis "
+        "[s] | failed "
         "|\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   } else {
-    std::printf("%-22s %6s %10s %8s %8s %8s %10s %10s %10s %10s %6s\n", "knob", "value", "h_p[d_p]",
-                "phi_rms", "u_p[%]", "G[%]", "u_in_bed[%]", "G_bed[%]", "u_f_bed[%]", "seconds", "failed");
+    std::printf("%-22s %6s %10s %8s %8s %8s %8s %10s %10s %10s %10s %6s\n", "knob", "value", "h_p[d_p]",
+                "phi_rms", "u_p[%]", "G[%]", "u_in[%]", "u_in_bed[%]", "G_bed[%]", "u_f_bed[%]", "seconds",
+                "failed");
   }
   for (const auto& r : rows)
-    std::printf(markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %+.1f | %+.1f | %+.1f | %.3f | %d |\n"
-                         : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %10.1f %10.1f %10.1f %10.3f %6d\n",
-                r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.u_in_model, r.G_model, r.u_f_model,
-                r.seconds, r.failed);
+    if (g_only.empty() || r.knob == g_only)
+      std::printf(
+          markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %+.2f | %+.1f | %+.1f | %+.1f | %.3f | %d |\n"
+                   : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %8.2f %10.1f %10.1f %10.1f %10.3f %6d\n",
+          r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.u_in, r.u_in_model, r.G_model, r.u_f_model,
+          r.seconds, r.failed);
   return 0;
 }

@@ -340,6 +340,92 @@ class PreparedFrames : public BurstSource {
   int current_b_ = -1;
 };
 
+// processing.piv_segment: the prepared frames as PIV sees them, each divided by its burst's clear-fluid
+// laser line (row by row) and passed through a ramp from 0 at threshold - half_width to 1 at threshold +
+// half_width (beads dark, fluid bright), a burst at a time. The ramp keeps the sub-pixel position of an
+// edge that a hard threshold would lose to the pixel grid. Up to `cache_bytes` of segmented bursts are kept
+// besides the prepared ones (processing.frames_in_memory_mb bounds each).
+class SegmentedFrames : public BurstSource {
+ public:
+  SegmentedFrames(BurstSource& source, const Experiment& e, const std::vector<LaserFit>& laser,
+                  double threshold, double half_width, double cache_bytes)
+      : source_(source),
+        e_(e),
+        laser_(laser),
+        lo_(threshold - half_width),
+        scale_(0.5 / half_width),
+        cache_bytes_(cache_bytes),
+        cache_(static_cast<std::size_t>(source.bursts())) {}
+  int bursts() const override { return source_.bursts(); }
+  int frames_per_burst() const override { return source_.frames_per_burst(); }
+  const std::vector<cv::Mat>& burst(int b) override {
+    auto& cached = cache_[static_cast<std::size_t>(b)];
+    if (!cached.empty()) return cached;
+    if (b == current_b_) return current_;
+    const std::vector<cv::Mat>& f = source_.burst(b);
+    const LaserFit& laser = laser_[static_cast<std::size_t>(b)];
+    std::vector<cv::Mat> s(f.size());
+    double bytes = 0;
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      cv::Mat out(f[k].size(), CV_32F);
+      for (int r = 0; r < f[k].rows; ++r) {
+        const double level = laser.at(e_.y_of_row(r));
+        const float a = static_cast<float>(scale_ / level), c = static_cast<float>(-scale_ * lo_);
+        const float* in = f[k].ptr<float>(r);
+        float* o = out.ptr<float>(r);
+        for (int x = 0; x < f[k].cols; ++x) o[x] = std::clamp(a * in[x] + c, 0.0f, 1.0f);
+      }
+      bytes += static_cast<double>(out.total() * out.elemSize());
+      s[k] = out;
+    }
+    if (cached_ + bytes <= cache_bytes_) {
+      cached_ += bytes;
+      cached = std::move(s);
+      return cached;
+    }
+    current_ = std::move(s);
+    current_b_ = b;
+    return current_;
+  }
+
+ private:
+  BurstSource& source_;
+  const Experiment& e_;
+  const std::vector<LaserFit>& laser_;
+  double lo_, scale_, cache_bytes_, cached_ = 0;
+  std::vector<std::vector<cv::Mat>> cache_;  // the first bursts asked for, up to cache_bytes_
+  std::vector<cv::Mat> current_;
+  int current_b_ = -1;
+};
+
+// Otsu's threshold of values in [0, 1.5] (256 classes) with the two classes' means: the bed's normalised
+// levels are bimodal, beads near their contrast level and fluid near 1.
+struct Otsu {
+  double threshold, dark, bright;
+};
+std::optional<Otsu> otsu(const std::vector<float>& v) {
+  constexpr int kBins = 256;
+  constexpr double kTop = 1.5;
+  std::array<double, kBins> n{};
+  for (float x : v)
+    n[static_cast<std::size_t>(
+        std::clamp(static_cast<int>(static_cast<double>(x) / kTop * kBins), 0, kBins - 1))] += 1;
+  auto centre = [&](int i) { return (i + 0.5) * kTop / kBins; };
+  double total = 0, sum = 0;
+  for (int i = 0; i < kBins; ++i) total += n[i], sum += n[i] * centre(i);
+  double w0 = 0, s0 = 0, best = -1;
+  std::optional<Otsu> o;
+  for (int i = 0; i + 1 < kBins; ++i) {
+    w0 += n[i], s0 += n[i] * centre(i);
+    const double w1 = total - w0;
+    if (w0 == 0 || w1 == 0) continue;
+    const double m0 = s0 / w0, m1 = (sum - s0) / w1;
+    const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
+    if (between > best) best = between, o = {(i + 1) * kTop / kBins, m0, m1};
+  }
+  return o;  // none: every value in one class
+}
+
 ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory, FrameSet set,
                       const std::string& source, double cache_bytes) {
   const auto t0 = Clock::now();
@@ -474,7 +560,34 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   // PIV within the usable columns.
   int col0 = 0, col1 = set.cols;
   if (p.roi_columns) col0 = (*p.roi_columns)[0], col1 = std::min((*p.roi_columns)[1], set.cols);
-  const VelocityProfile v = piv_profile(e, frames, set, a.bins, col0, col1, excluded);
+  std::optional<SegmentedFrames> segmented;
+  if (p.piv_segment) {
+    // Otsu's threshold of the first frame's normalised levels in the bed (from the lowest usable row to
+    // 1 d_p below h_p, where beads and pores both fill the rows), within the usable mask.
+    const std::vector<cv::Mat>& f0 = frames.burst(0);
+    std::vector<float> levels;
+    for (std::size_t r = static_cast<std::size_t>(a.grey.first_row);
+         r <= static_cast<std::size_t>(a.grey.last_row); ++r) {
+      const double y = a.grey.y[r];
+      if (!(y <= a.h_p - d)) continue;
+      const double level = a.laser.front().at(y);
+      const float* row = f0.front().ptr<float>(static_cast<int>(r));
+      const unsigned char* usable = mask.ptr<unsigned char>(static_cast<int>(r));
+      for (int c = col0; c < col1; ++c)
+        if (usable[c]) levels.push_back(static_cast<float>(static_cast<double>(row[c]) / level));
+    }
+    if (levels.empty())
+      throw ExperimentError(source, "processing.piv_segment", "usable rows of bed more than 1 d_p below h_p");
+    const std::optional<Otsu> split = otsu(levels);
+    if (!split)
+      throw ExperimentError(source, "processing.piv_segment",
+                            "bed rows with two levels, beads and fluid, over the laser line in [0, 1.5]");
+    const Otsu& t = *split;
+    a.segment_threshold = t.threshold, a.segment_dark = t.dark;
+    segmented.emplace(frames, e, a.laser, t.threshold, p.piv_segment_ramp * (t.bright - t.dark), cache_bytes);
+  }
+  const VelocityProfile v = piv_profile(e, segmented ? static_cast<BurstSource&>(*segmented) : frames, set,
+                                        a.bins, col0, col1, excluded);
   a.u_p = v.u, a.u_p_stderr = v.stderr_;
   a.u_p_valid.assign(v.valid.begin(), v.valid.end());
   a.u_p_rejected.assign(v.rejected.begin(), v.rejected.end());
@@ -969,6 +1082,9 @@ rheology::Profile build_profile(const Experiment& e, const ImageAnalysis& a) {
   s["tilt_estimated"] = a.tilt_estimated ? 1.0 : 0.0;
   s["tilt_corrected"] = a.tilt_corrected ? 1.0 : 0.0;
   s["tilt_from_wall"] = a.tilt_from_wall ? 1.0 : 0.0;
+  // processing.piv_segment's ramp centre and bead level over the laser line (NaN: PIV on the grey levels).
+  s["piv_segment_threshold"] = a.segment_threshold;
+  s["piv_segment_bead_level"] = a.segment_dark;
   s["bursts"] = a.frames.bursts;
   s["frames_per_average"] = a.frames.frames_per_burst;
   s["frames_unused"] = a.frames.unused;

@@ -182,6 +182,13 @@ Table<Processing> processing_table() {
             "instantaneous mode: iterative image deformation, pass 1 with windows twice the size (needs "
             "piv_passes >= 2)",
             [](Processing& p) -> bool& { return p.piv_deform; });
+  t.boolean("piv_segment",
+            "PIV on the bead discs cut at half the bead contrast (thick sheets, dark halos) instead of the "
+            "grey levels",
+            [](Processing& p) -> bool& { return p.piv_segment; });
+  t.number(
+      "piv_segment_ramp", "1", "piv_segment: the ramp's half-width, as a fraction of the bead contrast",
+      [](Processing& p) -> double& { return p.piv_segment_ramp; }, Range::left_open(0, 0.5));
   t.integer<int>(
       "piv_max_lag", "ensemble mode: the largest frame lag of the multi-lag pairs for slow layers (1: none)",
       [](Processing& p) -> int& { return p.piv_max_lag; }, base::config::IntRange{1, 1000});

@@ -109,6 +109,7 @@ TruthComparison compare_with_truth(const Experiment& e, const ImageAnalysis& a,
   c.G_rel_error = (c.G - c.G_truth) / std::abs(c.G_truth);
   c.G_stderr_rel = profile.scalars.at("dpdx_stderr_pa_m") / std::abs(c.G_truth);
   c.u_p_in = profile.scalars.at("u_p_in_m_s");
+  c.u_p_in_rel_error = (c.u_p_in - c.u_p_in_truth) / c.u_p_in_truth;
   c.G_model = t.G_model;
   c.u_p_in_model = std::isfinite(t.G_model) ? t.u_p_in_m_s : kNaN;
   c.G_model_rel_error = (c.G - c.G_model) / std::abs(c.G_model);

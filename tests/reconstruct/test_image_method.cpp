@@ -68,11 +68,11 @@ Accuracy run_and_compare(rc::RenderPreset p, const char* name) {
   std::printf(
       "%s: h_p error %+.3f d_p, phi RMS %.4f (%d bins), u_p RMS %.2f %% of u_p,in (%d bins), G error %+.2f "
       "%% "
-      "(reported stderr %.2f %%), with the true h_p: G %+.2f %%, u_p %.2f %%; against the bed flow: u_p,in "
-      "%+.1f %%, G %+.1f %%\n",
+      "(reported stderr %.2f %%), with the true h_p: G %+.2f %%, u_p %.2f %%; u_p,in %+.2f %%, with the true "
+      "h_p %+.2f %%; against the bed flow: u_p,in %+.1f %%, G %+.1f %%\n",
       name, c.h_p_error_d_p, c.phi_rms, c.phi_bins, 100 * c.u_p_rms_rel, c.u_p_bins, 100 * c.G_rel_error,
-      100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel,
-      100 * c.u_p_in_model_rel_error, 100 * c.G_model_rel_error);
+      100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel, 100 * c.u_p_in_rel_error,
+      100 * acc.given.u_p_in_rel_error, 100 * c.u_p_in_model_rel_error, 100 * c.G_model_rel_error);
   return acc;
 }
 
@@ -787,6 +787,9 @@ TEST(ImageMethod, ThickSheetHaloAndEveryOpticTogetherLeaveTheTargets) {
     p.options.halo_width_px = k.halo != 0 ? 3 : 0;
     p.options.tilt_deg = k.tilt;
     rc::Experiment e = p.experiment;
+    // A thick sheet gets PIV on the cut discs (processing.piv_segment); the thin sheet's bright halo does
+    // not need it (2.0 % without, 3.2 % with it, seeds 112, 120-123: the clipped rim loses texture).
+    e.processing.piv_segment = k.fwhm_d_p > 0;
     if (k.camera) {
       p.options.gamma = 0.8, p.options.dark_level = 200 * (p.options.bit_depth == 8 ? 1.0 / 16 : 1.0);
       p.options.illumination_x = 0.2, p.options.bead_contrast_spread = 0.2;
@@ -801,18 +804,56 @@ TEST(ImageMethod, ThickSheetHaloAndEveryOpticTogetherLeaveTheTargets) {
     if (k.tilt != 0) {
       EXPECT_NEAR(a.tilt_deg, k.tilt, 0.02) << k.name;
     }
-    // A thick sheet smears u_p over the top layer: a bead whose equator lies inside the sheet shows its whole
-    // outline, so a row sees beads centred up to R below it in full where the mid-plane truth sees their
-    // chords, and the top bins read slower. On the bed with a pore flow, whose particles' u_p steepens
-    // towards h_p, that misses issue 15's 5 %: seed 112 (8 bursts) 2.6 % plain and 5.5 % with the dark halo;
-    // seeds 120-123 2.6-7.1 % and 4.6-9.1 %; seed 120 with 16 bursts 5.9 % and 8.0 %, so not noise: its bin
-    // 1 d_p below h_p reads 0.56 against 0.66 mm/s. (The bed without a pore flow gave 2.1 % and 4.1 % at
-    // seed 112.) Held to 10 % here; docs/reconstruct.md states the miss.
-    expect_core_targets(c, k.name, k.fwhm_d_p > 0 ? 0.10 : 0.05);
+    // A thick sheet smears u_p over the top layer when PIV correlates the grey levels: a bead whose equator
+    // lies inside the sheet shows its whole outline, so a row sees beads centred up to R below it in full
+    // where the mid-plane truth sees their chords, and the top bins read slower (the bed's u_p steepens
+    // towards h_p). PIV on the cut discs removes it. u_p RMS over seeds 112, 120-123 (8 bursts), grey levels
+    // -> cut discs: sheet 2.6-7.1 -> 1.4-4.2 %, with the dark halo 4.6-9.1 -> 3.0-5.4 %, every optic (run 1)
+    // 2.2-8.2 -> 2.4-5.5 %, (run 12) 1.7-9.7 -> 1.1-3.1 %. Seed 120 is the one above 5 % (5.4, 5.5 %); with
+    // 16 bursts it reads 1.6, 3.1, 2.3 and 1.3 % (5.9 and 8.0 % on the grey levels), so what is left is the
+    // frames' noise. Mutation (tried): piv_segment off, the dark halo's 5.53 % fails the 5 %.
+    expect_core_targets(c, k.name, 0.05);
     // A bright rim lifts the top beads' rows towards the clear-fluid line, so the 1 % onset is found lower:
     // h_p -0.125 d_p and G +5.5 % at -0.15 (-0.178 d_p and +7.9 % at -0.3). G within 5 % holds for the
     // rest; the bright halo is held to 8 %.
     EXPECT_LT(std::abs(c.G_rel_error), k.halo < 0 ? 0.08 : 0.05) << k.name;
+  }
+}
+
+// PIV on the cut discs sets its ramp at half the bead contrast over the laser line: on plain frames (a thin
+// sheet) the bed's normalised levels are the fluid's 1 and the renderer's bead_level (0.2 for both presets),
+// which the analysis was not told. Measured: bead class 0.238 (run 1) and 0.237 (run 12; blurred edges and
+// noise lift it), threshold 0.59 for both. Mutation (tried): the levels not divided by the laser line (grey
+// levels of ~3e4 and ~200 all clamp into Otsu's top class, no split; before that was an error it defaulted
+// to bead class 0, threshold 0.5): both fail.
+TEST(ImageMethod, CutDiscRampSitsAtHalfTheBeadContrast) {
+  for (const char* preset : {"run1", "run12"}) {
+    rc::RenderPreset p = rc::render_preset(preset);
+    p.options.seed = 124;
+    p.options.bursts = 1;
+    rc::Experiment e = p.experiment;
+    e.processing.piv_segment = true;
+    const rc::RenderedRun run = rc::render(p.experiment, p.options, p.model);
+    rc::FrameSet set;
+    set.frames_per_burst = p.options.frames_per_burst;
+    const rc::ImageAnalysis a = rc::analyse_frames(e, as_float(run.frames), set, preset);
+    std::printf("%s: bead class %.3f, threshold %.3f\n", preset, a.segment_dark, a.segment_threshold);
+    EXPECT_NEAR(a.segment_dark, p.options.bead_level, 0.05) << preset;
+    EXPECT_NEAR(a.segment_threshold, 0.5 * (1 + p.options.bead_level), 0.05) << preset;
+    const auto prof = rc::build_profile(e, a);
+    EXPECT_EQ(prof.scalars.at("piv_segment_threshold"), a.segment_threshold) << preset;
+    // A bed of one level (here every pixel the same, the interface given) has no beads to cut: a clear error.
+    std::vector<cv::Mat> flat = as_float(run.frames);
+    for (cv::Mat& f : flat) f.setTo(1000.0f);
+    rc::Experiment given = e;
+    given.processing.bed_height_m = run.truth.h_p_m;
+    given.processing.tilt_deg = 0.0;
+    try {
+      rc::analyse_frames(given, flat, set, preset);
+      ADD_FAILURE() << preset << ": a bed of one level was segmented";
+    } catch (const rc::ExperimentError& x) {
+      EXPECT_NE(std::string(x.what()).find("processing.piv_segment"), std::string::npos) << x.what();
+    }
   }
 }
 

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -56,6 +57,10 @@ struct ImageAnalysis {
   // given), whether it was estimated from the top wall's edge (else the interface's), and whether the
   // frames were rotated back by it before everything else.
   double tilt_deg = 0, tilt_stderr_deg = 0;
+  // processing.piv_segment: the ramp's centre and the bead class's mean, in levels over the laser line (NaN:
+  // off).
+  double segment_threshold = std::numeric_limits<double>::quiet_NaN(),
+         segment_dark = std::numeric_limits<double>::quiet_NaN();
   bool tilt_estimated = false, tilt_from_wall = false, tilt_corrected = false;
   double seconds_io = 0, seconds_compute = 0;
   long long frames_decoded = 0;  // from files: frames read (more than the run's when it is streamed)

@@ -76,6 +76,15 @@ struct Processing {
   // Instantaneous mode only: iterative image deformation (PivOptions::deform) from windows twice the size
   // in pass 1 (windef 64 -> 32 at 32-px windows).
   bool piv_deform = false;
+  // PIV on the beads the sheet cuts near their equators (analysis.cpp, SegmentedFrames): every frame is
+  // divided by its burst's clear-fluid laser line and passed through a ramp centred on half the bead
+  // contrast (Otsu's threshold of the bed's normalised levels, ramp_fraction of the contrast each side).
+  // A thick sheet lights beads off its mid-plane partially and a bead whose equator lies inside it in
+  // full; at half contrast the lit region is close to the disc the mid-plane cuts, so the bins see the
+  // beads a thin sheet would (docs/reconstruct.md "PIV on the cut discs"). Off by default: the paper's
+  // method correlates the grey levels as they are.
+  bool piv_segment = false;
+  double piv_segment_ramp = 0.15;
   // Ensemble mode: multi-lag pairs for slow layers (analysis.cpp, piv_profile). A bin whose lag-1
   // displacement is under piv_lag_target_px per frame is measured on pairs L frames apart, L = the lag that
   // brings it to the target, at most piv_max_lag (and frames_per_average - 1). 1: consecutive pairs only.

@@ -31,6 +31,7 @@ struct TruthComparison {
   double G_stderr_rel = 0;    // the reported standard error of G from h_p's, relative
   double u_p_in_truth = 0;    // truth-profile value at h_p [m/s]
   double u_p_in = 0;          // the estimate [m/s]
+  double u_p_in_rel_error = 0;  // (estimate - truth-profile value) / truth-profile value
   // The bed flow's (NaN without one): G, u_p,in and the estimate's relative errors against them.
   double G_model = 0, u_p_in_model = 0, G_model_rel_error = 0, u_p_in_model_rel_error = 0;
   // The reconstructed fluid's velocity at h_p (u_p,in for the paper's fluid) and its error against the bed
