@@ -9,11 +9,15 @@
 # BURSTS (default 4, the bundled frames') is the frames-averaged knob: each burst is a new packing of the
 # bed, so the per-bin phi noise that phi_c's extrapolation amplifies falls with it; seconds= is the
 # wall time of the whole study (render, two reconstructions and the fits, all seeds).
-# usage: bench/image-fit-seeds.sh BUILD_DIR [N=8] [WORK=/tmp/image-fit-seeds] [BURSTS=4]
+# SET... (after BURSTS): experiment keys for both reconstructions, as reconstruct-images --set takes them
+# (e.g. processing.piv_ensemble_deform=true).
+# usage: bench/image-fit-seeds.sh BUILD_DIR [N=8] [WORK=/tmp/image-fit-seeds] [BURSTS=4] [SET...]
 # Last line: image_fit_seeds seeds=N mu_c_cp=M±S phi_c_cp=... mu_c_dc=... phi_c_dc=... mu_c_exact=... phi_c_exact=...
 #            bursts=B seconds=T
 set -euo pipefail
 build=$1 n=${2:-8} work=${3:-/tmp/image-fit-seeds} bursts=${4:-4}
+sets=()
+for kv in "${@:5}"; do sets+=(--set "$kv"); done
 start=$(date +%s.%N)
 src=$(cd "$(dirname "$0")/.." && pwd)
 rm -rf "$work" && mkdir -p "$work"
@@ -27,9 +31,9 @@ for ((s = 1; s <= n; s++)); do
       --out "$d/frames" >/dev/null
     # A failed reconstruction stops the study with its message (it stopped silently before: set -e).
     "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/frames/experiment.toml" \
-      --out "$d/cp.h5" >/dev/null 2>"$d/cp.log" || { echo "image-fit-seeds: $d: $(tail -1 "$d/cp.log")" >&2; exit 1; }
+      ${sets[@]+"${sets[@]}"} --out "$d/cp.h5" >/dev/null 2>"$d/cp.log" || { echo "image-fit-seeds: $d: $(tail -1 "$d/cp.log")" >&2; exit 1; }
     "$build/reconstruct/reconstruct-images" --frames "$d/frames" --meta "$d/frames/experiment.toml" \
-      --set 'processing.fluid_model="drag-coupled"' --out "$d/dc.h5" >/dev/null 2>"$d/dc.log" ||
+      ${sets[@]+"${sets[@]}"} --set 'processing.fluid_model="drag-coupled"' --out "$d/dc.h5" >/dev/null 2>"$d/dc.log" ||
       { echo "image-fit-seeds: $d: $(tail -1 "$d/dc.log")" >&2; exit 1; }
     rm -rf "$d/frames"
   done
