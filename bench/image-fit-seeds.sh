@@ -10,7 +10,7 @@
 # bed, so the per-bin phi noise that phi_c's extrapolation amplifies falls with it; seconds= is the
 # wall time of the whole study (render, two reconstructions and the fits, all seeds).
 # SET... (after BURSTS): experiment keys for both reconstructions, as reconstruct-images --set takes them
-# (e.g. processing.piv_ensemble_deform=true).
+# (e.g. processing.piv_segment=true).
 # usage: bench/image-fit-seeds.sh BUILD_DIR [N=8] [WORK=/tmp/image-fit-seeds] [BURSTS=4] [SET...]
 # Last line: image_fit_seeds seeds=N mu_c_cp=M±S phi_c_cp=... mu_c_dc=... phi_c_dc=... mu_c_exact=... phi_c_exact=...
 #            bursts=B seconds=T

@@ -15,6 +15,7 @@
 // and a bead-to-bead contrast spread of 0.2.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -111,6 +112,15 @@ int main(int argc, char** argv) {
     base.experiment.processing.dark_level = o.dark_level;
   }
   g_only = only;
+  const char* knobs[] = {"bursts x 10 frames", "PIV window width [px]",  "PIV passes",
+                         "PIV mode",           "PIV max lag (ensemble)", "read noise [levels]",
+                         "fluid model",        "PIV on the cut discs",   "drag cells per d_p"};
+  if (!only.empty() && std::find(std::begin(knobs), std::end(knobs), only) == std::end(knobs)) {
+    std::fprintf(stderr,
+                 "reconstruct-study: --knob: expected one of the knobs' names as printed, got \"%s\"\n",
+                 only.c_str());
+    return 2;
+  }
   base.experiment.processing.piv_segment = segment;
   if (sheet_d_p >= 0) base.options.sheet_fwhm_m = sheet_d_p * base.experiment.particle_diameter_m;
   std::vector<Row> rows;
@@ -186,8 +196,8 @@ int main(int argc, char** argv) {
   for (const auto& r : rows)
     if (g_only.empty() || r.knob == g_only)
       std::printf(
-          markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %+.2f | %+.1f | %+.1f | %+.1f | %.3f | %d |\n"
-                   : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %8.2f %10.1f %10.1f %10.1f %10.3f %6d\n",
+          markdown ? "| %s | %s | %.3f | %.4f | %.2f | %.2f | %+.1f | %+.1f | %+.1f | %+.1f | %.3f | %d |\n"
+                   : "%-22s %6s %10.3f %8.4f %8.2f %8.2f %+8.1f %10.1f %10.1f %10.1f %10.3f %6d\n",
           r.knob.c_str(), r.value.c_str(), r.h, r.phi, r.u, r.G, r.u_in, r.u_in_model, r.G_model, r.u_f_model,
           r.seconds, r.failed);
   return 0;

@@ -341,10 +341,10 @@ class PreparedFrames : public BurstSource {
 };
 
 // processing.piv_segment: the prepared frames as PIV sees them, each divided by its burst's clear-fluid
-// laser line (row by row) and passed through a ramp from 0 at threshold - half_width to 1 at threshold +
-// half_width (beads dark, fluid bright), a burst at a time. The ramp keeps the sub-pixel position of an
-// edge that a hard threshold would lose to the pixel grid. Up to `cache_bytes` of segmented bursts are kept
-// besides the prepared ones (processing.frames_in_memory_mb bounds each).
+// laser line (row by row) and passed through segment_ramp (analysis.hpp), a burst at a time. The ramp keeps
+// the sub-pixel position of an edge that a hard threshold would lose to the pixel grid. A row where the
+// fitted line gives no light (extrapolated to <= 0) is fluid. Up to `cache_bytes` of segmented bursts are
+// kept besides the prepared ones (processing.frames_in_memory_mb bounds each: up to twice it in all).
 class SegmentedFrames : public BurstSource {
  public:
   SegmentedFrames(BurstSource& source, const Experiment& e, const std::vector<LaserFit>& laser,
@@ -352,8 +352,8 @@ class SegmentedFrames : public BurstSource {
       : source_(source),
         e_(e),
         laser_(laser),
-        lo_(threshold - half_width),
-        scale_(0.5 / half_width),
+        threshold_(static_cast<float>(threshold)),
+        half_width_(static_cast<float>(half_width)),
         cache_bytes_(cache_bytes),
         cache_(static_cast<std::size_t>(source.bursts())) {}
   int bursts() const override { return source_.bursts(); }
@@ -370,10 +370,14 @@ class SegmentedFrames : public BurstSource {
       cv::Mat out(f[k].size(), CV_32F);
       for (int r = 0; r < f[k].rows; ++r) {
         const double level = laser.at(e_.y_of_row(r));
-        const float a = static_cast<float>(scale_ / level), c = static_cast<float>(-scale_ * lo_);
-        const float* in = f[k].ptr<float>(r);
         float* o = out.ptr<float>(r);
-        for (int x = 0; x < f[k].cols; ++x) o[x] = std::clamp(a * in[x] + c, 0.0f, 1.0f);
+        if (!(level > 0) || !std::isfinite(level)) {  // the laser line extrapolated to no light: no texture
+          std::fill(o, o + f[k].cols, 1.0f);
+          continue;
+        }
+        const auto inv = static_cast<float>(1 / level);
+        const float* in = f[k].ptr<float>(r);
+        for (int x = 0; x < f[k].cols; ++x) o[x] = segment_ramp(in[x] * inv, threshold_, half_width_);
       }
       bytes += static_cast<double>(out.total() * out.elemSize());
       s[k] = out;
@@ -392,7 +396,8 @@ class SegmentedFrames : public BurstSource {
   BurstSource& source_;
   const Experiment& e_;
   const std::vector<LaserFit>& laser_;
-  double lo_, scale_, cache_bytes_, cached_ = 0;
+  float threshold_, half_width_;
+  double cache_bytes_, cached_ = 0;
   std::vector<std::vector<cv::Mat>> cache_;  // the first bursts asked for, up to cache_bytes_
   std::vector<cv::Mat> current_;
   int current_b_ = -1;
@@ -400,16 +405,18 @@ class SegmentedFrames : public BurstSource {
 
 // Otsu's threshold of values in [0, 1.5] (256 classes) with the two classes' means: the bed's normalised
 // levels are bimodal, beads near their contrast level and fluid near 1.
+// Values outside [0, 1.5] count in the end classes; non-finite ones are left out. separability: the
+// between-class share of the variance (Otsu's eta; 2/pi for one Gaussian class).
 struct Otsu {
-  double threshold, dark, bright;
+  double threshold, dark, bright, separability;
 };
 std::optional<Otsu> otsu(const std::vector<float>& v) {
   constexpr int kBins = 256;
   constexpr double kTop = 1.5;
   std::array<double, kBins> n{};
   for (float x : v)
-    n[static_cast<std::size_t>(
-        std::clamp(static_cast<int>(static_cast<double>(x) / kTop * kBins), 0, kBins - 1))] += 1;
+    if (std::isfinite(x))
+      n[static_cast<std::size_t>(std::clamp(static_cast<double>(x) / kTop * kBins, 0.0, kBins - 1.0))] += 1;
   auto centre = [&](int i) { return (i + 0.5) * kTop / kBins; };
   double total = 0, sum = 0;
   for (int i = 0; i < kBins; ++i) total += n[i], sum += n[i] * centre(i);
@@ -421,7 +428,12 @@ std::optional<Otsu> otsu(const std::vector<float>& v) {
     if (w0 == 0 || w1 == 0) continue;
     const double m0 = s0 / w0, m1 = (sum - s0) / w1;
     const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
-    if (between > best) best = between, o = {(i + 1) * kTop / kBins, m0, m1};
+    if (between > best) best = between, o = {(i + 1) * kTop / kBins, m0, m1, 0};
+  }
+  if (o) {
+    double var = 0;
+    for (int i = 0; i < kBins; ++i) var += n[i] * std::pow(centre(i) - sum / total, 2);
+    o->separability = best / (total * var);
   }
   return o;  // none: every value in one class
 }
@@ -578,12 +590,18 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
     }
     if (levels.empty())
       throw ExperimentError(source, "processing.piv_segment", "usable rows of bed more than 1 d_p below h_p");
+    // A split must explain more of the variance than one Gaussian class's 2/pi = 0.637, or the ramp would
+    // cut the noise of a bed without beads in view. Measured: 0.93 (thin sheet, both presets), 0.75-0.78
+    // (a sheet 0.5 d_p thick, with every optic).
+    constexpr double kMinSeparability = 0.68;
     const std::optional<Otsu> split = otsu(levels);
-    if (!split)
+    if (!split || split->separability < kMinSeparability)
       throw ExperimentError(source, "processing.piv_segment",
-                            "bed rows with two levels, beads and fluid, over the laser line in [0, 1.5]");
+                            "bed rows with two distinct levels, beads and fluid, over the laser line (Otsu's "
+                            "separability >= 0.68)");
     const Otsu& t = *split;
-    a.segment_threshold = t.threshold, a.segment_dark = t.dark;
+    a.segment_threshold = t.threshold, a.segment_dark = t.dark, a.segment_separability = t.separability;
+
     segmented.emplace(frames, e, a.laser, t.threshold, p.piv_segment_ramp * (t.bright - t.dark), cache_bytes);
   }
   const VelocityProfile v = piv_profile(e, segmented ? static_cast<BurstSource&>(*segmented) : frames, set,

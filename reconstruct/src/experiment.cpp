@@ -194,7 +194,8 @@ Table<Processing> processing_table() {
       [](Processing& p) -> int& { return p.piv_max_lag; }, base::config::IntRange{1, 1000});
   t.number(
       "frames_in_memory_mb", "MB",
-      "decoded frames kept in memory; the rest of a run is streamed from its files at each pass",
+      "decoded frames kept in memory (as much again for the cut frames of piv_segment); the rest of a run is "
+      "streamed from its files at each pass",
       [](Processing& p) -> double& { return p.frames_in_memory_mb; }, Range::closed(0, 1e7));
   t.number(
       "piv_lag_target_px", "px", "multi-lag pairs: a slow bin's lag brings its displacement to this",

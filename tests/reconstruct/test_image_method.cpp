@@ -71,8 +71,9 @@ Accuracy run_and_compare(rc::RenderPreset p, const char* name) {
       "(reported stderr %.2f %%), with the true h_p: G %+.2f %%, u_p %.2f %%; u_p,in %+.2f %%, with the true "
       "h_p %+.2f %%; against the bed flow: u_p,in %+.1f %%, G %+.1f %%\n",
       name, c.h_p_error_d_p, c.phi_rms, c.phi_bins, 100 * c.u_p_rms_rel, c.u_p_bins, 100 * c.G_rel_error,
-      100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel, 100 * c.u_p_in_rel_error,
-      100 * acc.given.u_p_in_rel_error, 100 * c.u_p_in_model_rel_error, 100 * c.G_model_rel_error);
+      100 * c.G_stderr_rel, 100 * acc.given.G_rel_error, 100 * acc.given.u_p_rms_rel,
+      100 * c.u_p_in_rel_error, 100 * acc.given.u_p_in_rel_error, 100 * c.u_p_in_model_rel_error,
+      100 * c.G_model_rel_error);
   return acc;
 }
 
@@ -89,6 +90,11 @@ void expect_targets(const Accuracy& acc) {
   EXPECT_LT(std::abs(c.G_rel_error), 0.15);
   EXPECT_LT(std::abs(acc.given.G_rel_error), 0.02);
   EXPECT_LT(acc.given.u_p_rms_rel, 0.05);
+  // u_p,in against the truth profile's top bin: measured -1.09 % (seed 101) and -7.92 % (seed 102; over 8
+  // seeds the median is within 2 % and one rendering in four to eight reads 10-36 % slow, docs/reconstruct.md
+  // "u_p,in against the truth profile"), so held to 10 %, not the 5 %.
+  EXPECT_DOUBLE_EQ(c.u_p_in_rel_error, (c.u_p_in - c.u_p_in_truth) / c.u_p_in_truth);
+  EXPECT_LT(std::abs(c.u_p_in_rel_error), 0.10);
 }
 
 // The image method on a rendered run's frames (bursts of its frames_per_burst; bit_depth for the camera
@@ -760,10 +766,11 @@ TEST(ImageMethod, RollFromTheInterfaceIsAppliedOnlyWhenSignificant) {
 // A sheet of finite thickness (beads off its middle glow partially), index-mismatch halos (dark or bright
 // rims), and then every optic the analysis does not assume at once: the targets hold against the truth of
 // the sheet's mid-plane. The method assumes none of these; phi = phi_c (A - 1)/(A_c - 1) normalises each
-// by the static bed, where it acts the same. 8 bursts (see the roll's test). Measured (seed 112): h_p error,
-// phi RMS, u_p RMS, G error: sheet 0.5 d_p -0.050 d_p, 0.0086, 2.11 %, +2.02 %; with a dark halo (0.3, 3 px)
-// -0.050, 0.0156, 4.12 %, +1.84 %; bright halo (-0.15) -0.125, 0.0063, 1.99 %, +5.51 %; every optic (run 1,
-// roll +1.5) +0.050, 0.0098, 2.11 %, -2.48 %; every optic (run 12, roll -1) +0.052, 0.0234, 4.10 %, -2.17 %.
+// by the static bed, where it acts the same. 8 bursts (see the roll's test). Measured (seed 112; thick sheets
+// with PIV on the cut discs): h_p error, phi RMS, u_p RMS, G error: sheet 0.5 d_p -0.050 d_p, 0.0089,
+// 4.19 %, +2.05 %; with a dark halo (0.3, 3 px) -0.051, 0.0112, 3.48 %, +2.15 %; bright halo (-0.15, thin
+// sheet, grey levels) -0.112, 0.0136, 2.47 %, +5.09 %; every optic (run 1, roll +1.5) +0.044, 0.0103,
+// 3.33 %, -2.29 %; every optic (run 12, roll -1) +0.038, 0.0251, 2.97 %, -1.33 %.
 // Mutation (tried): the strips matched by plain least squares instead of their correlation read the roll
 // 0.10-0.13 degrees off under the uneven sheet and the camera's response (fails the roll check).
 TEST(ImageMethod, ThickSheetHaloAndEveryOpticTogetherLeaveTheTargets) {
@@ -842,18 +849,30 @@ TEST(ImageMethod, CutDiscRampSitsAtHalfTheBeadContrast) {
     EXPECT_NEAR(a.segment_threshold, 0.5 * (1 + p.options.bead_level), 0.05) << preset;
     const auto prof = rc::build_profile(e, a);
     EXPECT_EQ(prof.scalars.at("piv_segment_threshold"), a.segment_threshold) << preset;
-    // A bed of one level (here every pixel the same, the interface given) has no beads to cut: a clear error.
-    std::vector<cv::Mat> flat = as_float(run.frames);
-    for (cv::Mat& f : flat) f.setTo(1000.0f);
-    rc::Experiment given = e;
-    given.processing.bed_height_m = run.truth.h_p_m;
-    given.processing.tilt_deg = 0.0;
-    try {
-      rc::analyse_frames(given, flat, set, preset);
-      ADD_FAILURE() << preset << ": a bed of one level was segmented";
-    } catch (const rc::ExperimentError& x) {
-      EXPECT_NE(std::string(x.what()).find("processing.piv_segment"), std::string::npos) << x.what();
+    EXPECT_GT(a.segment_separability, 0.9) << preset;  // measured 0.93
+    // A bed of one level (here every pixel the same, the interface given) has no beads to cut: a clear error;
+    // so has one level with noise (one Gaussian class: Otsu's separability ~2/pi). Mutation (tried): the
+    // separability check removed: the noisy bed is cut and the error comes later, from "u_p".
+    for (const float noise : {0.0f, 30.0f}) {
+      std::vector<cv::Mat> flat = as_float(run.frames);
+      cv::RNG rng(7);
+      for (cv::Mat& f : flat) rng.fill(f, cv::RNG::NORMAL, 1000.0, std::max(noise, 1e-6f));
+      rc::Experiment given = e;
+      given.processing.bed_height_m = run.truth.h_p_m;
+      given.processing.tilt_deg = 0.0;
+      try {
+        rc::analyse_frames(given, flat, set, preset);
+        ADD_FAILURE() << preset << ": a bed of one level was segmented (noise " << noise << ")";
+      } catch (const rc::ExperimentError& x) {
+        EXPECT_NE(std::string(x.what()).find("processing.piv_segment"), std::string::npos) << x.what();
+      }
     }
+    // The ramp itself: 0 at threshold - w, 1/2 at the threshold, 1 at threshold + w, clipped beyond.
+    EXPECT_FLOAT_EQ(rc::segment_ramp(0.45f, 0.6f, 0.15f), 0.0f);
+    EXPECT_FLOAT_EQ(rc::segment_ramp(0.6f, 0.6f, 0.15f), 0.5f);
+    EXPECT_FLOAT_EQ(rc::segment_ramp(0.75f, 0.6f, 0.15f), 1.0f);
+    EXPECT_FLOAT_EQ(rc::segment_ramp(0.2f, 0.6f, 0.15f), 0.0f);
+    EXPECT_FLOAT_EQ(rc::segment_ramp(1.3f, 0.6f, 0.15f), 1.0f);
   }
 }
 

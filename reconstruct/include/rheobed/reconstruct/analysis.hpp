@@ -7,6 +7,7 @@
 // Bins above h_p are clear fluid: u_p is NaN there, u_f comes from the reconstruction.
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <limits>
 #include <span>
@@ -20,6 +21,12 @@
 #include "rheobed/rheology/profile.hpp"
 
 namespace rheobed::reconstruct {
+
+// processing.piv_segment's ramp of a level over the laser line a: 0 at threshold - half_width, 1 at
+// threshold + half_width, linear between (beads dark, fluid bright).
+inline float segment_ramp(float a, float threshold, float half_width) {
+  return std::clamp((a - (threshold - half_width)) / (2 * half_width), 0.0f, 1.0f);
+}
 
 struct ImageAnalysis {
   FrameSet frames;
@@ -60,7 +67,8 @@ struct ImageAnalysis {
   // processing.piv_segment: the ramp's centre and the bead class's mean, in levels over the laser line (NaN:
   // off).
   double segment_threshold = std::numeric_limits<double>::quiet_NaN(),
-         segment_dark = std::numeric_limits<double>::quiet_NaN();
+         segment_dark = std::numeric_limits<double>::quiet_NaN(),
+         segment_separability = std::numeric_limits<double>::quiet_NaN();  // Otsu's eta of the bed's levels
   bool tilt_estimated = false, tilt_from_wall = false, tilt_corrected = false;
   double seconds_io = 0, seconds_compute = 0;
   long long frames_decoded = 0;  // from files: frames read (more than the run's when it is streamed)

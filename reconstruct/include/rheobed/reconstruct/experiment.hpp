@@ -78,7 +78,7 @@ struct Processing {
   bool piv_deform = false;
   // PIV on the beads the sheet cuts near their equators (analysis.cpp, SegmentedFrames): every frame is
   // divided by its burst's clear-fluid laser line and passed through a ramp centred on half the bead
-  // contrast (Otsu's threshold of the bed's normalised levels, ramp_fraction of the contrast each side).
+  // contrast (Otsu's threshold of the bed's normalised levels, piv_segment_ramp of the contrast each side).
   // A thick sheet lights beads off its mid-plane partially and a bead whose equator lies inside it in
   // full; at half contrast the lit region is close to the disc the mid-plane cuts, so the bins see the
   // beads a thin sheet would (docs/reconstruct.md "PIV on the cut discs"). Off by default: the paper's
