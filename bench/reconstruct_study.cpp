@@ -112,15 +112,6 @@ int main(int argc, char** argv) {
     base.experiment.processing.dark_level = o.dark_level;
   }
   g_only = only;
-  const char* knobs[] = {"bursts x 10 frames", "PIV window width [px]",  "PIV passes",
-                         "PIV mode",           "PIV max lag (ensemble)", "read noise [levels]",
-                         "fluid model",        "PIV on the cut discs",   "drag cells per d_p"};
-  if (!only.empty() && std::find(std::begin(knobs), std::end(knobs), only) == std::end(knobs)) {
-    std::fprintf(stderr,
-                 "reconstruct-study: --knob: expected one of the knobs' names as printed, got \"%s\"\n",
-                 only.c_str());
-    return 2;
-  }
   base.experiment.processing.piv_segment = segment;
   if (sheet_d_p >= 0) base.options.sheet_fwhm_m = sheet_d_p * base.experiment.particle_diameter_m;
   std::vector<Row> rows;
@@ -180,6 +171,13 @@ int main(int argc, char** argv) {
     p.experiment.processing.fluid_model = rc::FluidModel::kDragCoupled;
     p.experiment.processing.drag_cells_per_d_p = cells;
     rows.push_back(evaluate("drag cells per d_p", std::to_string(cells), p, seeds));
+  }
+  // A --knob that names no row (evaluate skips the others at no cost) is a mistake, not an empty table.
+  if (!only.empty() && std::none_of(rows.begin(), rows.end(), [&](const Row& r) { return r.knob == only; })) {
+    std::fprintf(stderr,
+                 "reconstruct-study: --knob: expected one of the knobs' names as printed, got \"%s\"\n",
+                 only.c_str());
+    return 2;
   }
   if (markdown) {
     std::printf(

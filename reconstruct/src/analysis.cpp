@@ -279,6 +279,39 @@ VelocityProfile piv_profile(const Experiment& e, BurstSource& frames, const Fram
 
 namespace {
 
+// Prepared bursts kept in memory: the first ones stored, up to `bytes`, and the last one stored beyond that
+// (valid until the next store).
+class BurstCache {
+ public:
+  BurstCache(int bursts, double bytes) : budget_(bytes), kept_(static_cast<std::size_t>(bursts)) {}
+  const std::vector<cv::Mat>* find(int b) const {
+    const auto& k = kept_[static_cast<std::size_t>(b)];
+    if (!k.empty()) return &k;
+    return b == last_b_ ? &last_ : nullptr;
+  }
+  const std::vector<cv::Mat>& store(int b, std::vector<cv::Mat> f) {
+    double bytes = 0;
+    for (const auto& m : f) bytes += static_cast<double>(m.total() * m.elemSize());
+    if (used_ + bytes <= budget_) {
+      used_ += bytes;
+      return kept_[static_cast<std::size_t>(b)] = std::move(f);
+    }
+    last_ = std::move(f);
+    last_b_ = b;
+    return last_;
+  }
+  void clear() {
+    for (auto& k : kept_) k.clear();
+    used_ = 0, last_b_ = -1, last_.clear();
+  }
+
+ private:
+  double budget_, used_ = 0;
+  std::vector<std::vector<cv::Mat>> kept_;
+  std::vector<cv::Mat> last_;
+  int last_b_ = -1;
+};
+
 // The analysis's view of the camera's frames, a BurstSource over the raw one: linearised
 // (processing.camera_gamma, dark_level) and rotated back by the roll once it is known (set_tilt), a burst
 // at a time on demand. Up to `cache_bytes` of prepared bursts are kept (the first ones asked for); the others
@@ -293,21 +326,17 @@ class PreparedFrames : public BurstSource {
         linearise_(linearise),
         bit_depth_(bit_depth),
         gain_(std::move(flat_gain)),
-        cache_bytes_(cache_bytes),
-        cache_(static_cast<std::size_t>(raw.bursts())) {}
+        cache_(raw.bursts(), cache_bytes) {}
   int bursts() const override { return raw_.bursts(); }
   int frames_per_burst() const override { return raw_.frames_per_burst(); }
   // Rotate the frames back by a roll of `degrees` from now on (the cache is dropped).
   void set_tilt(double degrees) {
     tilt_ = degrees;
-    for (auto& c : cache_) c.clear();
-    cached_ = 0, current_b_ = -1, current_.clear();
+    cache_.clear();
   }
   const std::vector<cv::Mat>& burst(int b) override {
     if (in_memory_ && !linearise_ && gain_.empty() && tilt_ == 0) return raw_.burst(b);
-    auto& cached = cache_[static_cast<std::size_t>(b)];
-    if (!cached.empty()) return cached;
-    if (b == current_b_) return current_;
+    if (const auto* kept = cache_.find(b)) return *kept;
     std::vector<cv::Mat> f = raw_.burst(b);
     if (linearise_) f = linearise_frames(*linearise_, bit_depth_, f);
     if (!gain_.empty()) {
@@ -316,16 +345,7 @@ class PreparedFrames : public BurstSource {
       f = std::move(flat);
     }
     if (tilt_ != 0) f = untilt_frames(f, tilt_);
-    double bytes = 0;
-    for (const auto& m : f) bytes += static_cast<double>(m.total() * m.elemSize());
-    if (cached_ + bytes <= cache_bytes_) {
-      cached_ += bytes;
-      cached = std::move(f);
-      return cached;
-    }
-    current_ = std::move(f);
-    current_b_ = b;
-    return current_;
+    return cache_.store(b, std::move(f));
   }
 
  private:
@@ -334,10 +354,8 @@ class PreparedFrames : public BurstSource {
   const Processing* linearise_;
   int bit_depth_;
   cv::Mat gain_;  // the flat field's (empty: none)
-  double tilt_ = 0, cache_bytes_, cached_ = 0;
-  std::vector<std::vector<cv::Mat>> cache_;
-  std::vector<cv::Mat> current_;
-  int current_b_ = -1;
+  double tilt_ = 0;
+  BurstCache cache_;
 };
 
 // processing.piv_segment: the prepared frames as PIV sees them, each divided by its burst's clear-fluid
@@ -354,18 +372,14 @@ class SegmentedFrames : public BurstSource {
         laser_(laser),
         threshold_(static_cast<float>(threshold)),
         half_width_(static_cast<float>(half_width)),
-        cache_bytes_(cache_bytes),
-        cache_(static_cast<std::size_t>(source.bursts())) {}
+        cache_(source.bursts(), cache_bytes) {}
   int bursts() const override { return source_.bursts(); }
   int frames_per_burst() const override { return source_.frames_per_burst(); }
   const std::vector<cv::Mat>& burst(int b) override {
-    auto& cached = cache_[static_cast<std::size_t>(b)];
-    if (!cached.empty()) return cached;
-    if (b == current_b_) return current_;
+    if (const auto* kept = cache_.find(b)) return *kept;
     const std::vector<cv::Mat>& f = source_.burst(b);
     const LaserFit& laser = laser_[static_cast<std::size_t>(b)];
     std::vector<cv::Mat> s(f.size());
-    double bytes = 0;
     for (std::size_t k = 0; k < f.size(); ++k) {
       cv::Mat out(f[k].size(), CV_32F);
       for (int r = 0; r < f[k].rows; ++r) {
@@ -379,17 +393,9 @@ class SegmentedFrames : public BurstSource {
         const float* in = f[k].ptr<float>(r);
         for (int x = 0; x < f[k].cols; ++x) o[x] = segment_ramp(in[x] * inv, threshold_, half_width_);
       }
-      bytes += static_cast<double>(out.total() * out.elemSize());
       s[k] = out;
     }
-    if (cached_ + bytes <= cache_bytes_) {
-      cached_ += bytes;
-      cached = std::move(s);
-      return cached;
-    }
-    current_ = std::move(s);
-    current_b_ = b;
-    return current_;
+    return cache_.store(b, std::move(s));
   }
 
  private:
@@ -397,10 +403,7 @@ class SegmentedFrames : public BurstSource {
   const Experiment& e_;
   const std::vector<LaserFit>& laser_;
   float threshold_, half_width_;
-  double cache_bytes_, cached_ = 0;
-  std::vector<std::vector<cv::Mat>> cache_;  // the first bursts asked for, up to cache_bytes_
-  std::vector<cv::Mat> current_;
-  int current_b_ = -1;
+  BurstCache cache_;
 };
 
 // Otsu's threshold of values in [0, 1.5] (256 classes) with the two classes' means: the bed's normalised
@@ -601,7 +604,6 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
                             "separability >= 0.68)");
     const Otsu& t = *split;
     a.segment_threshold = t.threshold, a.segment_dark = t.dark, a.segment_separability = t.separability;
-
     segmented.emplace(frames, e, a.laser, t.threshold, p.piv_segment_ramp * (t.bright - t.dark), cache_bytes);
   }
   const VelocityProfile v = piv_profile(e, segmented ? static_cast<BurstSource&>(*segmented) : frames, set,

@@ -93,6 +93,7 @@ void expect_targets(const Accuracy& acc) {
   // u_p,in against the truth profile's top bin: measured -1.09 % (seed 101) and -7.92 % (seed 102; over 8
   // seeds the median is within 2 % and one rendering in four to eight reads 10-36 % slow, docs/reconstruct.md
   // "u_p,in against the truth profile"), so held to 10 %, not the 5 %.
+  // Mutation (tried): the error divided by the estimate instead of the truth fails the first.
   EXPECT_DOUBLE_EQ(c.u_p_in_rel_error, (c.u_p_in - c.u_p_in_truth) / c.u_p_in_truth);
   EXPECT_LT(std::abs(c.u_p_in_rel_error), 0.10);
 }

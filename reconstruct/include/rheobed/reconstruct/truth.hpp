@@ -26,11 +26,11 @@ struct TruthComparison {
   int phi_bins = 0;
   double u_p_rms_rel = 0;  // RMS (u_p - truth) / truth u_p,in over the bins in [h_c, h_p]
   int u_p_bins = 0;
-  double G = 0, G_truth = 0;  // [Pa/m]; G_truth: the experiment's fluid model on the truth profile
-  double G_rel_error = 0;     // (G - G_truth) / |G_truth|
-  double G_stderr_rel = 0;    // the reported standard error of G from h_p's, relative
-  double u_p_in_truth = 0;    // truth-profile value at h_p [m/s]
-  double u_p_in = 0;          // the estimate [m/s]
+  double G = 0, G_truth = 0;    // [Pa/m]; G_truth: the experiment's fluid model on the truth profile
+  double G_rel_error = 0;       // (G - G_truth) / |G_truth|
+  double G_stderr_rel = 0;      // the reported standard error of G from h_p's, relative
+  double u_p_in_truth = 0;      // truth-profile value at h_p [m/s]
+  double u_p_in = 0;            // the estimate [m/s]
   double u_p_in_rel_error = 0;  // (estimate - truth-profile value) / truth-profile value
   // The bed flow's (NaN without one): G, u_p,in and the estimate's relative errors against them.
   double G_model = 0, u_p_in_model = 0, G_model_rel_error = 0, u_p_in_model_rel_error = 0;
