@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # dns-profiles over the averaging window of each run of a chain written by scripts/paper_runs.sh (tab:bed_runs:
 # Re17 [16, 47.2], Re33 [44, 52.15], Re8 [77, 92.05] t_base), with four time blocks, and the bundle of
-# datasets/dns/: per run the Profile (h5, csv, json), its blocks, the run's series, its resolved scene, its
+# datasets/dns/: per run the Profile (h5, csv, json), its blocks (h5), the run's series, its resolved scene, its
 # log and wall time, and the window as a reduced run (reduced/: dns-profiles --reduced-run, the fluid as its
 # plane averages, deflated, without /contacts: bundle_snapshots.py), which dns-profiles reads to the same
 # Profile but for the branch-vector columns.
@@ -49,6 +49,9 @@ for run in $runs; do
   keep=()
   ((keep_contacts)) && keep=(--keep-contacts)
   ((reduced)) && /usr/bin/python3 "$src/scripts/bundle_snapshots.py" "${keep[@]}" "$out"/reduced/snapshots/snap_*.h5
+  # The blocks are bundled as .h5 only: their CSVs are copies that fit-rheology does not read (each ~150 kB;
+  # removed from the bundles on 2026-12-25 to keep datasets/dns/ under its 50 MB). The window's CSV stays.
+  rm -f "$out"/profile.block_*.csv
   cp "$dir/scene.toml" "$dir/series.h5" "$dir/run.log" "$dir/wall.txt" "$out/"
   echo "paper_profiles.sh: $run window [$t0, $t1] s -> $out"
 done
