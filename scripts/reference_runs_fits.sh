@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The fits behind docs/reference-runs.md "What the runs give", from the bundles datasets/dns/paper_narrow and
 # datasets/dns/paper_deep (the deeper bed, whose Re8_140 continues Re8 to 140 t_base) and datasets/dns/paper_full
-# (the paper's whole floor at d_p/lambda = 6):
+# (the paper's whole floor at d_p/lambda = 6), and the chains with PARTIES' sticking coefficient (*_sticking):
 # fit-rheology on each chain's runs pooled and run by run, on the time blocks as replicates, and on the
 # second half of each averaging window (dns-profiles on the bundled reduced runs: the averaging-window
 # effect); then the report tables (reference_runs_report.py).
@@ -23,7 +23,8 @@ fit() {
 }
 chains=() fits=()
 for path in paper_narrow/match_re paper_narrow/match_sh paper_narrow/match_re_6 paper_deep/match_re paper_deep/match_re_6 \
-  paper_deep/match_re_6_loose paper_full/match_re_6; do
+  paper_deep/match_re_6_loose paper_full/match_re_6 paper_deep/match_re_sticking paper_deep/match_re_6_sticking \
+  paper_narrow/match_re_6_sticking; do
   [[ -d $bundle/$path ]] || continue
   chain=${path#paper_narrow/}  # the narrowed bed's chains keep their names; the deeper bed's: deep_match_re
   chain=${chain/paper_deep\//deep_}
