@@ -15,7 +15,7 @@
 # fit-rheology on DNS and image profiles together, with the paper's section 5 figures (out/figures/), and
 # fit-rheology on the deeper bed's and the whole floor's Re8 continued to 140 t_base (datasets/dns/paper_deep,
 # paper_full), and on those with PARTIES' sticking coefficient (paper_deep/match_re*_sticking, paper_narrow/
-# match_re_6_sticking);
+# match_re*_sticking);
 # (9) the closed loop DNS -> frames -> reconstruct-images and the image method's bias against J.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -115,7 +115,7 @@ done
   --out "$out/fits/dns_paper_full_re8.json" --plots "$out/fits/dns_paper_full_re8"
 # The deeper bed with PARTIES' sticking coefficient mu_s = 0.8 (datasets/dns/paper_deep/match_re_sticking and
 # match_re_6_sticking; docs/reference-runs.md "PARTIES' sticking coefficient"): Re8_140's blocks at d_p/lambda
-# 8, with and without its locked base (static_bed rows), and at 6; the narrowed bed's likewise at 6.
+# 8, with and without its locked base (static_bed rows), and at 6; the narrowed bed's at 6.
 "$bin/fits/fit-rheology" datasets/dns/paper_deep/match_re_sticking/Re8_140/profile.block_*.h5 --scheme replicates \
   --out "$out/fits/dns_paper_deep_sticking_re8.json"
 "$bin/fits/fit-rheology" datasets/dns/paper_deep/match_re_sticking/Re8_140/profile.block_*.h5 --scheme replicates \
@@ -124,6 +124,15 @@ done
   --out "$out/fits/dns_paper_deep_sticking_6_re8.json"
 "$bin/fits/fit-rheology" datasets/dns/paper_narrow/match_re_6_sticking/Re8_140/profile.block_*.h5 --scheme replicates \
   --out "$out/fits/dns_paper_narrow_sticking_6_re8.json"
+# The narrowed bed with mu_s = 0.8 at d_p/lambda 8 (paper_narrow/match_re_sticking): Re8 over the paper's window
+# and Re8_140, whose bases lock (static_bed rows left out by default).
+"$bin/fits/fit-rheology" datasets/dns/paper_narrow/match_re_sticking/Re8/profile.block_*.h5 --scheme replicates \
+  --out "$out/fits/dns_paper_narrow_sticking_re8_window.json"
+"$bin/fits/fit-rheology" datasets/dns/paper_narrow/match_re_sticking/Re8_140/profile.block_*.h5 --scheme replicates \
+  --out "$out/fits/dns_paper_narrow_sticking_re8.json"
+# ... and at d_p/lambda 10 (paper_narrow/match_re_10_sticking: Re8 straight from Re67), its base locked higher.
+"$bin/fits/fit-rheology" datasets/dns/paper_narrow/match_re_10_sticking/Re8/profile.block_*.h5 --scheme replicates \
+  --out "$out/fits/dns_paper_narrow_sticking_10_re8_window.json"
 /usr/bin/python3 scripts/compare_fits.py "$out/fits/dns_vs_image.csv" \
   "DNS Re17 Re33 Re8 (narrowed bed, d_p/lambda 8)=$out/fits/dns_paper.json" \
   "DNS Re8 to 140 t_base (deeper bed, d_p/lambda 8)=$out/fits/dns_paper_deep_re8.json" \
@@ -132,6 +141,9 @@ done
   "DNS Re8 to 140 t_base (deeper bed, mu_s 0.8, d_p/lambda 8, static base kept)=$out/fits/dns_paper_deep_sticking_re8_keep_static.json" \
   "DNS Re8 to 140 t_base (deeper bed, mu_s 0.8, d_p/lambda 6)=$out/fits/dns_paper_deep_sticking_6_re8.json" \
   "DNS Re8 to 140 t_base (narrowed bed, mu_s 0.8, d_p/lambda 6)=$out/fits/dns_paper_narrow_sticking_6_re8.json" \
+  "DNS Re8, the paper's window (narrowed bed, mu_s 0.8, d_p/lambda 8)=$out/fits/dns_paper_narrow_sticking_re8_window.json" \
+  "DNS Re8 to 140 t_base (narrowed bed, mu_s 0.8, d_p/lambda 8)=$out/fits/dns_paper_narrow_sticking_re8.json" \
+  "DNS Re8, the paper's window (narrowed bed, mu_s 0.8, d_p/lambda 10, from Re67)=$out/fits/dns_paper_narrow_sticking_10_re8_window.json" \
   "DNS reduced bed (static base), the fluid's rate=$out/fits/dns_sheared_bed_reduced.json" \
   "DNS reduced bed (static base), the particles' rate=$out/fits/dns_sheared_bed_reduced_particle_rate.json" \
   "image method, bundled frames=$out/fits/experiments.json" \

@@ -24,7 +24,7 @@ fit() {
 chains=() fits=()
 for path in paper_narrow/match_re paper_narrow/match_sh paper_narrow/match_re_6 paper_deep/match_re paper_deep/match_re_6 \
   paper_deep/match_re_6_loose paper_full/match_re_6 paper_deep/match_re_sticking paper_deep/match_re_6_sticking \
-  paper_narrow/match_re_6_sticking; do
+  paper_narrow/match_re_sticking paper_narrow/match_re_6_sticking paper_narrow/match_re_10_sticking; do
   [[ -d $bundle/$path ]] || continue
   chain=${path#paper_narrow/}  # the narrowed bed's chains keep their names; the deeper bed's: deep_match_re
   chain=${chain/paper_deep\//deep_}
