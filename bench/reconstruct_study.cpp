@@ -38,7 +38,8 @@ struct Row {
   int failed = 0;
 };
 
-std::string g_only;  // --knob
+std::string g_only;       // --knob
+bool g_per_seed = false;  // --per-seed
 
 Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset p, int seeds) {
   Row row{knob, value};
@@ -68,6 +69,15 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
       row.G += 100 * std::abs(c.G_rel_error), row.u_in += 100 * c.u_p_in_rel_error;
       row.u_in_model += 100 * c.u_p_in_model_rel_error, row.G_model += 100 * c.G_model_rel_error;
       row.u_f_model += 100 * c.u_f_in_model_rel_error;
+      if (g_per_seed) {
+        // The interface's two marks against the truth: the onset of darkening and the kink that is h_p.
+        const double d = e.particle_diameter_m;
+        const double onset = e.y_of_row(a.interface.departure_row);
+        std::printf("  seed %llu %s=%s: h_p %+.3f d_p (onset %+.3f d_p, noise %.4f), u_p,in %+.1f %%\n",
+                    static_cast<unsigned long long>(p.options.seed), knob.c_str(), value.c_str(),
+                    c.h_p_error_d_p, c.h_p_error_d_p + (onset - a.interface.h_p_m) / d,
+                    a.interface.clear_fluid_noise, 100 * c.u_p_in_rel_error);
+      }
       ++ok;
     } catch (const std::exception&) {
       ++row.failed;
@@ -97,6 +107,8 @@ int main(int argc, char** argv) {
   app.add_option("--knob", only, "only the rows of this knob (its name as printed)");
   double sheet_d_p = -1;
   app.add_option("--sheet-fwhm-d-p", sheet_d_p, "the sheet's thickness [d_p], over --optics's");
+  app.add_flag("--per-seed", g_per_seed,
+               "print each rendering's h_p, its onset of darkening and u_p,in errors");
   bool segment = false;
   app.add_flag("--segment", segment, "PIV on the cut discs (processing.piv_segment) in every row");
   CLI11_PARSE(app, argc, argv);

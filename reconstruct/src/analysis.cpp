@@ -658,10 +658,17 @@ ImageAnalysis analyse(const Experiment& e, BurstSource& raw, bool raw_in_memory,
   if (p.observation_s) {
     // The strain over the observation, from the deepest bin up (processing.observation_s): a bin is static
     // while |du_p/dy| T < static_strain, du_p/dy the profile's finite differences (rheology::shear_rate); a
-    // bin without a valid u_p, or a neighbour without one, has no rate and ends the static bed.
+    // bin without a valid u_p, or a neighbour without one, has no rate and ends the static bed. Bins centred
+    // within 1 d_p of the bottom wall are the layer on the floor (a DNS bed's fixed spheres), whose PIV
+    // reads the wall's rows, not the bed's strain: the search starts above them. (Measured on the reduced
+    // DNS bed's frames, docs/closed-loop.md: with h_p 0.26 mm higher than before 2026-12-25 the bins moved
+    // and the lowest, at 0.64 mm, read 0.047 px per frame against 0.003 above it; its strain 1.1 % ended the
+    // static bed at the floor and h_s was lost.)
     const std::vector<double> rate = rheology::shear_rate(std::span(a.bins.y).first(top + 1),
                                                           std::span<const double>(a.u_p).first(top + 1));
-    for (std::size_t k = 0; k + 1 < top && a.bins.y[k] <= a.h_c; ++k) {
+    std::size_t first = 0;
+    while (first + 1 < top && a.bins.y[first] < d) ++first;
+    for (std::size_t k = first; k + 1 < top && a.bins.y[k] <= a.h_c; ++k) {
       if (!std::isfinite(a.u_p[k]) || !(std::abs(rate[k]) * *p.observation_s < p.static_strain)) break;
       a.h_s = a.bins.y[k];
       a.h_s_found = true;

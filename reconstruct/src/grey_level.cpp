@@ -152,11 +152,12 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
   const double threshold = std::max(6 * est.clear_fluid_noise, kInterfaceDarkening);
   const int run = static_cast<int>(std::max(3.0, std::round(0.1 * d)));
   int count = 0, departure = -1;
+  std::vector<double> rel(static_cast<std::size_t>(n), kNaN);  // [i] the departure below the line
   for (int i = top_len; i < n; ++i) {
     const Line l = fit(std::max(top_len - 1, i - gap));
     const double line = l.a + l.b * i;
-    const double rel = (s[static_cast<std::size_t>(t + i)] - line) / line;
-    count = rel < -threshold ? count + 1 : 0;
+    rel[static_cast<std::size_t>(i)] = (s[static_cast<std::size_t>(t + i)] - line) / line;
+    count = rel[static_cast<std::size_t>(i)] < -threshold ? count + 1 : 0;
     if (count >= run) {
       departure = t + i - run + 1;
       break;
@@ -175,11 +176,25 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
           s[static_cast<std::size_t>(r + 1)]);
   const int lo = std::max(t + 1, static_cast<int>(std::floor(departure - 0.25 * d)));
   const int hi = std::min(bottom - 1, static_cast<int>(std::ceil(departure + 0.1 * d)));
-  int best = lo;
-  for (int r = lo; r <= hi; ++r)
-    if (est.kink[static_cast<std::size_t>(r)] > est.kink[static_cast<std::size_t>(best)]) best = r;
+  // The largest local maximum of the change of slope in the window. A maximum at the window's edge that is
+  // not a local one is the flank of a kink outside the window: a top layer pooled over bursts can have two
+  // humps, a weak one at the onset and the layering's stronger one ~0.2 d_p below it, and the window's
+  // lower edge on the second's flank read h_p 0.1 d_p low (run 12, seed 1004: docs/reconstruct.md "The
+  // kink on the window's edge"). Without a local maximum in the window, the onset (below).
+  auto k = [&](int r) { return est.kink[static_cast<std::size_t>(r)]; };
+  int best = -1;
+  for (int r = std::max(lo, t + 2); r <= std::min(hi, bottom - 2); ++r)
+    if (k(r) >= k(r - 1) && k(r) > k(r + 1) && (best < 0 || k(r) > k(best))) best = r;
   double row = best;
-  if (best > t + 1 && best < bottom - 1) {
+  if (best < 0) {
+    // No kink in the window: the change of slope rises through it to the layering's below (a broad plateau
+    // from the onset down; run 12, seed 1005). h_p is then the other mark of the interface, the onset: the
+    // row where the departure crosses the threshold, interpolated between the rows either side.
+    const int i = departure - t;
+    const double above = rel[static_cast<std::size_t>(i - 1)], below = rel[static_cast<std::size_t>(i)];
+    row =
+        departure - 1 + (std::isfinite(above) && above > below ? (above + threshold) / (above - below) : 1.0);
+  } else if (best > t + 1 && best < bottom - 1) {
     const double km = est.kink[static_cast<std::size_t>(best - 1)],
                  k0 = est.kink[static_cast<std::size_t>(best)],
                  kp = est.kink[static_cast<std::size_t>(best + 1)];

@@ -48,14 +48,21 @@ for r in csv.DictReader(open(d + "/bias_vs_J.csv")):
 # The drag-coupled fluid (processing.fluid_model = "drag-coupled"; rheology/drag_coupled.hpp) from the same
 # frames and Q_f, without the DNS's fluid: Brinkman's equation with van der Hoef et al.'s published drag of the
 # image's phi and u_p lets the fluid stream through the top layer, and tau is the DNS's within 2 % in every
-# decade (measured -0.3 ... -0.1 %), G within 2 % of F (measured -675.8), u_f(h_p) within 20 % of the DNS
-# fluid's there (10.5 against 11.5 mm/s). Mutation tried: fluid_model left at the paper's (closed_loop.sh
-# without the variant's key): tau +26 %, this fails.
+# decade (measured -0.3 ... -0.1 %), G within 2 % of F (measured -678.7), u_f(h_p) within 10 % of the DNS
+# fluid's at the image's h_p (measured 14.94 against 15.03 mm/s, -0.6 %; with the interface detector before
+# 2026-12-25, whose h_p sat 0.26 mm lower on its window's edge, 10.5 against 11.8: -11 %, this fails).
+# Mutation tried: fluid_model left at the paper's (closed_loop.sh without the variant's key): tau +26 %,
+# this fails.
 for r in csv.DictReader(open(d + "/drag_coupled/bias_vs_J.csv")):
     assert abs(float(r["tau_median"])) < 0.02, ("tau, drag-coupled", r["J_from"], r["tau_median"])
 s = json.load(open(d + "/reduced/image_drag_coupled.json"))
 assert s["fluid_drag_coupled"] == 1 and abs(s["dpdx_pa_m"] + 675) < 0.02 * 675, s["dpdx_pa_m"]
-assert 9.2e-3 < s["u_f_in_m_s"] < 13.8e-3 and s["u_p_in_m_s"] < 2e-3, (s["u_f_in_m_s"], s["u_p_in_m_s"])
+fl = [l for l in open(d + "/reduced/dns_with_fluid.csv") if not l.startswith("#")]
+fr = list(csv.DictReader(fl))
+ys, uf = [float(r["y_m"]) for r in fr], [float(r["u_f_m_s"]) for r in fr]
+i = next(k for k in range(1, len(ys)) if ys[k] >= s["h_p_m"])
+u_dns = uf[i - 1] + (s["h_p_m"] - ys[i - 1]) / (ys[i] - ys[i - 1]) * (uf[i] - uf[i - 1])
+assert abs(s["u_f_in_m_s"] / u_dns - 1) < 0.1 and s["u_p_in_m_s"] < 2e-3, (s["u_f_in_m_s"], u_dns, s["u_p_in_m_s"])
 # The image method finds no static bin in the creeping base with 8 bursts: h_s_m is null, not a bin's
 # height (mutation tried: the lowest bin reported, as before 2026-12-24: this fails).
 s = json.load(open(d + "/reduced/image.json"))
@@ -68,9 +75,10 @@ check "closed loop: static-base bed (python checks)" grep -q '^ok$' "$tmp/py.out
 grep -q '^ok$' "$tmp/py.out" || cat "$tmp/py.out"
 # The static criterion as a strain over the observation (processing.observation_s; dns-profiles' criterion):
 # the same 8 bursts' frames with the window's 0.45 s given find the static base that the displacement per
-# frame misses (the base creeps at 0.01-0.06 px per frame): h_s within 1 d_p of the DNS's (measured 5.37
-# against 5.95 mm), A_c from the static bed. Mutation tried: observation_s ignored by the analysis (the
-# displacement criterion): h_s null, this fails.
+# frame misses (the base creeps at 0.01-0.06 px per frame): h_s within 1 d_p of the DNS's (measured 5.64
+# against 5.95 mm), A_c from the static bed. Mutations tried: observation_s ignored by the analysis (the
+# displacement criterion): h_s null, this fails; the search starting at the floor's bin (0.64 mm, which
+# reads the wall's rows: 0.047 px per frame) instead of above the layer on the floor: h_s null, this fails.
 run "$build/reconstruct/render-frames" --preset dns --snapshot "$tmp"/cl/reduced/selected/snapshots/snap_*.h5 \
   --bursts 8 --out "$tmp/strain_frames"
 check "render-frames --preset dns (8 bursts): exit 0" rc 0

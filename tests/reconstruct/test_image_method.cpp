@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include <unistd.h>
@@ -575,6 +576,88 @@ TEST(ImageMethod, NoDetectableInterfaceIsAnErrorNamingTheInterface) {
   EXPECT_EQ(analysis_error_field(no_bed), "interface");
   rc::RenderPreset full = with_bed_at(0.065 - 0.1e-3);  // the bed reaches the top wall
   EXPECT_EQ(analysis_error_field(full), "interface");
+}
+
+// The interface's kink on exact profiles (no renderer: P = L (1 - D) with the clear line L and a darkening D
+// whose second derivative, the kink, is prescribed; no smoothing, so the kink the detector sees is the
+// prescribed one up to the laser slope's 2 L' D'). The detector takes the largest *local* maximum of the
+// change of slope within [onset - 0.25 d_p, onset + 0.1 d_p], and the onset itself where there is none.
+namespace {
+
+struct KinkProfile {
+  rc::Experiment e;
+  rc::GreyLevels g;
+  std::vector<double> profile, darkening;
+};
+
+// kappa(z): D'' per row squared, z = rows below row r0; the slope D' is taken off below 0.8 d_p (a bed
+// whose darkening levels off), so that D stays below 1.
+KinkProfile kink_profile(const rc::Experiment& e, const std::function<double(double)>& kappa, int r0) {
+  KinkProfile k;
+  k.e = e;
+  k.e.processing.interface_smoothing_d_p = 0;
+  const double d = k.e.d_p_px();
+  const int rows = r0 + static_cast<int>(3 * d);
+  std::vector<double> kap(static_cast<std::size_t>(rows));
+  double total = 0, cap = 0;
+  for (int r = 0; r < rows; ++r) total += kap[static_cast<std::size_t>(r)] = kappa(r - r0);
+  auto cap_at = [&](int r) { return std::exp(-0.5 * std::pow((r - r0 - 0.8 * d) / (0.08 * d), 2)); };
+  for (int r = 0; r < rows; ++r) cap += cap_at(r);
+  double slope = 0, D = 0;
+  for (int r = 0; r < rows; ++r) {
+    slope += kap[static_cast<std::size_t>(r)] - total * cap_at(r) / cap;
+    D += slope;
+    const double line = 140 * (1 - 3e-4 * r);
+    k.darkening.push_back(D);
+    k.profile.push_back(line * (1 - D));
+  }
+  k.g.first_row = 0, k.g.last_row = rows - 1;
+  for (int r = 0; r < rows; ++r) k.g.y.push_back(k.e.y_of_row(r)), k.g.usable.push_back(1);
+  return k;
+}
+
+}  // namespace
+
+TEST(ImageMethod, InterfaceKinkIsALocalMaximumNotTheWindowsEdge) {
+  const int r0 = 150;
+  const rc::Experiment e = rc::render_preset("run12").experiment;
+  const double d = e.d_p_px();
+  // Two humps: a narrow one at r0, where the darkening starts, and a 2x stronger, broader one 0.25 d_p
+  // below, whose flank is larger than the first's peak at the window's lower edge (run 12's seed 1004 at 4
+  // bursts has this shape: kinks 0.082 at the onset and 0.155 0.2 d_p below it).
+  {
+    auto hump = [](double z, double c, double w) { return std::exp(-0.5 * std::pow((z - c) / w, 2)); };
+    const KinkProfile k = kink_profile(
+        e, [&](double z) { return 1e-3 * (hump(z, 0, 0.05 * d) + 2 * hump(z, 0.25 * d, 0.1 * d)); }, r0);
+    const rc::InterfaceEstimate est = rc::detect_interface(k.profile, k.g, k.e, "kink");
+    // Mutation: the window's maximum (the rule before) reads row 156, 0.14 d_p low, at the window's edge.
+    EXPECT_NEAR(est.row, r0, 0.03 * d) << "h_p at the first hump's peak";
+  }
+  // A change of slope that rises through the whole window to a maximum 0.4 d_p below the start: no kink
+  // near the onset, so h_p is the onset, the row where the darkening D crosses the 1 % threshold.
+  {
+    const double zm = 0.4 * d;
+    const KinkProfile k = kink_profile(
+        e,
+        [&](double z) {
+          return z <= 0 ? 0.0
+                        : 2e-3 * (z < zm ? std::pow(z / zm, 2)
+                                         : std::exp(-0.5 * std::pow((z - zm) / (0.05 * d), 2)));
+        },
+        r0);
+    const rc::InterfaceEstimate est = rc::detect_interface(k.profile, k.g, k.e, "kink");
+    // The exact profile's crossing: rel = -D exactly, the line fitted above being the clear line.
+    double crossing = 0;
+    for (std::size_t r = 1; r < k.darkening.size(); ++r)
+      if (k.darkening[r] > 0.01) {
+        crossing =
+            static_cast<double>(r - 1) + (0.01 - k.darkening[r - 1]) / (k.darkening[r] - k.darkening[r - 1]);
+        break;
+      }
+    // Mutation: the window's maximum instead of the onset reads row 166.5 for 160.7, 0.13 d_p low.
+    EXPECT_NEAR(est.row, crossing, 0.01 * d) << "h_p at the onset, " << crossing;
+    EXPECT_GT(crossing, r0);
+  }
 }
 
 TEST(ImageMethod, GivenBedHeightOutsideTheFrameIsRefused) {

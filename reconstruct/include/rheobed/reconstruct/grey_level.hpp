@@ -36,10 +36,13 @@ struct InterfaceEstimate {
   std::vector<double> kink;      // [row] -d2P/drow2 of the smoothed profile (the change of slope)
 };
 // The interface of a row profile: from the top of the channel down, the first sustained departure of the
-// smoothed profile below the clear-fluid line fitted above it, then the maximum change of slope within
-// [departure - 0.25 d_p, departure + 0.1 d_p] (the kink nearest the onset of darkening: further down the
-// profile of a sparse top layer has several, from the layering), refined to sub-pixel by a parabola. Errors
-// (naming `source`, field "interface"): no clear fluid at the top, no departure (no bed), too few rows.
+// smoothed profile below the clear-fluid line fitted above it, then the largest local maximum of the change
+// of slope within [departure - 0.25 d_p, departure + 0.1 d_p] (the kink nearest the onset of darkening:
+// further down the profile of a sparse top layer has several, from the layering), refined to sub-pixel by a
+// parabola; where the window holds no local maximum (the change of slope rises through it), the onset
+// itself, where the departure crosses the threshold (docs/reconstruct.md "The kink on the window's edge").
+// Errors (naming `source`, field "interface"): no clear fluid at the top, no departure (no bed), too few
+// rows.
 InterfaceEstimate detect_interface(const std::vector<double>& profile, const GreyLevels& levels,
                                    const Experiment& experiment, const std::string& source);
 
