@@ -77,6 +77,11 @@ Row evaluate(const std::string& knob, const std::string& value, rc::RenderPreset
                     static_cast<unsigned long long>(p.options.seed), knob.c_str(), value.c_str(),
                     c.h_p_error_d_p, c.h_p_error_d_p + (onset - a.interface.h_p_m) / d,
                     a.interface.clear_fluid_noise, 100 * c.u_p_in_rel_error);
+        // Each burst's ensemble value on h_p's bin against the same truth (NaN: failed its tests).
+        const double truth = a.u_p_in / (1 + c.u_p_in_rel_error);
+        std::printf("    bursts' u_p,in [%%]:");
+        for (double u : a.u_p_in_bursts) std::printf(" %+.1f", 100 * (u / truth - 1));
+        std::printf("\n");
       }
       ++ok;
     } catch (const std::exception&) {
