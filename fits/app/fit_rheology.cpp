@@ -330,6 +330,21 @@ int main(int argc, char** argv) {
         {"effective_blocks", bs.effective_blocks},
         {"bootstrap_std", {{"mu_c", num(bs.mu_c_std)}, {"phi_c", num(bs.phi_c_std)}}},
         {"note", bs.note}};
+    if (bs.scheme == rf::BootstrapScheme::kReplicates) {
+      auto nums = [](const std::vector<double>& v) {
+        json a = json::array();
+        for (double x : v) a.push_back(num(x));
+        return a;
+      };
+      auto iv = [](const rf::Interval& i) {
+        return i.defined ? json::array({num(i.lo), num(i.hi)}) : json(nullptr);
+      };
+      j["uncertainty"]["per_replicate"] = {{"mu_c", nums(bs.per_run_mu_c)},
+                                           {"phi_c", nums(bs.per_run_phi_c)},
+                                           {"mu_c_mean_ci95", iv(bs.per_run_mu_c_mean)},
+                                           {"phi_c_mean_ci95", iv(bs.per_run_phi_c_mean)},
+                                           {"stationarity_warning", bs.stationarity_warning}};
+    }
     json inputs_j = json::array();
     for (std::size_t r = 0; r < data.runs.size(); ++r) {
       const auto& info = data.runs[r];
@@ -404,6 +419,12 @@ int main(int argc, char** argv) {
     }
     if (out.has_parent_path()) rheobed::base::create_output_directory(out.parent_path());
     write_text(out, j.dump(2) + "\n");
+    if (bs.stationarity_warning)
+      std::cerr << "fit-rheology: warning: the " << bs.per_run_mu_c.size()
+                << " replicates fitted one by one spread more than the interval allows (per-run mean mu_c ["
+                << bs.per_run_mu_c_mean.lo << ", " << bs.per_run_mu_c_mean.hi << "], phi_c ["
+                << bs.per_run_phi_c_mean.lo << ", " << bs.per_run_phi_c_mean.hi
+                << "]): not one steady state? see uncertainty.per_replicate in " << out.string() << '\n';
     std::cout << "fit-rheology: mu_c = " << sj.mu.intercept << " [" << bs.mu_c.lo << ", " << bs.mu_c.hi
               << "], phi_c = " << sj.phi.intercept << " [" << bs.phi_c.lo << ", " << bs.phi_c.hi << "] from "
               << sj.rows.size() << " points with J < " << j_max

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <string>
 #include <thread>
 
 #include "rheobed/base/constants.hpp"
@@ -23,6 +25,81 @@ double sample_std(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - m) * (x - m);
   return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+// Each run of the replicate scheme fitted alone, the t interval of their mean, and the flag when that
+// spread is more than the reported standard error allows (BootstrapResult::stationarity_warning).
+void per_run_fits(const std::vector<double>& s, const std::vector<double>& mu, const std::vector<double>& phi,
+                  const EivErrors& sd, const std::vector<std::vector<std::size_t>>& groups,
+                  const SqrtJFit& fit, const SqrtJOptions& fit_options, const BootstrapOptions& options,
+                  BootstrapResult& result) {
+  for (const auto& g : groups) {
+    if (g.empty()) continue;
+    std::vector<double> w(s.size(), 0.0);
+    for (std::size_t pos : g) w[pos] = 1.0;
+    double mc = base::kNaN, pc = base::kNaN;
+    try {
+      mc = (fit_options.errors_in_variables ? fit_line_york(s, mu, sd.sqrt_j, sd.mu, w, false)
+                                            : fit_line(s, mu, w, fit_options.loss, false))
+               .intercept;
+      pc = (fit_options.errors_in_variables ? fit_line_york(s, phi, sd.sqrt_j, sd.phi, w, false)
+                                            : fit_line(s, phi, w, fit_options.loss, false))
+               .intercept;
+    } catch (const std::invalid_argument&) {
+      // A run with a single distinct J below J_max: no line of its own.
+    }
+    result.per_run_mu_c.push_back(mc);
+    result.per_run_phi_c.push_back(pc);
+  }
+  auto mean_interval = [&](const std::vector<double>& all) {
+    std::vector<double> v;
+    for (double x : all)
+      if (std::isfinite(x)) v.push_back(x);
+    Interval iv;
+    if (v.size() < 2) return iv;
+    double m = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    const double k = static_cast<double>(v.size());
+    const double half =
+        gsl_cdf_tdist_Pinv(0.5 * (1.0 + options.confidence), k - 1.0) * sample_std(v) / std::sqrt(k);
+    iv.lo = m - half, iv.hi = m + half, iv.defined = true;
+    return iv;
+  };
+  result.per_run_mu_c_mean = mean_interval(result.per_run_mu_c);
+  result.per_run_phi_c_mean = mean_interval(result.per_run_phi_c);
+  // The chi^2 test of the per-run spread against the reported standard error (bootstrap.hpp).
+  const bool t_method = result.interval_method == "t";
+  auto too_spread = [&](const std::vector<double>& all, double sigma) {
+    std::vector<double> v;
+    for (double x : all)
+      if (std::isfinite(x)) v.push_back(x);
+    if (v.size() < 2 || !(sigma > 0) || !std::isfinite(sigma)) return false;
+    const double k = static_cast<double>(v.size());
+    const double sdev = sample_std(v);
+    const double stat = (k - 1.0) * sdev * sdev / (k * sigma * sigma);
+    return gsl_cdf_chisq_Q(stat, k - 1.0) < kStationarityLevel;
+  };
+  const double sigma_mu = t_method ? fit.mu.intercept_stderr : result.mu_c_std;
+  const double sigma_phi = t_method ? fit.phi.intercept_stderr : result.phi_c_std;
+  if (too_spread(result.per_run_mu_c, sigma_mu) || too_spread(result.per_run_phi_c, sigma_phi)) {
+    result.stationarity_warning = true;
+    auto range = [](const std::vector<double>& v) {
+      double lo = base::kInf, hi = -base::kInf;
+      for (double x : v)
+        if (std::isfinite(x)) lo = std::min(lo, x), hi = std::max(hi, x);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.4g to %.4g", lo, hi);
+      return std::string(buf);
+    };
+    result.note =
+        (result.note.empty() ? "" : result.note + "; ") + "the " +
+        std::to_string(result.per_run_mu_c.size()) + " replicates fitted one by one give mu_c " +
+        range(result.per_run_mu_c) + " and phi_c " + range(result.per_run_phi_c) +
+        ", more than the interval allows: they may not be replicates of one steady state (time "
+        "blocks of a run still drifting through its window), or their rows are more correlated than "
+        "the interval assumes; per_replicate's mean interval is the safer one";
+  }
 }
 
 }  // namespace
@@ -227,6 +304,8 @@ BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const
                   "interval is the regression's t interval (" +
                   std::to_string(n - 2) + " degrees of freedom), which ignores the rows' correlation";
   }
+  if (scheme == BootstrapScheme::kReplicates)
+    per_run_fits(s, mu, phi, sd, groups, fit, fit_options, options, result);
   return result;
 }
 

@@ -148,6 +148,48 @@ TEST(BlockBootstrap, FewBlocksFallBackToTheStatedTInterval) {
             "expanded percentile");
 }
 
+// Time blocks that are not replicates of one steady state: four runs on laws whose mu_c drifts 0.26 ->
+// 0.32 (a bed still slowing down through its window, as the sticking DNS runs at d_p/lambda = 6 in
+// docs/reference-runs.md "The time step at a fixed grid"), with small independent noise. Truth: each
+// run's own law (manufactured). Each run fitted alone recovers its own mu_c, their mean's interval covers
+// the mean 0.29 and the warning is raised; the pooled t interval does not cover the blocks' spread.
+// Stationary replicates (the same law, independent noise) raise no warning.
+// Mutation (tried): each run "fitted alone" on all rows (w = 1 everywhere) gives four equal estimates, no
+// spread and no warning, and the per-run and warning assertions fail.
+TEST(BlockBootstrap, ReplicatesThatDriftAreFlagged) {
+  std::vector<rheology::Profile> drifting;
+  for (int k = 0; k < 4; ++k) {
+    const double muc = 0.26 + 0.02 * k;
+    const auto mu = [muc](double J) { return muc + kA * std::sqrt(J); };
+    drifting.push_back(
+        add_noise(law_profile(manufactured(), mu, phi_law), {.tau = 0.005, .seed = 300u + k}, 0.39));
+  }
+  const FitData d = collect(drifting);
+  const SqrtJFit f = fit_sqrt_j(d, {});
+  const BootstrapResult bs =
+      bootstrap_sqrt_j(d, f, {}, {.replicates = 200, .seed = 1, .scheme = BootstrapScheme::kReplicates});
+  ASSERT_EQ(bs.per_run_mu_c.size(), 4u);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(bs.per_run_mu_c[k], 0.26 + 0.02 * k, 0.005) << k;
+  ASSERT_TRUE(bs.per_run_mu_c_mean.defined);
+  EXPECT_LT(bs.per_run_mu_c_mean.lo, 0.29);
+  EXPECT_GT(bs.per_run_mu_c_mean.hi, 0.29);
+  EXPECT_GT(bs.per_run_mu_c_mean.hi - bs.per_run_mu_c_mean.lo, 4 * (bs.mu_c.hi - bs.mu_c.lo));
+  EXPECT_TRUE(bs.stationarity_warning);
+  EXPECT_NE(bs.note.find("steady state"), std::string::npos) << bs.note;
+
+  const rheology::Profile truth = law_profile(manufactured(), mu_law, phi_law);
+  for (int runs : {4, 8}) {
+    std::vector<rheology::Profile> steady;
+    for (int k = 0; k < runs; ++k)
+      steady.push_back(add_noise(truth, {.tau = 0.02, .p_p = 0.02, .seed = 400u + k}, 0.39));
+    const FitData ds = collect(steady);
+    const BootstrapResult bss = bootstrap_sqrt_j(
+        ds, fit_sqrt_j(ds, {}), {}, {.replicates = 200, .seed = 1, .scheme = BootstrapScheme::kReplicates});
+    EXPECT_EQ(bss.per_run_mu_c.size(), static_cast<std::size_t>(runs));
+    EXPECT_FALSE(bss.stationarity_warning) << runs << " runs: " << bss.note;
+  }
+}
+
 TEST(Quantile, Type7) {
   EXPECT_DOUBLE_EQ(quantile({3, 1, 2, 4}, 0.5), 2.5);
   EXPECT_DOUBLE_EQ(quantile({3, 1, 2, 4}, 0.0), 1.0);

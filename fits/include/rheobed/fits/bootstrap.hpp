@@ -63,7 +63,20 @@ struct BootstrapResult {
   std::string note;          // why the intervals are undefined, how L was chosen, or the t fallback
   std::string interval_method = "expanded percentile";  // or "t" (fewer than kMinPercentileBlocks blocks)
   std::vector<double> mu_c_samples, phi_c_samples;      // the replicate estimates
+  // kReplicates only: each run fitted alone (its rows below J_max, the pooled fit's options; NaN where
+  // its rows cannot be fitted), and the t interval of their mean (k - 1 degrees of freedom). The pooled
+  // intervals assume the runs are replicates of one steady state; time blocks of a run still drifting
+  // through its window (a bed slowing down) spread here while the pooled regression's t interval does not
+  // see it. stationarity_warning is set (and the note extended) when the per-run estimates of mu_c or
+  // phi_c spread more than the reported standard error allows: (k - 1) s^2 / (k sigma^2) against
+  // chi^2_{k-1} at kStationarityLevel, sigma the regression's standard error of the intercept (the t
+  // interval, k < kMinPercentileBlocks) or the bootstrap's spread (which already holds the runs' spread).
+  std::vector<double> per_run_mu_c, per_run_phi_c;
+  Interval per_run_mu_c_mean, per_run_phi_c_mean;
+  bool stationarity_warning = false;
 };
+
+inline constexpr double kStationarityLevel = 0.01;
 
 BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const SqrtJOptions& fit_options,
                                  const BootstrapOptions& options);
