@@ -6,8 +6,9 @@ Usage: compare_fits.py OUT.csv LABEL=fit.json [LABEL=fit.json ...]
 One row per fit: mu_c and phi_c of the sqrt(J) regression with their 95 % intervals and the points used,
 the full Boyer fit's mu1 and phi_c; for time-block replicates (--scheme replicates) the interval of the
 blocks' own fits' mean and fit-rheology's stationarity warning (1: the blocks spread more than the interval
-allows, marked * in the printed table; empty for other schemes). The demo uses it to put the image method's fit of the bundled frames
-beside the fit of the exact profiles of the beds they were rendered from (datasets/frames/*/exact_profile.csv).
+allows, marked * in the printed table; empty for other schemes). The demo uses it to put the image method's
+fit of the bundled frames beside the fit of the exact profiles of the beds they were rendered from
+(datasets/frames/*/exact_profile.csv).
 """
 import csv
 import json

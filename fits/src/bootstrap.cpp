@@ -8,6 +8,7 @@
 #include <random>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include "rheobed/base/constants.hpp"
 #include "rheobed/base/random.hpp"
@@ -27,6 +28,23 @@ double sample_std(const std::vector<double>& v) {
   return std::sqrt(s / static_cast<double>(v.size() - 1));
 }
 
+std::vector<double> finite(const std::vector<double>& v) {
+  std::vector<double> out;
+  for (double x : v)
+    if (std::isfinite(x)) out.push_back(x);
+  return out;
+}
+
+// The lines of mu and phi against sqrt(J) on the rows weighted by w, fitted as the pooled fit is.
+std::pair<LineFit, LineFit> fit_lines(const std::vector<double>& s, const std::vector<double>& mu,
+                                      const std::vector<double>& phi, const EivErrors& sd,
+                                      const std::vector<double>& w, const SqrtJOptions& fit_options) {
+  if (fit_options.errors_in_variables)
+    return {fit_line_york(s, mu, sd.sqrt_j, sd.mu, w, false),
+            fit_line_york(s, phi, sd.sqrt_j, sd.phi, w, false)};
+  return {fit_line(s, mu, w, fit_options.loss, false), fit_line(s, phi, w, fit_options.loss, false)};
+}
+
 // Each run of the replicate scheme fitted alone, the t interval of their mean, and the flag when that
 // spread is more than the reported standard error allows (BootstrapResult::stationarity_warning).
 void per_run_fits(const std::vector<double>& s, const std::vector<double>& mu, const std::vector<double>& phi,
@@ -39,12 +57,8 @@ void per_run_fits(const std::vector<double>& s, const std::vector<double>& mu, c
     for (std::size_t pos : g) w[pos] = 1.0;
     double mc = base::kNaN, pc = base::kNaN;
     try {
-      mc = (fit_options.errors_in_variables ? fit_line_york(s, mu, sd.sqrt_j, sd.mu, w, false)
-                                            : fit_line(s, mu, w, fit_options.loss, false))
-               .intercept;
-      pc = (fit_options.errors_in_variables ? fit_line_york(s, phi, sd.sqrt_j, sd.phi, w, false)
-                                            : fit_line(s, phi, w, fit_options.loss, false))
-               .intercept;
+      const auto [fm, fp] = fit_lines(s, mu, phi, sd, w, fit_options);
+      mc = fm.intercept, pc = fp.intercept;
     } catch (const std::invalid_argument&) {
       // A run with a single distinct J below J_max: no line of its own.
     }
@@ -52,9 +66,7 @@ void per_run_fits(const std::vector<double>& s, const std::vector<double>& mu, c
     result.per_run_phi_c.push_back(pc);
   }
   auto mean_interval = [&](const std::vector<double>& all) {
-    std::vector<double> v;
-    for (double x : all)
-      if (std::isfinite(x)) v.push_back(x);
+    const std::vector<double> v = finite(all);
     Interval iv;
     if (v.size() < 2) return iv;
     double m = 0;
@@ -71,9 +83,7 @@ void per_run_fits(const std::vector<double>& s, const std::vector<double>& mu, c
   // The chi^2 test of the per-run spread against the reported standard error (bootstrap.hpp).
   const bool t_method = result.interval_method == "t";
   auto too_spread = [&](const std::vector<double>& all, double sigma) {
-    std::vector<double> v;
-    for (double x : all)
-      if (std::isfinite(x)) v.push_back(x);
+    const std::vector<double> v = finite(all);
     if (v.size() < 2 || !(sigma > 0) || !std::isfinite(sigma)) return false;
     const double k = static_cast<double>(v.size());
     const double sdev = sample_std(v);
@@ -84,12 +94,12 @@ void per_run_fits(const std::vector<double>& s, const std::vector<double>& mu, c
   const double sigma_phi = t_method ? fit.phi.intercept_stderr : result.phi_c_std;
   if (too_spread(result.per_run_mu_c, sigma_mu) || too_spread(result.per_run_phi_c, sigma_phi)) {
     result.stationarity_warning = true;
-    auto range = [](const std::vector<double>& v) {
-      double lo = base::kInf, hi = -base::kInf;
-      for (double x : v)
-        if (std::isfinite(x)) lo = std::min(lo, x), hi = std::max(hi, x);
+    auto range = [](const std::vector<double>& all) {
+      const std::vector<double> v = finite(all);
+      if (v.empty()) return std::string("none");
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
       char buf[64];
-      std::snprintf(buf, sizeof buf, "%.4g to %.4g", lo, hi);
+      std::snprintf(buf, sizeof buf, "%.4g to %.4g", *lo, *hi);
       return std::string(buf);
     };
     result.note =
@@ -229,10 +239,7 @@ BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const
         for (std::size_t pos : groups[nonempty[pick(rng)]]) w[pos] += 1.0;
     }
     try {
-      const LineFit fm = fit_options.errors_in_variables ? fit_line_york(s, mu, sd.sqrt_j, sd.mu, w, false)
-                                                         : fit_line(s, mu, w, fit_options.loss, false);
-      const LineFit fp = fit_options.errors_in_variables ? fit_line_york(s, phi, sd.sqrt_j, sd.phi, w, false)
-                                                         : fit_line(s, phi, w, fit_options.loss, false);
+      const auto [fm, fp] = fit_lines(s, mu, phi, sd, w, fit_options);
       mu_c[b] = fm.intercept;
       mu_a[b] = fm.slope;
       phi_c[b] = fp.intercept;
@@ -250,12 +257,6 @@ BootstrapResult bootstrap_sqrt_j(const FitData& data, const SqrtJFit& fit, const
     });
   for (auto& th : pool) th.join();
 
-  auto finite = [](const std::vector<double>& v) {
-    std::vector<double> out;
-    for (double x : v)
-      if (std::isfinite(x)) out.push_back(x);
-    return out;
-  };
   result.mu_c_samples = finite(mu_c);
   result.phi_c_samples = finite(phi_c);
   result.replicates = static_cast<int>(result.mu_c_samples.size());
