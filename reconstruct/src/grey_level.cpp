@@ -194,10 +194,8 @@ InterfaceEstimate detect_interface(const std::vector<double>& profile, const Gre
     const double above = rel[static_cast<std::size_t>(i - 1)], below = rel[static_cast<std::size_t>(i)];
     row =
         departure - 1 + (std::isfinite(above) && above > below ? (above + threshold) / (above - below) : 1.0);
-  } else if (best > t + 1 && best < bottom - 1) {
-    const double km = est.kink[static_cast<std::size_t>(best - 1)],
-                 k0 = est.kink[static_cast<std::size_t>(best)],
-                 kp = est.kink[static_cast<std::size_t>(best + 1)];
+  } else {  // a local maximum, so in [t + 2, bottom - 2]: both neighbours exist
+    const double km = k(best - 1), k0 = k(best), kp = k(best + 1);
     const double den = km - 2 * k0 + kp;
     if (den < 0) row += std::clamp(0.5 * (km - kp) / den, -0.5, 0.5);
   }
